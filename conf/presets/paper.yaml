@@ -1,0 +1,2 @@
+# Paper preset: the budgets of the paper (for bigger machines).
+run: {seed: 0}

@@ -1,0 +1,2 @@
+# Quick preset: tiny sizes so the end-to-end flow finishes in minutes on 2 cores.
+run: {seed: 0}

@@ -1,0 +1,3 @@
+source: go1
+target: tiangou
+cards: [go1, tiangou]

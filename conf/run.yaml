@@ -1,0 +1,3 @@
+seed: 0
+experiment_prefix: tiangou
+log_artifacts: true

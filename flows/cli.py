@@ -1,0 +1,59 @@
+"""The ``tiangou`` command line.
+
+Each module in :mod:`flows.commands` adds its commands to the app through ``register(app)``, so a
+new stage brings its CLI without touching this file. Errors the user can fix (bad config, bad
+input files) print one clear message and exit with status 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+import sys
+
+import typer
+
+import flows.commands as commands
+from tiangou.errors import TiangouError
+
+app = typer.Typer(
+    name="tiangou",
+    help=(
+        "Policy transfer from Unitree Go1 to the heavy wheel-legged robot Tiangou: robot models, "
+        "Go1 source motion, CAR retargeting and its ablation, PPO imitation training, Bayesian "
+        "optimisation and deployment. Every command takes --preset (conf/presets/NAME.yaml) and "
+        "--set section.key=value overrides; runs appear in the MLflow UI (tiangou ui)."
+    ),
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+
+
+def _register_all() -> None:
+    for mod in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        if mod.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"flows.commands.{mod.name}")
+        module.register(app)
+
+
+_register_all()
+
+
+def main() -> None:
+    """Console-script entry point."""
+    from rich.console import Console
+
+    try:
+        app()
+    except TiangouError as exc:
+        Console(stderr=True).print(f"[bold red]error:[/] {exc}", highlight=False)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        Console(stderr=True).print("[yellow]interrupted[/]")
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

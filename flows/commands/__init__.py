@@ -1,0 +1,1 @@
+"""CLI commands, one module per concept; each defines ``register(app)``."""

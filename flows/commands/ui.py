@@ -1,0 +1,43 @@
+"""``tiangou ui`` and ``tiangou config``: the MLflow UI on 127.0.0.1, and the resolved configuration."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from typing import Annotated
+
+import typer
+
+from flows.commands._common import Overrides, Preset, console, overrides_of
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("ui")
+    def ui(port: Annotated[int, typer.Option(help="Port on 127.0.0.1.")] = 5000) -> None:
+        """Open the MLflow UI on 127.0.0.1 against the platform's tracking store."""
+        from tasks.settings import artifact_root
+        from tasks.tracking import tracking_uri
+
+        uri = tracking_uri()
+        console.print(f"MLflow UI on http://127.0.0.1:{port} (store {uri})")
+        env = dict(os.environ, MLFLOW_SERVER_ENABLE_JOB_EXECUTION="false")
+        cmd = [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", str(port), "--workers", "1",
+               "--backend-store-uri", uri, "--default-artifact-root", artifact_root().as_uri()]
+        raise typer.Exit(subprocess.call(cmd, env=env))
+
+    @app.command("config")
+    def config(
+        sections: Annotated[list[str] | None, typer.Argument(help="Sections to show (default: all).")] = None,
+        preset: Preset = None,
+        set_: Overrides = None,
+    ) -> None:
+        """Print the resolved configuration and the stable hash of each section."""
+        import yaml
+
+        from tiangou.config import SECTIONS, load_config
+
+        cfg = load_config(preset, overrides_of(set_))
+        for name in sections or sorted(SECTIONS):
+            console.rule(f"{name}  [dim]hash {cfg.hash(name)}[/]")
+            console.print(yaml.safe_dump(cfg.section(name).model_dump(mode="json"), sort_keys=False).rstrip(), highlight=False)

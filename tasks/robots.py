@@ -1,0 +1,32 @@
+"""The robots stage: write a robot's URDF, compute its model card, check it stands; log both."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from prefect import task
+
+from tasks.caching import stage_cache_key_fn
+from tasks.tracking import tracked_run
+from tiangou.robots import load_robot
+from tiangou.robots.model_card import model_card
+from tiangou.robots.stand import stand
+
+
+@task(name="robot-card", cache_key_fn=stage_cache_key_fn, persist_result=True)
+def robot_card(robot_yaml: str, _experiment: str, _parent_run_id: str | None = None) -> dict[str, Any]:
+    """Model card of the robot described by ``robot_yaml`` (a path), with a 2 s stand check."""
+    spec = load_robot(robot_yaml)
+    with tracked_run(_experiment, f"robot:{spec.name}", parent_run_id=_parent_run_id, tags={"stage": "robots"}) as run:
+        card = model_card(spec)
+        result = stand(spec, seconds=2.0)
+        card["stand_check"] = {"seconds": 2.0, "max_height_deviation_m": round(result.max_deviation, 5),
+                               "peak_torque_nm": round(result.peak_torque, 3)}
+        run.log_dict(card, f"model_cards/{spec.name}.json")
+        run.log_artifact(spec.urdf_path, "urdf")
+        run.log_artifact(spec.source, "robot_yaml")
+        run.log_metrics({"mass_kg": card["mass_kg"], "body_leg_ratio": card["body_leg_ratio"],
+                         "standing_height_m": card["standing_height_m"],
+                         "stand_max_deviation_m": result.max_deviation})
+        card["mlflow_run_id"] = run.run_id
+        return card

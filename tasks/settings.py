@@ -1,0 +1,40 @@
+"""Project-local defaults for Prefect and MLflow, overridable by the usual environment variables.
+
+- ``PREFECT_HOME`` defaults to ``<state>/prefect`` (Prefect's ephemeral API keeps its SQLite there);
+  ``PREFECT_API_URL`` is left alone, so setting it points every flow at a real server.
+- ``MLFLOW_TRACKING_URI`` defaults to ``sqlite:///<state>/mlflow.db``; artifacts of experiments
+  created on that store go to ``<state>/mlartifacts``.
+
+``<state>`` is ``$TIANGOU_HOME`` or ``<project>/.tiangou`` (:func:`tiangou.paths.state_dir`).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from tiangou.paths import state_dir
+
+
+def default_tracking_uri() -> str:
+    return f"sqlite:///{state_dir() / 'mlflow.db'}"
+
+
+def artifact_root() -> Path:
+    path = state_dir() / "mlartifacts"
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def configure_environment() -> None:
+    """Set the defaults above where the user has not set them."""
+    state = state_dir()
+    os.environ.setdefault("PREFECT_HOME", str(state / "prefect"))
+    os.environ.setdefault("MLFLOW_TRACKING_URI", default_tracking_uri())
+    os.environ.setdefault("PREFECT_LOGGING_LEVEL", "WARNING")
+    os.environ.setdefault("PREFECT_SERVER_ANALYTICS_ENABLED", "false")
+    os.environ.setdefault("PREFECT_RESULTS_PERSIST_BY_DEFAULT", "true")
+    os.environ.setdefault("PREFECT_LOCAL_STORAGE_PATH", str(state / "prefect" / "storage"))
+    os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
+    # mlflow's sqlite store logs alembic migrations at INFO on first use; keep the CLI quiet
+    os.environ.setdefault("MLFLOW_LOGGING_LEVEL", "WARNING")

@@ -1,0 +1,205 @@
+"""Typed configuration: YAML sections under ``conf/``, presets, ``--set`` overrides, stable hashes.
+
+Every section is a pydantic model (``extra="forbid"``), registered in :data:`SECTIONS` by import
+path so that loading one section never imports the others. A section's defaults come from its
+YAML file (:data:`SECTION_FILES`, relative to ``conf/``); a preset (``conf/presets/<name>.yaml``)
+maps section names to partial overrides; ``--set section.key=value`` overrides come last, and
+their values are parsed as YAML (``0.5`` is a float, ``[1, 2]`` a list, ``true`` a bool).
+
+The stable hash of a resolved section (:func:`section_hash`) is the SHA-256 of its canonical JSON;
+it goes into every cache key, so two runs with the same resolved section share cached results.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import importlib
+import json
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from tiangou.errors import ConfigError
+from tiangou.paths import conf_dir
+
+
+class Section(BaseModel):
+    """Base of every configuration section: unknown keys are errors, values are validated."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+#: section name -> "module:Class" of its model; each stage adds its own line.
+SECTIONS: dict[str, str] = {
+    "run": "tiangou.run_config:RunConfig",
+    "robots": "tiangou.robots.config:RobotsConfig",
+}
+
+#: section name -> its YAML file under conf/ (default: "<name>.yaml").
+SECTION_FILES: dict[str, str] = {
+    "ppo": "ppo/baseline.yaml",
+}
+
+
+def section_model(name: str) -> type[Section]:
+    """The model class of section ``name``; unknown names raise :class:`ConfigError`."""
+    if name not in SECTIONS:
+        raise ConfigError(f"unknown configuration section {name!r} (known: {', '.join(sorted(SECTIONS))})")
+    module, cls = SECTIONS[name].split(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def read_yaml(path: Path) -> dict[str, Any]:
+    """Read a YAML mapping; an unreadable file or a non-mapping raises :class:`ConfigError`."""
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError as exc:
+        raise ConfigError(f"{path}: file not found") from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
+def describe_validation_error(exc: ValidationError, prefix: str, source: str) -> str:
+    """Turn a pydantic error into one line per problem, each naming the dotted key."""
+    lines = []
+    for err in exc.errors():
+        loc = ".".join(str(p) for p in err["loc"])
+        key = f"{prefix}.{loc}" if prefix and loc else (prefix or loc)
+        if err["type"] == "extra_forbidden":
+            lines.append(f"{source}: {key}: unknown key")
+        elif err["type"] == "missing":
+            lines.append(f"{source}: {key}: required key is missing")
+        else:
+            lines.append(f"{source}: {key}: {err['msg']} (got {err.get('input')!r})")
+    return "\n".join(lines)
+
+
+def deep_merge(base: dict[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
+    """A copy of ``base`` with ``update`` merged in recursively (mappings merge, others replace)."""
+    out = copy.deepcopy(base)
+    for key, value in update.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def parse_override(text: str) -> tuple[str, list[str], Any]:
+    """Split ``section.key.sub=value`` into (section, [key, sub], parsed value)."""
+    if "=" not in text:
+        raise ConfigError(f"override {text!r}: expected section.key=value")
+    lhs, rhs = text.split("=", 1)
+    parts = [p for p in lhs.strip().split(".") if p]
+    if len(parts) < 2:
+        raise ConfigError(f"override {text!r}: expected section.key=value (a section and a key)")
+    try:
+        value = yaml.safe_load(rhs) if rhs.strip() else ""
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"override {text!r}: value is not valid YAML: {exc}") from exc
+    return parts[0], parts[1:], value
+
+
+def _nested(keys: list[str], value: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {keys[-1]: value}
+    for key in reversed(keys[:-1]):
+        out = {key: out}
+    return out
+
+
+def stable_hash(data: Any, length: int = 16) -> str:
+    """SHA-256 (hex, ``length`` characters) of the canonical JSON of ``data``."""
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:length]
+
+
+@dataclass
+class Config:
+    """A resolved configuration: one validated model per loaded section.
+
+    Sections load lazily on first access with the same preset and overrides, so a stage that
+    needs only ``retarget`` does not validate ``ppo``.
+    """
+
+    preset: str | None = None
+    overrides: list[str] = field(default_factory=list)
+    conf: Path = field(default_factory=conf_dir)
+    _sections: dict[str, Section] = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        self._preset_data = self._read_preset()
+        self._override_data: dict[str, dict[str, Any]] = {}
+        for text in self.overrides:
+            section, keys, value = parse_override(text)
+            section_model(section)  # unknown section -> error naming it
+            self._override_data[section] = deep_merge(self._override_data.get(section, {}), _nested(keys, value))
+        for name in self._preset_data:
+            section_model(name)
+        # validate every section that the preset or the overrides touch, so typos fail early
+        for name in set(self._override_data) | set(self._preset_data):
+            self.section(name)
+
+    def _read_preset(self) -> dict[str, dict[str, Any]]:
+        if not self.preset:
+            return {}
+        path = self.conf / "presets" / f"{self.preset}.yaml"
+        if not path.exists():
+            known = sorted(p.stem for p in (self.conf / "presets").glob("*.yaml"))
+            raise ConfigError(f"unknown preset {self.preset!r}: {path} does not exist (known: {', '.join(known)})")
+        data = read_yaml(path)
+        for name, value in data.items():
+            if not isinstance(value, dict):
+                raise ConfigError(f"{path}: {name}: expected a mapping of overrides, got {type(value).__name__}")
+        return data
+
+    def section_file(self, name: str) -> Path:
+        return self.conf / SECTION_FILES.get(name, f"{name}.yaml")
+
+    def section(self, name: str) -> Section:
+        """The validated model of section ``name`` (defaults ← file ← preset ← overrides)."""
+        if name in self._sections:
+            return self._sections[name]
+        model = section_model(name)
+        path = self.section_file(name)
+        data = read_yaml(path) if path.exists() else {}
+        source = str(path)
+        if name in self._preset_data:
+            data = deep_merge(data, self._preset_data[name])
+            source += f" + preset {self.preset}"
+        if name in self._override_data:
+            data = deep_merge(data, self._override_data[name])
+            source += " + --set"
+        try:
+            self._sections[name] = model.model_validate(data)
+        except ValidationError as exc:
+            raise ConfigError(describe_validation_error(exc, name, source)) from None
+        return self._sections[name]
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_") or name not in SECTIONS:
+            raise AttributeError(name)
+        return self.section(name)
+
+    def hash(self, name: str) -> str:
+        """Stable hash of the resolved section ``name``."""
+        return stable_hash(self.section(name).model_dump(mode="json"))
+
+    def to_dict(self, names: Iterable[str] | None = None) -> dict[str, Any]:
+        """The resolved sections as plain data (for logging with every run)."""
+        names = list(names) if names is not None else sorted(SECTIONS)
+        return {n: self.section(n).model_dump(mode="json") for n in names}
+
+
+def load_config(preset: str | None = None, overrides: Iterable[str] = ()) -> Config:
+    """Resolve the configuration from ``conf/``, an optional preset and ``--set`` overrides."""
+    return Config(preset=preset, overrides=list(overrides))

@@ -1,0 +1,38 @@
+"""A robot's model card: the figures a researcher checks before trusting a model."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from tiangou.robots.geometry import legged_length_extension
+from tiangou.robots.kinematics import Kinematics, body_leg_ratio, leg_length
+from tiangou.robots.spec import RobotSpec
+from tiangou.robots.urdf_model import parse_urdf
+
+
+def model_card(spec: RobotSpec) -> dict[str, Any]:
+    """Mass [kg], body/leg ratio, standing height [m], joints with limits [rad] and torques [N·m], …"""
+    urdf = parse_urdf(spec.urdf_path)
+    kin = Kinematics(spec)
+    joints = [
+        {"name": n, "lower": float(lo), "upper": float(hi), "torque_limit": float(t), "default": float(d)}
+        for n, lo, hi, t, d in zip(spec.joint_names, spec.q_lower, spec.q_upper, spec.torque_limits, spec.default_q, strict=True)
+    ]
+    card: dict[str, Any] = {
+        "name": spec.name,
+        "description": spec.model.description,
+        "urdf": str(spec.urdf_path),
+        "mass_kg": round(urdf.total_mass, 4),
+        "body_leg_ratio": round(body_leg_ratio(spec), 4),
+        "leg_length_m": round(leg_length(spec), 4),
+        "standing_height_m": round(kin.standing_height(), 4),
+        "kp": spec.kp,
+        "kd": spec.kd,
+        "foot_radius_m": spec.foot_radius,
+        "joints": joints,
+        "reference_figures": dict(spec.model.reference_figures),
+    }
+    if spec.model.build is not None and spec.model.build.wheels:
+        card["wheels"] = [f"{w.kind} x2 (r={w.radius} m, {w.mass} kg each)" for w in spec.model.build.wheels]
+        card["legged_length_extension_m"] = round(legged_length_extension(spec.model.build), 4)
+    return card

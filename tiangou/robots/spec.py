@@ -1,0 +1,225 @@
+"""RobotSpec: everything the platform needs to know about a quadruped, from a YAML file.
+
+A robot is a URDF plus ``conf/robots/<name>.yaml``. The YAML either points at a URDF file
+(``urdf: path``, relative to the YAML) or carries a parametric ``build:`` block from which
+:mod:`tiangou.robots.urdf_builder` writes one. Either way it names, per leg in the platform's
+canonical order FR, FL, RR, RL (Unitree's), the three joints (abduction/"extension", thigh, calf),
+the foot link and the hip link, plus the default pose, joint and torque limits, PD gains and the
+body markers (centre, head, tail) used by retargeting.
+
+Joint vectors everywhere in the platform are shape (12,) in that order: leg-major, then
+(abduction, thigh, calf).
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+from pydantic import Field, ValidationError, field_validator, model_validator
+
+from tiangou.config import Section, describe_validation_error, read_yaml
+from tiangou.errors import RobotSpecError
+from tiangou.paths import conf_dir, state_dir
+from tiangou.robots.geometry import QuadrupedGeometry
+
+LEG_ORDER: tuple[str, ...] = ("FR", "FL", "RR", "RL")
+JOINT_KINDS: tuple[str, ...] = ("abduction", "thigh", "calf")
+
+Vec3 = tuple[float, float, float]
+Triplet = tuple[float, float, float]
+
+
+class LegSpec(Section):
+    """One leg: its three joints (abduction, thigh, calf), its foot link and its hip link."""
+
+    joints: tuple[str, str, str] = Field(description="Joint names: abduction/extension, thigh, calf.")
+    foot: str = Field(description="Foot (toe) link name; its frame origin is the contact point's centre.")
+    hip_link: str = Field(description="Hip link (child of the abduction joint).")
+
+
+class LimitsSpec(Section):
+    """Joint position limits [rad] per joint kind (abduction, thigh, calf), the same on every leg."""
+
+    lower: Triplet
+    upper: Triplet
+
+    @model_validator(mode="after")
+    def _ordered(self) -> LimitsSpec:
+        for kind, lo, hi in zip(JOINT_KINDS, self.lower, self.upper, strict=True):
+            if lo >= hi:
+                raise ValueError(f"{kind}: lower limit {lo} must be below upper limit {hi}")
+        return self
+
+
+class PDSpec(Section):
+    """Joint PD gains: kp [N·m/rad], kd [N·m·s/rad]."""
+
+    kp: float = Field(gt=0)
+    kd: float = Field(ge=0)
+
+
+class BodyMarkers(Section):
+    """Body markers in the base frame [m]: centre, head and tail (paper §III-B)."""
+
+    centre: Vec3 = (0.0, 0.0, 0.0)
+    head: Vec3
+    tail: Vec3
+
+
+class RobotSpecFile(Section):
+    """Schema of ``conf/robots/<name>.yaml``."""
+
+    name: str
+    description: str = ""
+    urdf: str | None = Field(None, description="URDF path relative to the YAML file (or use build:).")
+    build: QuadrupedGeometry | None = Field(None, description="Parametric model written into a URDF.")
+    base_link: str
+    legs: dict[str, LegSpec]
+    default_pose: Triplet | tuple[float, ...] = Field(description="Per-leg triplet or all 12 angles [rad].")
+    joint_limits: LimitsSpec
+    torque_limits: Triplet = Field(description="Peak torque per joint kind [N·m].")
+    pd: PDSpec
+    markers: BodyMarkers
+    foot_radius: float = Field(gt=0, description="Foot sphere radius [m].")
+    reference_figures: dict[str, float] = Field(default_factory=dict, description="Figures quoted in the paper.")
+
+    @field_validator("legs")
+    @classmethod
+    def _four_legs(cls, legs: dict[str, LegSpec]) -> dict[str, LegSpec]:
+        if set(legs) != set(LEG_ORDER):
+            raise ValueError(f"expected legs {list(LEG_ORDER)}, got {sorted(legs)}")
+        return legs
+
+    @field_validator("default_pose")
+    @classmethod
+    def _pose_len(cls, pose: tuple[float, ...]) -> tuple[float, ...]:
+        if len(pose) not in (3, 12):
+            raise ValueError(f"expected 3 (per leg) or 12 angles, got {len(pose)}")
+        return pose
+
+    @model_validator(mode="after")
+    def _one_source(self) -> RobotSpecFile:
+        if (self.urdf is None) == (self.build is None):
+            raise ValueError("give exactly one of 'urdf' (a file) or 'build' (a parametric model)")
+        return self
+
+
+class RobotSpec:
+    """A loaded robot description with its numbers as arrays (see module docstring for the order)."""
+
+    def __init__(self, model: RobotSpecFile, source: Path):
+        self.model = model
+        self.source = source
+        self.name = model.name
+
+    # -- names -----------------------------------------------------------------------------------
+    @property
+    def leg_names(self) -> tuple[str, ...]:
+        return LEG_ORDER
+
+    @cached_property
+    def joint_names(self) -> list[str]:
+        """The 12 actuated joint names in platform order."""
+        return [j for leg in LEG_ORDER for j in self.model.legs[leg].joints]
+
+    @cached_property
+    def foot_links(self) -> list[str]:
+        return [self.model.legs[leg].foot for leg in LEG_ORDER]
+
+    @cached_property
+    def hip_links(self) -> list[str]:
+        return [self.model.legs[leg].hip_link for leg in LEG_ORDER]
+
+    # -- numbers ---------------------------------------------------------------------------------
+    @cached_property
+    def default_q(self) -> np.ndarray:
+        """Default (standing) joint angles [rad], shape (12,)."""
+        pose = np.asarray(self.model.default_pose, dtype=float)
+        return np.tile(pose, 4) if pose.size == 3 else pose
+
+    @cached_property
+    def q_lower(self) -> np.ndarray:
+        """Lower joint limits [rad], shape (12,)."""
+        return np.tile(np.asarray(self.model.joint_limits.lower, dtype=float), 4)
+
+    @cached_property
+    def q_upper(self) -> np.ndarray:
+        """Upper joint limits [rad], shape (12,)."""
+        return np.tile(np.asarray(self.model.joint_limits.upper, dtype=float), 4)
+
+    @cached_property
+    def torque_limits(self) -> np.ndarray:
+        """Peak joint torques [N·m], shape (12,)."""
+        return np.tile(np.asarray(self.model.torque_limits, dtype=float), 4)
+
+    @property
+    def kp(self) -> float:
+        return self.model.pd.kp
+
+    @property
+    def kd(self) -> float:
+        return self.model.pd.kd
+
+    @property
+    def foot_radius(self) -> float:
+        return self.model.foot_radius
+
+    @cached_property
+    def body_markers(self) -> np.ndarray:
+        """Centre, head and tail in the base frame [m], shape (3, 3)."""
+        m = self.model.markers
+        return np.array([m.centre, m.head, m.tail], dtype=float)
+
+    # -- files -----------------------------------------------------------------------------------
+    @cached_property
+    def urdf_path(self) -> Path:
+        """The URDF on disk; a parametric robot is written under the state folder on first use."""
+        if self.model.urdf is not None:
+            path = (self.source.parent / self.model.urdf).resolve()
+            if not path.exists():
+                raise RobotSpecError(f"{self.source}: urdf: file {path} does not exist")
+            return path
+        from tiangou.robots.urdf_builder import build_urdf
+
+        assert self.model.build is not None
+        text = build_urdf(self.name, self.model.build, self)
+        out = state_dir() / "robots" / f"{self.name}.urdf"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if not out.exists() or out.read_text() != text:
+            tmp = out.with_suffix(f".tmp{id(self)}")
+            tmp.write_text(text)
+            tmp.replace(out)
+        return out
+
+    def __repr__(self) -> str:
+        return f"RobotSpec({self.name!r}, source={str(self.source)!r})"
+
+
+def robot_yaml(name_or_path: str | Path) -> Path:
+    """Resolve a robot name (``conf/robots/<name>.yaml``) or an explicit YAML path."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml"):
+        return path.resolve()
+    candidate = conf_dir() / "robots" / f"{name_or_path}.yaml"
+    if not candidate.exists():
+        known = sorted(p.stem for p in (conf_dir() / "robots").glob("*.yaml"))
+        raise RobotSpecError(f"unknown robot {name_or_path!r}: no {candidate} (known: {', '.join(known)})")
+    return candidate
+
+
+def load_robot(name_or_path: str | Path) -> RobotSpec:
+    """Load and validate a robot description; errors name the file and the field."""
+    path = robot_yaml(name_or_path)
+    data = read_yaml(path)
+    try:
+        model = RobotSpecFile.model_validate(data)
+    except ValidationError as exc:
+        raise RobotSpecError(describe_validation_error(exc, "", str(path))) from None
+    spec = RobotSpec(model, path)
+    if model.urdf is not None:
+        from tiangou.robots.urdf_model import check_names
+
+        check_names(spec)
+    return spec

@@ -1,0 +1,72 @@
+"""Stand a robot on its legs under its joint PD and record the base height (a model sanity check)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+
+from tiangou.robots.kinematics import Kinematics
+from tiangou.robots.pybullet_model import BulletRobot, new_client
+from tiangou.robots.spec import RobotSpec
+
+
+@dataclass
+class StandResult:
+    """Base height trace [m], shape (T,), at ``dt`` [s]; peak |torque| [N·m] over the run."""
+
+    height: np.ndarray
+    dt: float
+    nominal_height: float
+    peak_torque: float
+
+    @property
+    def max_deviation(self) -> float:
+        """Largest |height - nominal| [m] over the run."""
+        return float(np.max(np.abs(self.height - self.nominal_height)))
+
+
+def static_stand_torque(spec: RobotSpec, mass: float) -> np.ndarray:
+    """Joint torques [N·m] (12,) that hold ``mass`` [kg] evenly on four feet in the default pose.
+
+    τ = Jᵀ F per leg, with F = (0, 0, -m g / 4) the force each foot presses on the ground.
+    """
+    jac = Kinematics(spec).foot_jacobian(spec.default_q)[0]  # (4, 3, 3)
+    push = np.array([0.0, 0.0, -mass * 9.81 / 4])
+    return np.concatenate([jac[leg].T @ push for leg in range(4)])
+
+
+def hold_targets(spec: RobotSpec, mass: float) -> np.ndarray:
+    """PD targets (12,) [rad] whose static error produces :func:`static_stand_torque`.
+
+    A pure PD sags by τ/Kp under load (about 0.12 rad at Tiangou's knees, which then bend further
+    and saturate at 57.5 N·m); offsetting the targets by τ/Kp holds the default pose instead.
+    """
+    return spec.default_q + static_stand_torque(spec, mass) / spec.kp
+
+
+def stand(spec: RobotSpec, seconds: float = 5.0, timestep: float = 0.002, offset_targets: bool = True) -> StandResult:
+    """Drop the robot onto a plane in its default pose and hold it with PD for ``seconds``.
+
+    With ``offset_targets`` the PD aims at :func:`hold_targets`; without, at the default pose.
+    """
+    client = new_client(timestep=timestep)
+    try:
+        nominal = Kinematics(spec).standing_height()
+        robot = BulletRobot(spec, client, base_pos=(0, 0, nominal + 0.005))
+        robot.reset(spec.default_q, (0, 0, nominal + 0.005))
+        robot.enable_torque_control()
+        mass = sum(pb.getDynamicsInfo(robot.id, j, physicsClientId=client)[0] for j in range(-1, len(robot.joint_types)))
+        target = hold_targets(spec, mass) if offset_targets else spec.default_q
+        steps = int(round(seconds / timestep))
+        heights = np.empty(steps)
+        peak = 0.0
+        for i in range(steps):
+            tau = robot.apply_pd(target)
+            peak = max(peak, float(np.abs(tau).max()))
+            pb.stepSimulation(physicsClientId=client)
+            heights[i] = robot.base_pose()[0][2]
+        return StandResult(heights, timestep, nominal, peak)
+    finally:
+        pb.disconnect(client)

@@ -1,0 +1,15 @@
+"""The ``run`` section: settings shared by every flow run (seed, output naming)."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from tiangou.config import Section
+
+
+class RunConfig(Section):
+    """Settings shared by every stage of a flow run."""
+
+    seed: int = Field(0, description="Global random seed of the run.")
+    experiment_prefix: str = Field("tiangou", description="MLflow experiments are named '<prefix>-<flow>'.")
+    log_artifacts: bool = Field(True, description="Log every artifact (clips, tables, plots, URDFs) to MLflow.")
