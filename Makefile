@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/tiangou run quick --preset $(PRESET)
+	$(BIN)/tiangou run transfer --preset $(PRESET)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
