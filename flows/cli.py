@@ -8,6 +8,7 @@ input files) print one clear message and exit with status 2, without a traceback
 from __future__ import annotations
 
 import importlib
+import logging
 import pkgutil
 import sys
 
@@ -41,10 +42,30 @@ def _register_all() -> None:
 _register_all()
 
 
+class _QuietUserErrors(logging.Filter):
+    """Drop Prefect's traceback logs for errors the user can fix; the CLI prints those in one line."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        if isinstance(exc, TiangouError):
+            return False
+        return not (record.exc_info is None and "TiangouError" not in record.getMessage()
+                    and any(name in record.getMessage() for name in _USER_ERRORS))
+
+
+_USER_ERRORS = ("ConfigError(", "RobotSpecError(", "DataError(", "TrainingDiverged(")
+
+
+def _quiet_prefect() -> None:
+    for name in ("prefect.flow_runs", "prefect.task_runs", "prefect.flow_engine", "prefect.task_engine"):
+        logging.getLogger(name).addFilter(_QuietUserErrors())
+
+
 def main() -> None:
     """Console-script entry point."""
     from rich.console import Console
 
+    _quiet_prefect()
     try:
         app()
     except TiangouError as exc:

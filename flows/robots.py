@@ -7,26 +7,34 @@ from typing import Any
 
 from prefect import flow
 
+from flows.runners import make_task_runner
 from tasks.robots import robot_card
 from tasks.tracking import flow_experiment, tracked_run
 from tiangou.config import load_config
 from tiangou.robots.spec import robot_yaml
 
 
-def robots_stage(cfg, experiment: str, parent_run_id: str | None) -> list[dict[str, Any]]:
-    """Run the robot-card task for every robot in ``robots.cards`` (used by other flows too)."""
-    return [robot_card(str(robot_yaml(name)), experiment, parent_run_id) for name in cfg.robots.cards]
-
-
 @flow(name="robots", log_prints=False)
-def robots_flow(preset: str | None = None, overrides: Sequence[str] = ()) -> list[dict[str, Any]]:
-    """Build every configured robot, compute its model card and log cards and URDFs."""
+def _robots_flow(preset: str | None = None, overrides: Sequence[str] = (), refresh: bool = False) -> list[dict[str, Any]]:
     cfg = load_config(preset, overrides)
     experiment = flow_experiment("robots", cfg.run.experiment_prefix)
+    task = robot_card.with_options(refresh_cache=True) if refresh else robot_card
     with tracked_run(experiment, "robots", config=cfg.to_dict(["run", "robots"])) as parent:
-        cards = robots_stage(cfg, experiment, parent.run_id)
+        futures = [task.submit(str(robot_yaml(name)), experiment, parent.run_id) for name in cfg.robots.cards]
+        cards = [f.result() for f in futures]
         parent.log_dict(cards, "model_cards.json")
         for card in cards:
             parent.log_metrics({f"{card['name']}.mass_kg": card["mass_kg"],
                                 f"{card['name']}.body_leg_ratio": card["body_leg_ratio"]})
     return cards
+
+
+def robots_flow(preset: str | None = None, overrides: Sequence[str] = (), refresh: bool = False, workers: int = 1,
+                dask_address: str | None = None) -> list[dict[str, Any]]:
+    """Build every configured robot, compute its model card and log cards and URDFs.
+
+    ``workers > 1`` or ``dask_address`` runs the cards on Dask (see :mod:`flows.runners`).
+    """
+    runner = make_task_runner(workers, dask_address)
+    f = _robots_flow.with_options(task_runner=runner) if runner is not None else _robots_flow
+    return f(preset, list(overrides), refresh)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import socket
 from typing import Any
 
 from prefect import task
@@ -29,4 +31,5 @@ def robot_card(robot_yaml: str, _experiment: str, _parent_run_id: str | None = N
                          "standing_height_m": card["standing_height_m"],
                          "stand_max_deviation_m": result.max_deviation})
         card["mlflow_run_id"] = run.run_id
+        card["computed_by"] = {"host": socket.gethostname(), "pid": os.getpid()}
         return card

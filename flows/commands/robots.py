@@ -41,6 +41,8 @@ def register(app: typer.Typer) -> None:
     def robots(
         out: Annotated[Path | None, typer.Option("--out", "-o", help="Folder to copy the URDFs into.")] = None,
         log: Annotated[bool, typer.Option("--log/--no-log", help="Run the robots flow (logs cards and URDFs to MLflow).")] = True,
+        workers: Annotated[int, typer.Option(help="Dask workers (>1: a local Dask cluster).")] = 1,
+        dask_address: Annotated[str | None, typer.Option(help="An existing Dask scheduler, tcp://host:port.")] = None,
         preset: Preset = None,
         set_: Overrides = None,
     ) -> None:
@@ -48,7 +50,7 @@ def register(app: typer.Typer) -> None:
         if log:
             from flows.robots import robots_flow
 
-            cards = robots_flow(preset, overrides_of(set_))
+            cards = robots_flow(preset, overrides_of(set_), workers=workers, dask_address=dask_address)
         else:
             from tiangou.config import load_config
             from tiangou.robots import load_robot

@@ -1,8 +1,8 @@
-"""``tiangou run FLOW``: run a whole flow (today: transfer) and print its summary table."""
+"""``tiangou run FLOW`` and ``tiangou stage STAGE``: run the pipeline (or one stage) and summarise it."""
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.table import Table
@@ -12,27 +12,48 @@ from flows.commands._common import Overrides, Preset, console, overrides_of
 FLOWS = ("transfer",)
 
 
+def print_summary(result: dict[str, Any], title: str) -> None:
+    """The final table: stages, cached or run, time, key figures, and the MLflow run link."""
+    from tasks.tracking import client
+
+    table = Table("stage", "cache", "time [s]", "key figures", title=title)
+    for row in result["stages"]:
+        figures = "; ".join(f"{k}: {v}" for k, v in row["metrics"].items())
+        table.add_row(row["stage"], "cached" if row["cached"] else "run", f"{row['seconds']:.1f}", figures)
+    console.print(table)
+    info = client().get_run(result["parent_run_id"]).info
+    console.print(f"MLflow: experiment {result['experiment']}, parent run {info.run_id} — `make ui`, then "
+                  f"http://127.0.0.1:5000/#/experiments/{info.experiment_id}/runs/{info.run_id}", highlight=False)
+
+
 def register(app: typer.Typer) -> None:
     @app.command("run")
     def run(
         flow: Annotated[str, typer.Argument(help=f"Flow to run: {', '.join(FLOWS)}.")] = "transfer",
         preset: Preset = "quick",
         set_: Overrides = None,
+        refresh: Annotated[list[str] | None, typer.Option("--refresh", help="Rerun this stage even if cached (repeatable); "
+                                                         "downstream stages rerun only if its outputs changed.")] = None,
     ) -> None:
-        """Run an end-to-end flow on the chosen preset and print a summary of its stages."""
+        """Run the end-to-end flow on a preset; cached stages are reused, and a summary table is printed."""
         from tiangou.errors import ConfigError
 
         if flow not in FLOWS:
             raise ConfigError(f"unknown flow {flow!r} (known: {', '.join(FLOWS)})")
         from flows.transfer import transfer_flow
-        from tasks.tracking import client
 
-        result = transfer_flow(preset, overrides_of(set_))
-        table = Table("stage", "time [s]", "key figures", title=f"flow {flow} ({preset})")
-        for row in result["stages"]:
-            figures = "; ".join(f"{k}: {v}" for k, v in row["metrics"].items())
-            table.add_row(row["stage"], f"{row['seconds']:.1f}", figures)
-        console.print(table)
-        run_info = client().get_run(result["parent_run_id"]).info
-        console.print(f"MLflow parent run {run_info.run_id} in experiment {result['experiment']} "
-                      f"(`make ui`, then http://127.0.0.1:5000/#/experiments/{run_info.experiment_id}/runs/{run_info.run_id})")
+        result = transfer_flow(preset, overrides_of(set_), refresh=list(refresh or []))
+        print_summary(result, f"flow {flow} (preset {preset})")
+
+    @app.command("stage")
+    def stage(
+        name: Annotated[str, typer.Argument(help="Stage to run (robots, source, retarget, ablation, bo, train, ...).")],
+        preset: Preset = "quick",
+        set_: Overrides = None,
+        refresh: Annotated[bool, typer.Option("--refresh/--cached", help="Rerun the stage even if it is cached.")] = True,
+    ) -> None:
+        """Run one stage alone on the cached results of the stages upstream of it."""
+        from flows.transfer import transfer_flow
+
+        result = transfer_flow(preset, overrides_of(set_), refresh=[name] if refresh else [], only=name)
+        print_summary(result, f"stage {name} (preset {preset})")

@@ -1,0 +1,39 @@
+"""Task runners for scale-out: local threads by default, Dask through prefect-dask when asked.
+
+- ``workers <= 1`` and no address: Prefect's default thread-pool runner (in-process).
+- ``workers > 1``: a Dask ``LocalCluster`` of that many single-threaded worker *processes*.
+- ``dask_address="tcp://host:8786"``: an existing Dask scheduler (e.g. the one in docker/compose.yaml).
+
+Dask workers are separate processes: each would start its own ephemeral Prefect server and its own
+MLflow default unless told otherwise, so the environment they need (``PREFECT_API_URL`` when set,
+``MLFLOW_TRACKING_URI``, ``PREFECT_HOME``, ``TIANGOU_HOME``) is passed to every worker.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+FORWARDED_ENV = ("PREFECT_API_URL", "MLFLOW_TRACKING_URI", "PREFECT_HOME", "TIANGOU_HOME", "TIANGOU_CONF",
+                 "PREFECT_LOCAL_STORAGE_PATH", "PREFECT_RESULTS_PERSIST_BY_DEFAULT", "PREFECT_LOGGING_LEVEL")
+
+
+def worker_env() -> dict[str, str]:
+    """The environment variables every Dask worker must share with the flow's process."""
+    return {k: os.environ[k] for k in FORWARDED_ENV if k in os.environ}
+
+
+def make_task_runner(workers: int = 1, dask_address: str | None = None) -> Any:
+    """A Prefect task runner for ``workers`` local Dask workers or an existing scheduler, else None."""
+    if dask_address is None and workers <= 1:
+        return None
+    from prefect_dask import DaskTaskRunner
+
+    env = worker_env()
+    if dask_address:
+        return DaskTaskRunner(address=dask_address)
+    return DaskTaskRunner(
+        cluster_class="distributed.LocalCluster",
+        cluster_kwargs={"n_workers": workers, "threads_per_worker": 1, "processes": True,
+                        "dashboard_address": None, "host": "127.0.0.1", "env": env},
+    )

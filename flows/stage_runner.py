@@ -1,0 +1,61 @@
+"""Running a stage task inside a flow: cache hits, forced refreshes and "upstream must be cached".
+
+A stage's cache key is :func:`tasks.caching.stage_key` of its task name and parameters (config
+sections by value, input files by content), and Prefect persists its result under that key in
+``PREFECT_LOCAL_STORAGE_PATH``. So:
+
+- ``refresh=True`` reruns the stage (Prefect's ``refresh_cache``) and overwrites its cached result;
+  downstream stages rerun only if what they read changed (their keys hash the files' contents);
+- :func:`is_cached` tells, without running anything, whether a stage's result is already stored —
+  ``tiangou stage NAME`` uses it to refuse running on upstream results that do not exist yet.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from tasks.caching import stage_key
+from tiangou.errors import ConfigError
+
+
+@dataclass
+class StageOutcome:
+    """What a stage gave: its result, whether it came from the cache, and its wall time [s]."""
+
+    name: str
+    result: Any
+    cached: bool
+    seconds: float
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
+def storage_path() -> Path:
+    from prefect.settings import PREFECT_LOCAL_STORAGE_PATH
+
+    return Path(os.environ.get("PREFECT_LOCAL_STORAGE_PATH") or PREFECT_LOCAL_STORAGE_PATH.value())
+
+
+def is_cached(task: Any, **params: Any) -> bool:
+    """Whether ``task(**params)`` has a stored result (a cache hit would follow)."""
+    return (storage_path() / stage_key(task.name, params)).exists()
+
+
+def run_stage(name: str, task: Any, refresh: bool = False, require_cached: bool = False, **params: Any) -> StageOutcome:
+    """Run ``task(**params)`` as stage ``name``; raise if it failed.
+
+    ``require_cached``: the stage must come from the cache (used for upstream stages of
+    ``tiangou stage``); if it is not stored, raise :class:`ConfigError` naming the stage.
+    """
+    if require_cached and not is_cached(task, **params):
+        raise ConfigError(
+            f"stage {name!r} has no cached result for this configuration: run `tiangou run transfer` "
+            f"(same --preset/--set) or `tiangou stage {name}` first")
+    runnable = task.with_options(refresh_cache=True) if refresh else task
+    start = time.perf_counter()
+    state = runnable(**params, return_state=True)
+    result = state.result()  # re-raises the task's exception if it failed
+    return StageOutcome(name, result, cached=state.name == "Cached", seconds=time.perf_counter() - start)

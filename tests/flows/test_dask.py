@@ -1,0 +1,20 @@
+"""A 2-worker Dask run completes its tasks on both workers, which log into the same MLflow store."""
+
+from __future__ import annotations
+
+import os
+
+from tasks.tracking import client
+
+
+def test_two_dask_workers_share_the_work():
+    from flows.robots import robots_flow
+
+    cards = robots_flow(None, ["robots.cards=[go1, tiangou]"], refresh=True, workers=2)
+    pids = {c["computed_by"]["pid"] for c in cards}
+    assert len(pids) == 2 and os.getpid() not in pids
+    c = client()
+    for card in cards:  # each worker logged into the flow's store, not its own default
+        run = c.get_run(card["mlflow_run_id"])
+        assert run.info.status == "FINISHED"
+        assert run.data.tags["mlflow.runName"] == f"robot:{card['name']}"
