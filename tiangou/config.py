@@ -38,6 +38,7 @@ class Section(BaseModel):
 SECTIONS: dict[str, str] = {
     "run": "tiangou.run_config:RunConfig",
     "robots": "tiangou.robots.config:RobotsConfig",
+    "retarget": "tiangou.retarget.config:RetargetConfig",
 }
 
 #: section name -> its YAML file under conf/ (default: "<name>.yaml").

@@ -1,0 +1,107 @@
+"""The IK backbone: PyBullet inverse kinematics of the four feet of any target RobotSpec.
+
+As GenLoco and motion_imitation do it: the target robot is loaded (fixed base, DIRECT client, no
+ground) and put at the frame's base pose, then PyBullet solves for the foot-link positions with
+joint damping, joint limits and ``restPoses`` (its null-space IK). Joints and feet are looked up
+by name, so extra movable joints (Tiangou's wheels and caster arms) are carried along and ignored.
+
+Two details measured on Tiangou (``bench/bench_retarget.py`` reproduces them):
+
+- ``calculateInverseKinematics2`` (all feet at once) with limits and rest poses does not converge
+  (≈11 cm residual on a reachable pose), so the null-space solve is done foot by foot with
+  ``calculateInverseKinematics``, which stops ≈1 mm short because the rest-pose pull competes
+  with the target; PyBullet's default 20 iterations / 1e-4 threshold leave ≈1 cm.
+- ``refine`` then polishes all feet together with ``calculateInverseKinematics2`` (damping only,
+  started from that solution, so it stays in the same branch): residual < 1e-6 m when reachable.
+
+``rest`` is both the null-space rest pose and the state the solver starts from: the baseline
+passes the default pose every frame, warm start passes the previous frame's solution.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as pb
+
+from tiangou.errors import RobotSpecError
+from tiangou.retarget.config import IKConfig
+from tiangou.robots.spec import RobotSpec
+
+
+class BulletIK:
+    """Foot IK of ``spec`` in its own PyBullet client; call :meth:`close` (or use ``with``) when done."""
+
+    def __init__(self, spec: RobotSpec, cfg: IKConfig | None = None):
+        self.spec = spec
+        self.cfg = cfg or IKConfig()
+        self.client = pb.connect(pb.DIRECT)
+        self.body = pb.loadURDF(str(spec.urdf_path), [0, 0, 1], useFixedBase=True, physicsClientId=self.client)
+        movable, names, links, lower, upper = [], [], {}, [], []
+        for j in range(pb.getNumJoints(self.body, physicsClientId=self.client)):
+            info = pb.getJointInfo(self.body, j, physicsClientId=self.client)
+            links[info[12].decode()] = j
+            if info[3] > -1:  # has a position DoF
+                movable.append(j)
+                names.append(info[1].decode())
+                lo, hi = float(info[8]), float(info[9])
+                if lo >= hi:  # continuous joint: PyBullet reports (0, -1); give it a finite range
+                    lo, hi = -np.pi, np.pi
+                lower.append(lo)
+                upper.append(hi)
+        try:
+            self.leg_dofs = np.array([names.index(n) for n in spec.joint_names])
+            self.feet = [links[f] for f in spec.foot_links]
+        except (ValueError, KeyError) as exc:
+            raise RobotSpecError(f"{spec.source}: {exc} — joint or foot not in {spec.urdf_path}") from None
+        self.movable = movable
+        self.lower = np.array(lower)
+        self.upper = np.array(upper)
+        self.lower[self.leg_dofs] = spec.q_lower
+        self.upper[self.leg_dofs] = spec.q_upper
+        self.damping = [self.cfg.joint_damping] * len(movable)
+
+    def _set(self, dofs: np.ndarray) -> None:
+        for j, v in zip(self.movable, dofs, strict=True):
+            pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.client)
+
+    def solve(self, base_pos: np.ndarray, base_quat: np.ndarray, targets: np.ndarray, rest: np.ndarray) -> np.ndarray:
+        """Joint angles [rad] (12,) putting the feet on ``targets`` (4, 3) [m, world].
+
+        base_pos (3,) [m], base_quat (4,) (x, y, z, w): the frame's base pose; rest (12,) [rad]:
+        the rest pose and starting state.
+        """
+        c = self.cfg
+        pb.resetBasePositionAndOrientation(self.body, list(map(float, base_pos)), list(map(float, base_quat)),
+                                           physicsClientId=self.client)
+        dofs = np.zeros(len(self.movable))
+        dofs[self.leg_dofs] = rest
+        self._set(dofs)
+        rest_list, lower, upper = dofs.tolist(), self.lower.tolist(), self.upper.tolist()
+        ranges = (self.upper - self.lower).tolist()
+        for leg, foot in enumerate(self.feet):
+            sol = pb.calculateInverseKinematics(
+                self.body, foot, list(map(float, targets[leg])), lowerLimits=lower, upperLimits=upper,
+                jointRanges=ranges, restPoses=rest_list, jointDamping=self.damping,
+                maxNumIterations=c.max_iterations, residualThreshold=c.residual_threshold,
+                physicsClientId=self.client)
+            idx = self.leg_dofs[3 * leg:3 * leg + 3]
+            dofs[idx] = np.asarray(sol)[idx]
+        if c.refine:
+            self._set(dofs)
+            sol = pb.calculateInverseKinematics2(
+                self.body, self.feet, [list(map(float, p)) for p in targets], jointDamping=self.damping,
+                maxNumIterations=c.max_iterations, residualThreshold=c.residual_threshold,
+                physicsClientId=self.client)
+            dofs[self.leg_dofs] = np.asarray(sol)[self.leg_dofs]
+        return dofs[self.leg_dofs].copy()
+
+    def close(self) -> None:
+        if self.client is not None and pb.isConnected(self.client):
+            pb.disconnect(self.client)
+        self.client = None
+
+    def __enter__(self) -> BulletIK:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -1,0 +1,143 @@
+"""The retargeting pipeline in Algorithm 1's order, for any source and target RobotSpec.
+
+Per frame t (each component applied only when its switch is on):
+
+1. original root pose from the source markers (Eq. 2)
+2. root smoothing (Eq. 9)                                    — RS
+3. per foot: the Eq. 3 target from the target's hips
+4. hybrid Z-mapping (Eq. 8)                                  — HZ
+5. contact consistency (Eq. 7)                               — CC
+6. IK from the rest pose: default pose, or q_t−1 (warm start) — WS
+7. joint low-pass filter (Eq. 10) + soft clip                — JL
+8. hard clip to the joint limits (always: a clip must respect them)
+9. assemble the frame, update the states
+
+The baseline ``ik`` variant is steps 1, 3, 6 (from the default rest pose every frame) and 8.
+Stance for HZ and CC is the source foot's height below ``contact_eps``; the metrics' foot slip
+uses the source clip's own contact flags (see :mod:`tiangou.retarget.metrics`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from tiangou.motion.clip import MotionClip
+from tiangou.retarget.checks import physical_checks
+from tiangou.retarget.config import Components, RetargetConfig
+from tiangou.retarget.contact_consistency import ContactConsistency
+from tiangou.retarget.foot_targets import LegMapping, foot_targets
+from tiangou.retarget.hybrid_z import HybridZ
+from tiangou.retarget.ik import BulletIK
+from tiangou.retarget.joint_filter import JointLowPass, soft_clip
+from tiangou.retarget.markers import clip_markers, hips, toes
+from tiangou.retarget.metrics import retarget_metrics
+from tiangou.retarget.root_pose import root_point, root_pose, target_base
+from tiangou.retarget.root_smoothing import RootSmoothing
+from tiangou.robots.kinematics import Kinematics
+from tiangou.robots.spec import RobotSpec
+from tiangou.transforms import quat_to_matrix
+
+#: the steps in the order they run within a frame (Algorithm 1); tests check the order is kept
+STEPS: tuple[str, ...] = ("root_pose", "root_smoothing", "foot_targets", "hybrid_z", "contact_consistency",
+                          "ik", "joint_lowpass", "clip", "assemble")
+
+
+@dataclass
+class RetargetResult:
+    """A retargeted clip with what it took to make it.
+
+    clip: the target MotionClip (root pose, q (T, 12), foot_pos from target FK, source contacts);
+    targets: the foot targets given to the IK (T, 4, 3) [m]; raw_targets: Eq. 3 targets (T, 4, 3);
+    q_ik: IK solutions before filtering (T, 12) [rad]; metrics: see :mod:`tiangou.retarget.metrics`;
+    checks: see :func:`tiangou.retarget.checks.physical_checks`; trace: step names of frame 0 in order.
+    """
+
+    clip: MotionClip
+    variant: str
+    components: Components
+    targets: np.ndarray
+    raw_targets: np.ndarray
+    q_ik: np.ndarray
+    metrics: dict[str, float]
+    checks: dict[str, Any]
+    trace: list[str] = field(default_factory=list)
+
+
+def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: RetargetConfig | None = None,
+             variant: str = "car") -> RetargetResult:
+    """Map ``clip`` (motion of ``source``) onto ``target`` with the components of ``variant``."""
+    cfg = cfg or RetargetConfig()
+    comp = cfg.components_of(variant)
+    if cfg.frame_stride > 1:
+        clip = MotionClip(*_strided(clip, cfg.frame_stride))
+    src_kin, tar_kin = Kinematics(source), Kinematics(target)
+    mapping = LegMapping.between(src_kin, tar_kin, cfg.leg_scale)
+    tar_point = root_point(target)
+    n = len(clip)
+    trace: list[str] = []  # the steps of frame 0, in the order they ran
+
+    def mark(step: str) -> None:
+        if t == 0:
+            trace.append(step)
+
+    start = time.perf_counter()
+    markers = clip_markers(clip, src_kin)
+    raw_pos, raw_quat = root_pose(markers)
+    src_toes, src_hips = toes(markers), hips(markers)
+    stance_all = src_toes[..., 2] < cfg.contact_eps
+    rs, hz, cc = RootSmoothing(cfg.alpha, cfg.beta), HybridZ(mapping.source_ground, mapping.target_ground), ContactConsistency()
+    jl = JointLowPass(cfg.eta)
+    base_pos, base_quat = np.empty((n, 3)), np.empty((n, 4))
+    targets, raw_targets = np.empty((n, 4, 3)), np.empty((n, 4, 3))
+    q_ik, q_out = np.empty((n, 12)), np.empty((n, 12))
+    prev_q: np.ndarray | None = None
+    t = 0
+    with BulletIK(target, cfg.ik) as ik:
+        for t in range(n):
+            mark("root_pose")
+            pos, quat = raw_pos[t], raw_quat[t]
+            if comp.root_smoothing:
+                mark("root_smoothing")
+                pos, quat = rs.step(pos, quat)
+            rot = quat_to_matrix(quat)
+            bpos = target_base(pos, rot, tar_point, mapping.height_offset)
+            mark("foot_targets")
+            raw = foot_targets(mapping, bpos, rot, src_toes[t], src_hips[t])
+            tgt = raw
+            if comp.hybrid_z:
+                mark("hybrid_z")
+                tgt = hz.step(tgt, src_toes[t, :, 2], stance_all[t])
+            if comp.contact_consistency:
+                mark("contact_consistency")
+                tgt = cc.step(tgt, stance_all[t])
+            mark("ik")
+            rest = prev_q if (comp.warm_start and prev_q is not None) else target.default_q
+            q_ik[t] = ik.solve(bpos, quat, tgt, rest)
+            q = q_ik[t]
+            if comp.joint_lowpass:
+                mark("joint_lowpass")
+                q = soft_clip(jl.step(q), target.q_lower, target.q_upper, cfg.soft_clip_margin)
+            mark("clip")
+            q = np.clip(q, target.q_lower, target.q_upper)
+            mark("assemble")
+            jl.q = q.copy()  # the filter's state is the frame as assembled (Algorithm 1, step 12)
+            base_pos[t], base_quat[t], targets[t], raw_targets[t], q_out[t] = bpos, quat, tgt, raw, q
+            prev_q = q
+    seconds = time.perf_counter() - start
+    feet = tar_kin.foot_positions(q_out, base_pos, base_quat)
+    out = MotionClip(clip.t.copy(), base_pos, base_quat, q_out, feet, clip.contacts.copy(), clip.gait.copy(),
+                     target.name, {**clip.meta, "source_robot": source.name, "variant": variant,
+                                   "components": comp.model_dump()})
+    metrics = retarget_metrics(feet, targets, raw_targets, q_out, clip.contacts, clip.dt or 1.0, seconds)
+    checks = physical_checks(target, feet, q_out, base_pos, tar_kin.standing_height(), cfg.checks)
+    return RetargetResult(out, variant, comp, targets, raw_targets, q_ik, metrics, checks, trace)
+
+
+def _strided(clip: MotionClip, k: int) -> tuple:
+    s = slice(None, None, k)
+    return (clip.t[s], clip.root_pos[s], clip.root_quat[s], clip.q[s], clip.foot_pos[s], clip.contacts[s],
+            clip.gait[s], clip.robot, dict(clip.meta))
