@@ -38,6 +38,7 @@ class Section(BaseModel):
 SECTIONS: dict[str, str] = {
     "run": "tiangou.run_config:RunConfig",
     "robots": "tiangou.robots.config:RobotsConfig",
+    "env": "tiangou.sim.config:EnvConfig",
     "retarget": "tiangou.retarget.config:RetargetConfig",
 }
 

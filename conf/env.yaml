@@ -1,0 +1,40 @@
+# The Tiangou imitation environment (tiangou/sim, paper §III-A and §III-D).
+robot: tiangou
+sim_dt: 0.002          # physics at 500 Hz
+control_dt: 0.02       # policy at 50 Hz (10 physics steps per action)
+kp: 300.0              # PD, computed in Python at every physics step in torque mode
+kd: 10.0
+torque_limit: 57.5     # N·m, the servo's peak torque
+action_mode: offset    # target = reference pose + action_scale * a (+ gravity offset); or "absolute"
+action_scale: 0.25
+action_clip: 4.0
+gravity_offset: true   # target += τ_static / Kp so an 80 kg Tiangou does not sag 14 cm under PD
+ref_horizon: [1, 2]    # future reference frames in the observation [control steps]
+episode_seconds: 10.0
+rsi: true
+min_start_steps: 10
+clip_sampling: duration
+friction: 1.0
+payload_kg: 0.0        # extra base mass for the load test (0-40 kg)
+reward:                # Eq. 13 with GenLoco/motion-imitation kernels
+  w_pose: 0.6
+  w_velocity: 0.1
+  w_root_pose: 0.15
+  w_root_velocity: 0.15
+  pose_scale: 5.0
+  velocity_scale: 0.1
+  root_pose_scale: 20.0
+  root_rot_ratio: 0.5
+  root_velocity_scale: 2.0
+  root_ang_vel_ratio: 0.1
+  normalize_size: true
+  size_reference: 0.3762   # Go1 front-to-rear hip distance [m]
+termination:
+  max_root_distance: 0.6
+  max_tilt: 0.8
+  non_foot_contact: true
+randomization:
+  enabled: false
+  friction: [0.5, 1.25]
+  mass_scale: [0.9, 1.1]
+  latency: [0.0, 0.01]

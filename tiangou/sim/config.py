@@ -1,0 +1,114 @@
+"""The ``env`` section: the Tiangou imitation environment (``conf/env.yaml``).
+
+Rates, PD and action parametrisation, observation horizon, the Eq. 13 reward (weights and
+GenLoco-style kernel scales), early termination, payload and domain randomisation.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field, model_validator
+
+from tiangou.config import Section
+
+
+class RewardConfig(Section):
+    """Eq. 13: r = w_p r_p + w_v r_v + w_bp r_bp + w_bv r_bv, each r = exp(-scale · error).
+
+    Errors are sums of squares: joint angles [rad²], joint velocities [(rad/s)²], root position
+    [m²] + ``root_rot_ratio`` · root orientation angle [rad²], root linear velocity [(m/s)²] +
+    ``root_ang_vel_ratio`` · root angular velocity [(rad/s)²]. Length-dimensioned errors (root
+    position, root linear velocity) are multiplied by (size_reference / body length)², as GenLoco
+    normalises by robot size, so a 1.1 m Tiangou is not punished 8.5× harder than a 0.38 m Go1.
+    """
+
+    w_pose: float = Field(0.6, ge=0, description="w_p: joint-angle term weight.")
+    w_velocity: float = Field(0.1, ge=0, description="w_v: joint-velocity term weight.")
+    w_root_pose: float = Field(0.15, ge=0, description="w_bp: root position + orientation term weight.")
+    w_root_velocity: float = Field(0.15, ge=0, description="w_bv: root linear + angular velocity term weight.")
+    pose_scale: float = Field(5.0, gt=0, description="Kernel scale of the joint-angle error [1/rad²].")
+    velocity_scale: float = Field(0.1, gt=0, description="Kernel scale of the joint-velocity error [s²/rad²].")
+    root_pose_scale: float = Field(20.0, gt=0, description="Kernel scale of the root pose error.")
+    root_rot_ratio: float = Field(0.5, ge=0, description="Weight of orientation² inside the root pose error.")
+    root_velocity_scale: float = Field(2.0, gt=0, description="Kernel scale of the root velocity error.")
+    root_ang_vel_ratio: float = Field(0.1, ge=0, description="Weight of angular velocity² inside the root velocity error.")
+    normalize_size: bool = Field(True, description="Scale length errors by (size_reference / body length)².")
+    size_reference: float = Field(0.3762, gt=0, description="S₀ [m]: body length errors are normalised to (Go1 hip distance).")
+
+
+class TerminationConfig(Section):
+    """Early termination (a terminal state, not a time out)."""
+
+    max_root_distance: float = Field(0.6, gt=0, description="Base farther than this from the reference root [m].")
+    max_tilt: float = Field(0.8, gt=0, description="Angle between base z and world z above this [rad].")
+    non_foot_contact: bool = Field(True, description="Any link other than a foot touching the ground.")
+
+
+class RandomizationConfig(Section):
+    """Domain randomisation, sampled per episode; off by default."""
+
+    enabled: bool = False
+    friction: tuple[float, float] = Field((0.5, 1.25), description="Ground and foot lateral friction range.")
+    mass_scale: tuple[float, float] = Field((0.9, 1.1), description="Base (trunk) mass multiplier range.")
+    latency: tuple[float, float] = Field((0.0, 0.01), description="Action latency range [s] (≤ control_dt).")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> RandomizationConfig:
+        for name in ("friction", "mass_scale", "latency"):
+            lo, hi = getattr(self, name)
+            if lo > hi or lo < 0:
+                raise ValueError(f"{name}: expected 0 <= low <= high, got ({lo}, {hi})")
+        return self
+
+
+class EnvConfig(Section):
+    """The imitation environment (paper §III-A/§III-D); defaults in ``conf/env.yaml``."""
+
+    robot: str = Field("tiangou", description="Robot name (conf/robots/<name>.yaml).")
+    sim_dt: float = Field(0.002, gt=0, description="Physics step [s] (500 Hz).")
+    control_dt: float = Field(0.02, gt=0, description="Policy step [s] (50 Hz); a multiple of sim_dt.")
+    kp: float | None = Field(300.0, gt=0, description="PD Kp [N·m/rad] (null: the robot's).")
+    kd: float | None = Field(10.0, ge=0, description="PD Kd [N·m·s/rad] (null: the robot's).")
+    torque_limit: float | None = Field(57.5, gt=0, description="PD torque clamp [N·m] (null: the robot's).")
+    action_mode: Literal["offset", "absolute"] = Field(
+        "offset", description="offset: target = reference pose + action_scale·a; absolute: target = a [rad].")
+    action_scale: float = Field(0.25, gt=0, description="Offset mode: radians per unit action.")
+    action_clip: float = Field(4.0, gt=0, description="Actions are clipped to ±this (the action space bound).")
+    gravity_offset: bool = Field(
+        True, description="Add τ_static/Kp to every target (τ_static = Jᵀ(0,0,-m g/4) at the default pose, m incl. payload).")
+    ref_horizon: list[int] = Field(default_factory=lambda: [1, 2], description="Future reference frames observed [control steps].")
+    episode_seconds: float = Field(10.0, gt=0, description="Time limit [s]; the clip's end also truncates.")
+    rsi: bool = Field(True, description="Reference state initialisation: start at a random clip frame.")
+    min_start_steps: int = Field(10, ge=1, description="RSI leaves at least this many control steps before the clip's end.")
+    clip_sampling: Literal["uniform", "duration"] = Field("duration", description="How a clip is drawn per episode.")
+    friction: float = Field(1.0, gt=0, description="Nominal ground/foot lateral friction.")
+    payload_kg: float = Field(0.0, ge=0, le=40, description="Extra base mass [kg] (paper's load test: 0-40).")
+    reward: RewardConfig = Field(default_factory=RewardConfig)
+    termination: TerminationConfig = Field(default_factory=TerminationConfig)
+    randomization: RandomizationConfig = Field(default_factory=RandomizationConfig)
+
+    @model_validator(mode="after")
+    def _rates(self) -> EnvConfig:
+        ratio = self.control_dt / self.sim_dt
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise ValueError(f"control_dt ({self.control_dt}) must be a whole multiple of sim_dt ({self.sim_dt})")
+        if self.randomization.latency[1] > self.control_dt:
+            raise ValueError(f"randomization.latency high ({self.randomization.latency[1]}) exceeds control_dt")
+        if any(h < 1 for h in self.ref_horizon):
+            raise ValueError(f"ref_horizon entries must be >= 1, got {self.ref_horizon}")
+        return self
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control step."""
+        return int(round(self.control_dt / self.sim_dt))
+
+    @property
+    def max_episode_length(self) -> int:
+        """Time limit in control steps."""
+        return int(round(self.episode_seconds / self.control_dt))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (rsl-rl's log writers store ``env_cfg.to_dict()``)."""
+        return self.model_dump(mode="json")

@@ -1,0 +1,122 @@
+"""TiangouVecEnv: the imitation task as an rsl-rl 5.x ``VecEnv``.
+
+- ``get_observations()`` → TensorDict with groups ``policy`` (num_envs, policy_dim) and ``critic``
+  (num_envs, critic_dim) = policy + privileged (base linear velocity, foot contacts, height);
+  a runner's ``obs_groups`` of ``{"actor": ["policy"], "critic": ["critic"]}`` is the intended use.
+- ``step(actions)`` → (obs, rewards (N,), dones (N,) long, extras); finished environments are
+  reset inside ``step`` and their new observation returned. ``extras["time_outs"]`` (N,) marks
+  truncations (time limit via ``episode_length_buf``, or the clip's end) for value bootstrapping;
+  ``extras["log"]`` holds episode statistics of the environments that finished at this step
+  (``Episode_Reward/<term>`` mean per step, ``Episode_Termination/<reason>`` fraction,
+  ``Episode/length_s``).
+- ``episode_length_buf`` (N,) is the time-limit counter; rsl-rl may randomise it
+  (``init_at_random_ep_len``) and the env honours it.
+
+``workers=1`` steps every world in this process; ``workers=k>1`` spreads them over k subprocesses.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+from tiangou.motion.clip import MotionClip
+from tiangou.robots.spec import RobotSpec, load_robot
+from tiangou.sim.batch import ImitationBatch
+from tiangou.sim.config import EnvConfig
+from tiangou.sim.observations import critic_size, policy_size
+from tiangou.sim.reward import TERM_NAMES
+from tiangou.sim.termination import REASONS
+from tiangou.sim.workers import WorkerPool
+
+
+class TiangouVecEnv(VecEnv):
+    """``num_envs`` imitation environments of ``clips`` (see module docstring)."""
+
+    def __init__(self, clips: list[MotionClip], num_envs: int, cfg: EnvConfig | None = None, device: str = "cpu",
+                 workers: int = 1, seed: int = 0, spec: RobotSpec | None = None):
+        self.cfg = cfg or EnvConfig()
+        spec = spec or load_robot(self.cfg.robot)
+        self.num_envs = int(num_envs)
+        self.num_actions = 12
+        self.max_episode_length = self.cfg.max_episode_length
+        self.device = torch.device(device)
+        self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
+        horizon = len(self.cfg.ref_horizon)
+        self.num_obs, self.num_privileged_obs = policy_size(horizon), critic_size(horizon)
+        workers = max(1, min(int(workers), self.num_envs))
+        # one seed per environment, so a run does not depend on how many workers share the envs
+        seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(self.num_envs)]
+        self._batch: ImitationBatch | None = None
+        self._pool: WorkerPool | None = None
+        if workers == 1:
+            self._batch = ImitationBatch(clips, self.num_envs, self.cfg, spec, seeds)
+            self._batch.reset()
+            obs = self._batch.obs.copy()
+        else:
+            parts = np.array_split(np.arange(self.num_envs), workers)
+            self._pool = WorkerPool(clips, [len(p) for p in parts], self.cfg.model_dump(mode="json"), spec.source,
+                                    [[seeds[i] for i in p] for p in parts])
+            obs = np.concatenate(self._pool.reset())
+        self._obs = self._to_obs(obs)
+
+    # -- VecEnv ----------------------------------------------------------------------------------
+    def get_observations(self) -> TensorDict:
+        return self._obs
+
+    def reset(self) -> TensorDict:
+        """Start new episodes everywhere (rsl-rl never calls it; handy for evaluation)."""
+        if self._batch is not None:
+            self._batch.reset()
+            obs = self._batch.obs.copy()
+        else:
+            obs = np.concatenate(self._pool.reset())
+        self.episode_length_buf.zero_()
+        self._obs = self._to_obs(obs)
+        return self._obs
+
+    def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        a = actions.detach().to("cpu", torch.float64).numpy()
+        self.episode_length_buf += 1
+        time_out = (self.episode_length_buf >= self.max_episode_length).cpu().numpy()
+        if self._batch is not None:
+            r = self._batch.step_autoreset(a, time_out)
+        else:
+            parts = self._pool.step(a, time_out)
+            r = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+        done = r["terminated"] | r["truncated"]
+        self.episode_length_buf[torch.from_numpy(done).to(self.device)] = 0
+        self._obs = self._to_obs(r["obs"])
+        extras = {"time_outs": torch.from_numpy(r["truncated"]).to(self.device), "log": self._episode_log(r, done)}
+        rewards = torch.from_numpy(r["reward"].astype(np.float32)).to(self.device)
+        return self._obs, rewards, torch.from_numpy(done.astype(np.int64)).to(self.device), extras
+
+    # -- helpers ---------------------------------------------------------------------------------
+    def _to_obs(self, obs: np.ndarray) -> TensorDict:
+        t = torch.from_numpy(np.ascontiguousarray(obs, dtype=np.float32)).to(self.device)
+        return TensorDict({"policy": t[:, :self.num_obs], "critic": t}, batch_size=[self.num_envs], device=self.device)
+
+    def _episode_log(self, r: dict[str, np.ndarray], done: np.ndarray) -> dict[str, float]:
+        if not done.any():
+            return {}
+        mean = r["episode_mean"][done].mean(axis=0)
+        log = {"Episode_Reward/total": float(mean[0])}
+        log.update({f"Episode_Reward/{n}": float(mean[i + 1]) for i, n in enumerate(TERM_NAMES)})
+        log.update({f"Episode_Termination/{n}": float(r["reasons"][done, i].mean()) for i, n in enumerate(REASONS)})
+        log["Episode_Termination/time_out"] = float(r["truncated"][done].mean())
+        log["Episode/length_s"] = float(r["episode_steps"][done].mean() * self.cfg.control_dt)
+        return log
+
+    def close(self) -> None:
+        if self._batch is not None:
+            self._batch.close()
+        if self._pool is not None:
+            self._pool.close()
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:
+            pass

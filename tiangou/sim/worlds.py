@@ -1,0 +1,130 @@
+"""N independent PyBullet worlds of one robot on a plane, stepped with a torque-mode PD.
+
+Each world is its own DIRECT client (independent physics, independently seeded episodes).
+PyBullet's default velocity motors are disabled and the PD torque τ = Kp (q* - q) - Kd q̇,
+clamped to ±torque_limit, is computed in Python at every physics step (PyBullet's
+POSITION_CONTROL motors cost about 2.7× as much). The PD is vectorised over worlds; state is
+read with one batched call per quantity into preallocated arrays (no per-step allocation beyond
+what PyBullet's tuples force).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as pb
+import pybullet_data
+
+from tiangou.robots.pybullet_model import BulletRobot, new_client
+from tiangou.robots.spec import RobotSpec
+
+
+class BulletWorlds:
+    """``n`` worlds; state arrays have a leading axis of length n.
+
+    State after :meth:`read_state`: ``q``/``dq`` (n, 12) [rad, rad/s], ``pos`` (n, 3) [m],
+    ``quat`` (n, 4) (x, y, z, w), ``lin_vel``/``ang_vel`` (n, 3) world frame [m/s, rad/s],
+    ``foot_contact`` (n, 4) bool, ``other_contact`` (n,) bool (a non-foot link touches the ground).
+    ``tau`` (n, 12) [N·m] is the torque applied at the last physics step.
+    """
+
+    def __init__(self, spec: RobotSpec, n: int, sim_dt: float, kp: float, kd: float, torque_limit: np.ndarray):
+        self.spec = spec
+        self.n = n
+        self.kp, self.kd = float(kp), float(kd)
+        self.torque_limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (12,)).copy()
+        self.clients: list[int] = []
+        self.robots: list[BulletRobot] = []
+        self.planes: list[int] = []
+        for _ in range(n):
+            client = new_client(timestep=sim_dt, plane=False)
+            pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=client)
+            self.planes.append(pb.loadURDF("plane.urdf", physicsClientId=client))
+            robot = BulletRobot(spec, client, base_pos=(0, 0, 1.0))
+            robot.enable_torque_control()
+            self.clients.append(client)
+            self.robots.append(robot)
+        r0 = self.robots[0]
+        self.ids = [r.id for r in self.robots]
+        self.joints = r0.joints.tolist()
+        self.feet = r0.feet.tolist()
+        self._foot_set = set(self.feet)
+        self.num_links = len(r0.joint_types)
+        self.base_mass0 = pb.getDynamicsInfo(r0.id, -1, physicsClientId=self.clients[0])[0]
+        self.total_mass0 = sum(pb.getDynamicsInfo(r0.id, j, physicsClientId=self.clients[0])[0]
+                               for j in range(-1, self.num_links))
+        self.base_mass = np.full(n, self.base_mass0)
+        for name, shape in (("q", (12,)), ("dq", (12,)), ("tau", (12,)), ("pos", (3,)), ("quat", (4,)),
+                            ("lin_vel", (3,)), ("ang_vel", (3,))):
+            setattr(self, name, np.zeros((n, *shape)))
+        self.foot_contact = np.zeros((n, 4), dtype=bool)
+        self.other_contact = np.zeros(n, dtype=bool)
+
+    # -- configuration ---------------------------------------------------------------------------
+    def set_dynamics(self, i: int, friction: float, base_mass: float) -> None:
+        """Ground/foot lateral friction and base mass [kg] of world ``i``."""
+        c, rid = self.clients[i], self.ids[i]
+        pb.changeDynamics(self.planes[i], -1, lateralFriction=friction, physicsClientId=c)
+        for f in self.feet:
+            pb.changeDynamics(rid, f, lateralFriction=friction, physicsClientId=c)
+        pb.changeDynamics(rid, -1, mass=base_mass, physicsClientId=c)
+        self.base_mass[i] = base_mass
+
+    def total_mass(self, i: int) -> float:
+        """Robot mass [kg] of world ``i`` including base-mass changes."""
+        return self.total_mass0 - self.base_mass0 + float(self.base_mass[i])
+
+    def reset(self, i: int, q, dq, pos, quat, lin_vel, ang_vel) -> None:
+        """Teleport world ``i`` to a full state (joint angles/velocities (12,), base pose and velocity)."""
+        c, rid = self.clients[i], self.ids[i]
+        pb.resetBasePositionAndOrientation(rid, pos.tolist(), quat.tolist(), physicsClientId=c)
+        pb.resetBaseVelocity(rid, lin_vel.tolist(), ang_vel.tolist(), physicsClientId=c)
+        for j, qi, dqi in zip(self.joints, q.tolist(), dq.tolist(), strict=True):
+            pb.resetJointState(rid, j, qi, dqi, physicsClientId=c)
+
+    # -- stepping --------------------------------------------------------------------------------
+    def step(self, target: np.ndarray, substeps: int, previous: np.ndarray | None = None,
+             delay: np.ndarray | None = None) -> None:
+        """Run ``substeps`` physics steps of PD towards ``target`` (n, 12) [rad].
+
+        With ``delay`` (n,) [physics steps], world i keeps aiming at ``previous`` for its first
+        delay[i] steps (action latency).
+        """
+        q, dq, tau, lim = self.q, self.dq, self.tau, self.torque_limit
+        ids, clients, joints = self.ids, self.clients, self.joints
+        get, setm, stepsim, torque = pb.getJointStates, pb.setJointMotorControlArray, pb.stepSimulation, pb.TORQUE_CONTROL
+        aim = target
+        for k in range(substeps):
+            for i in range(self.n):
+                st = get(ids[i], joints, physicsClientId=clients[i])
+                q[i] = [s[0] for s in st]
+                dq[i] = [s[1] for s in st]
+            if delay is not None:
+                aim = np.where((k < delay)[:, None], previous, target)
+            np.clip(self.kp * (aim - q) - self.kd * dq, -lim, lim, out=tau)
+            for i in range(self.n):
+                setm(ids[i], joints, torque, forces=tau[i].tolist(), physicsClientId=clients[i])
+                stepsim(physicsClientId=clients[i])
+
+    def read_state(self) -> None:
+        """Refresh every state array from the simulators (see class docstring)."""
+        foot_set, feet = self._foot_set, self.feet
+        for i in range(self.n):
+            c, rid = self.clients[i], self.ids[i]
+            st = pb.getJointStates(rid, self.joints, physicsClientId=c)
+            self.q[i] = [s[0] for s in st]
+            self.dq[i] = [s[1] for s in st]
+            p, o = pb.getBasePositionAndOrientation(rid, physicsClientId=c)
+            v, w = pb.getBaseVelocity(rid, physicsClientId=c)
+            self.pos[i] = p
+            self.quat[i] = o
+            self.lin_vel[i] = v
+            self.ang_vel[i] = w
+            links = {cp[3] for cp in pb.getContactPoints(rid, self.planes[i], physicsClientId=c)}
+            self.foot_contact[i] = [f in links for f in feet]
+            self.other_contact[i] = bool(links - foot_set)
+
+    def close(self) -> None:
+        for c in self.clients:
+            if pb.isConnected(c):
+                pb.disconnect(c)
+        self.clients = []
