@@ -124,4 +124,4 @@ def test_retarget_section_loads_with_overrides():
     assert not any(cfg.retarget.components_of("ik").model_dump().values())
     assert cfg.retarget.ablation.gaits == ["Pace", "Trot", "Bound", "Canter", "Turn Left", "Turn Right"]
     with pytest.raises(ConfigError, match="retarget.alpha"):
-        load_config(None, ["retarget.alpha=2"]).retarget
+        load_config(None, ["retarget.alpha=2"]).section("retarget")

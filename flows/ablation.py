@@ -1,0 +1,49 @@
+"""Flow ``ablation``: gaits × variants of retargeting (paper §IV-A, Fig. 3–6).
+
+source (Go1 under MPC, or a clip file) → one cached ``retarget-cell`` task per (gait, variant),
+each a nested MLflow run → the table (parquet, CSV), its summary and the figures as artifacts of
+the parent run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from prefect import flow
+
+from tasks.retarget import ablation_report, go1_source, retarget_cell
+from tasks.tracking import flow_experiment, tracked_run
+from tiangou.config import Config, load_config
+from tiangou.paths import state_dir
+
+
+def source_stage(cfg: Config, gaits: list[str], experiment: str, parent_run_id: str | None) -> str:
+    """Path of the source clip: simulated when ``retarget.ablation.source`` is ``mpc``, else that file."""
+    ab = cfg.retarget.ablation
+    if ab.source != "mpc":
+        return str(Path(ab.source).resolve())
+    gaits_cfg = cfg.section("gaits").model_dump(mode="json")
+    return go1_source(gaits, ab.seconds, gaits_cfg, experiment, parent_run_id)
+
+
+@flow(name="ablation", log_prints=False)
+def ablation_flow(preset: str | None = None, overrides: Sequence[str] = (), gaits: Sequence[str] | None = None,
+                  variants: Sequence[str] | None = None, out_dir: str | None = None) -> dict[str, Any]:
+    """Run the ablation; returns the rows, the report's files and the parent run id."""
+    cfg = load_config(preset, overrides)
+    rc = cfg.retarget
+    gaits = list(gaits or rc.ablation.gaits)
+    variants = list(variants or rc.ablation.variants)
+    for v in variants:
+        rc.components_of(v)  # unknown variant -> ConfigError before anything runs
+    experiment = flow_experiment("ablation", cfg.run.experiment_prefix)
+    rc_dict = rc.model_dump(mode="json")
+    with tracked_run(experiment, "ablation", config=cfg.to_dict(["run", "retarget"]),
+                     tags={"gaits": ",".join(gaits), "variants": ",".join(variants)}) as parent:
+        source = source_stage(cfg, gaits, experiment, parent.run_id)
+        rows = [retarget_cell(source, g, v, rc_dict, experiment, parent.run_id) for g in gaits for v in variants]
+        out = out_dir or str(state_dir() / "ablation" / parent.run_id)
+        report = ablation_report(rows, out, experiment, parent.run_id)
+    return {"rows": rows, "report": report, "parent_run_id": parent.run_id, "experiment": experiment, "source": source}

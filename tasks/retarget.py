@@ -1,0 +1,77 @@
+"""Retargeting stage tasks: the Go1 MPC source clip, one cached cell per (gait, variant), the report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from prefect import task
+
+from tasks.caching import stage_cache_key_fn
+from tasks.tracking import tracked_run
+from tiangou.config import stable_hash
+from tiangou.paths import state_dir
+from tiangou.retarget import RetargetConfig, retarget
+from tiangou.retarget.ablation import ablation_table, cell_row, summary
+from tiangou.retarget.figures import ablation_figures
+from tiangou.retarget.sources import load_source
+from tiangou.robots import load_robot
+
+
+@task(name="go1-source", cache_key_fn=stage_cache_key_fn, persist_result=True)
+def go1_source(gaits: list[str], seconds: float, gaits_config: dict[str, Any], _experiment: str,
+               _parent_run_id: str | None = None) -> str:
+    """Simulate the Go1 under MPC through ``gaits`` (``seconds`` each); the clip's parquet path."""
+    from tiangou.go1.config import GaitsConfig
+    from tiangou.go1.simulate import simulate_go1
+    from tiangou.motion import log_to_clip  # type: ignore[attr-defined]
+
+    with tracked_run(_experiment, "source:go1-mpc", parent_run_id=_parent_run_id, tags={"stage": "source"}) as run:
+        df = simulate_go1(list(gaits), seconds, GaitsConfig.model_validate(gaits_config))
+        clip = log_to_clip(df)
+        path = state_dir() / "source" / f"go1_mpc_{stable_hash([gaits, seconds, gaits_config])}.parquet"
+        clip.save(path)
+        run.log_artifact(path, "clips")
+        run.log_metrics({"frames": len(clip), "seconds": clip.duration})
+        return str(path)
+
+
+@task(name="retarget-cell", cache_key_fn=stage_cache_key_fn, persist_result=True)
+def retarget_cell(source_clip: str, gait: str, variant: str, retarget_config: dict[str, Any], _experiment: str,
+                  _parent_run_id: str | None = None) -> dict[str, Any]:
+    """Retarget the ``gait`` frames of ``source_clip`` with ``variant``; its table row, checks and clip path."""
+    cfg = RetargetConfig.model_validate(retarget_config)
+    source, target = load_robot(cfg.source), load_robot(cfg.target)
+    clip = load_source(source_clip, source).select_gait(gait)
+    with tracked_run(_experiment, f"{gait}:{variant}", parent_run_id=_parent_run_id,
+                     tags={"stage": "retarget", "gait": gait, "variant": variant}) as run:
+        res = retarget(clip, source, target, cfg, variant)
+        folder = state_dir() / "retarget" / stable_hash([source_clip, retarget_config])
+        path = res.clip.save(folder / f"{gait.replace(' ', '_')}_{variant}.parquet")
+        run.log_params({"gait": gait, "variant": variant, **res.components.model_dump()})
+        run.log_metrics({**res.metrics, "checks_passed": float(res.checks["passed"])})
+        run.log_dict(res.checks, "checks.json")
+        run.log_artifact(path, "clips")
+        return {**cell_row(gait, res), "checks": res.checks, "clip": str(path), "mlflow_run_id": run.run_id}
+
+
+@task(name="ablation-report")
+def ablation_report(rows: list[dict[str, Any]], out_dir: str, _experiment: str, _run_id: str) -> dict[str, Any]:
+    """The ablation table (parquet, CSV), its per-variant summary and Fig. 3–6, logged to run ``_run_id``."""
+    from tasks.tracking import TrackedRun
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    table = ablation_table([{k: v for k, v in r.items() if k not in ("checks", "clip", "mlflow_run_id")} for r in rows])
+    table.to_parquet(out / "ablation.parquet", index=False)
+    table.to_csv(out / "ablation.csv", index=False, float_format="%.6g")
+    avg = summary(table)
+    avg.to_csv(out / "ablation_summary.csv", float_format="%.4g")
+    figures = ablation_figures(table, out / "figures")
+    run = TrackedRun(_run_id)
+    for name in ("ablation.parquet", "ablation.csv", "ablation_summary.csv"):
+        run.log_artifact(out / name, "ablation")
+    run.log_artifact(out / "figures", "figures")
+    run.log_metrics({f"{v}.{c}": float(x) for v, row in avg.iterrows() for c, x in row.items() if x == x})
+    return {"table": str(out / "ablation.csv"), "parquet": str(out / "ablation.parquet"),
+            "summary": str(out / "ablation_summary.csv"), "figures": [str(p) for p in figures]}

@@ -1,0 +1,75 @@
+"""The ablation flow (cached cells, nested runs, table and figures) and the two CLI commands."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tiangou.motion.clip import MotionClip
+from tiangou.retarget.reference_gait import reference_gait
+
+
+@pytest.fixture(scope="module")
+def source_file(tmp_path_factory, go1):
+    """A Go1 clip with two labelled gaits, as the MPC source would give."""
+    a = reference_gait(go1, "Trot", seconds=0.6, rate=50.0, vx=0.4, stance_drift=(0.05, 0.0))
+    b = reference_gait(go1, "Turn Left", seconds=0.6, rate=50.0, vx=0.2, yaw_rate=0.9)
+    n = len(a)
+    clip = MotionClip(np.concatenate([a.t, b.t + a.t[-1] + 0.02]), np.concatenate([a.root_pos, b.root_pos]),
+                      np.concatenate([a.root_quat, b.root_quat]), np.concatenate([a.q, b.q]),
+                      np.concatenate([a.foot_pos, b.foot_pos]), np.concatenate([a.contacts, b.contacts]),
+                      np.concatenate([a.gait, b.gait]), "go1")
+    assert clip.gaits == ["Trot", "Turn Left"] and len(clip) == 2 * n
+    return clip.save(tmp_path_factory.mktemp("src") / "go1.parquet")
+
+
+def test_ablation_flow_table_figures_and_cache(source_file, tmp_path):
+    from mlflow import MlflowClient
+
+    from flows.ablation import ablation_flow
+
+    over = [f"retarget.ablation.source={source_file}"]
+    res = ablation_flow(None, over, ["Trot", "Turn Left"], ["ik", "car", "car-cc"], str(tmp_path / "out"))
+    table = pd.read_csv(res["report"]["table"])
+    assert len(table) == 6 and set(table["variant"]) == {"ik", "car", "car-cc"}
+    assert (table["checks_passed"]).all()
+    ik = table[table.variant == "ik"]
+    assert np.allclose(ik["ee_pos_l2_vs_ik_pct"], 0.0)
+    trot = table[table.gait == "Trot"].set_index("variant")
+    cc, car = trot.loc["car-cc", "foot_slip"], trot.loc["car", "foot_slip"]
+    assert trot.loc["car-cc", "foot_slip_vs_car_pct"] == pytest.approx(100 * (cc - car) / car, rel=1e-4)
+    assert pd.read_parquet(res["report"]["parquet"]).shape == table.shape
+    assert len(res["report"]["figures"]) == 4
+    client = MlflowClient()
+    children = client.search_runs([client.get_run(res["parent_run_id"]).info.experiment_id],
+                                  f"tags.mlflow.parentRunId = '{res['parent_run_id']}'")
+    assert {r.data.tags["variant"] for r in children} == {"ik", "car", "car-cc"} and len(children) == 6
+    arts = {a.path for a in client.list_artifacts(res["parent_run_id"])}
+    assert {"ablation", "figures"} <= arts
+    again = ablation_flow(None, over, ["Trot"], ["car"], str(tmp_path / "out2"))
+    first = next(r for r in res["rows"] if r["gait"] == "Trot" and r["variant"] == "car")
+    assert again["rows"][0]["mlflow_run_id"] == first["mlflow_run_id"]  # the cell came from the cache
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "flows.cli", *args], capture_output=True, text=True,
+                          env=os.environ.copy(), timeout=300)
+
+
+def test_cli_retarget_writes_a_tiangou_clip(source_file, tmp_path):
+    out = tmp_path / "tiangou.parquet"
+    res = _cli("retarget", str(source_file), "--variant", "car", "--gait", "Trot", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "all physical checks pass" in res.stdout
+    clip = MotionClip.load(out)
+    assert clip.robot == "tiangou" and clip.meta["variant"] == "car" and set(clip.gaits) == {"Trot"}
+
+
+def test_cli_bad_variant_exits_cleanly(source_file, tmp_path):
+    res = _cli("retarget", str(source_file), "--variant", "car-zz", "--out", str(tmp_path / "x.parquet"))
+    assert res.returncode == 2 and "unknown variant" in res.stderr and "Traceback" not in res.stderr
