@@ -39,7 +39,11 @@ SECTIONS: dict[str, str] = {
     "run": "tiangou.run_config:RunConfig",
     "robots": "tiangou.robots.config:RobotsConfig",
     "env": "tiangou.sim.config:EnvConfig",
+    "bo": "tiangou.bo.config:BOConfig",
     "retarget": "tiangou.retarget.config:RetargetConfig",
+    "gaits": "tiangou.go1.config:GaitsConfig",
+    "ppo": "tiangou.learn.config:PPOConfig",
+    "train": "tiangou.learn.config:TrainConfig",
 }
 
 #: section name -> its YAML file under conf/ (default: "<name>.yaml").
