@@ -1,0 +1,20 @@
+# PPO imitation training: the baseline of the paper's Tables I and II (section `ppo`).
+# Batch size is the mini-batch size; rsl-rl gets num_mini_batches = num_envs * num_steps_per_env / batch_size
+# (rounded to the nearest integer, see tiangou/learn/rsl_config.py).
+activation: relu
+actor_hidden_dims: [512, 512]
+critic_hidden_dims: [512, 512]
+learning_rate: 1.0e-5
+schedule: fixed          # the paper tunes the rate; `adaptive` is rsl-rl's KL-driven schedule
+desired_kl: 0.01         # used by the adaptive schedule only
+clip_param: 0.2
+num_learning_epochs: 1
+batch_size: 64
+gamma: 0.95
+lam: 0.95
+# not in the paper's tables: rsl-rl settings held fixed
+entropy_coef: 0.0
+value_loss_coef: 1.0
+max_grad_norm: 1.0
+init_noise_std: 0.5      # initial action std, in units of env.action_scale radians
+obs_normalization: true

@@ -1,0 +1,13 @@
+# PPO training budget, checkpoints and evaluation (section `train`).
+num_envs: 64
+num_steps_per_env: 24
+total_env_steps: 2000000     # the paper trains 6e7 steps (preset `paper`)
+seed: 0
+device: cpu
+workers: 1                   # subprocess workers of the vectorised env
+save_interval: 50            # checkpoint every N iterations (uploaded to MLflow)
+eval_episodes: 8             # M deterministic episodes: the average return y of Algorithm 2
+eval_max_steps: null         # null: the env's time limit
+clips: []                    # reference clip files; empty: the synthetic trot reference (development only)
+register_name: tiangou-policy
+register_alias: candidate

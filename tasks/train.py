@@ -1,0 +1,129 @@
+"""The train stage's tasks: train, evaluate, export (+ register), and the BO trial objective.
+
+Each task opens its own MLflow run (a child of ``_parent_run_id``) and calls one library function
+of :mod:`tiangou.learn`. A diverged run (NaN/inf) ends its run FAILED with the reason in the
+``error`` tag; :func:`train_and_evaluate` turns that into ``status: "failed"`` instead of raising,
+so a hyperparameter search records a failed trial and goes on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from prefect import task
+
+from tasks.caching import stage_cache_key_fn
+from tasks.mlflow_writer import MlflowLogWriter
+from tasks.tracking import TrackedRun, tracked_run
+from tiangou.errors import TrainingDiverged
+from tiangou.learn import (
+    EnvConfig,
+    PPOConfig,
+    TrainConfig,
+    evaluate_checkpoint,
+    reference_clips,
+    train_policy,
+)
+from tiangou.paths import state_dir
+
+WRITER = f"{MlflowLogWriter.__module__}:{MlflowLogWriter.__name__}"
+
+
+def _configs(ppo: dict, train: dict, env: dict) -> tuple[PPOConfig, TrainConfig, EnvConfig]:
+    return PPOConfig.model_validate(ppo), TrainConfig.model_validate(train), EnvConfig.model_validate(env)
+
+
+def _run_training(run: TrackedRun, ppo: dict, train: dict, env: dict, clip_paths: list[str],
+                  resume_from: str | None, progress: Callable | None) -> dict[str, Any]:
+    p, t, e = _configs(ppo, train, env)
+    log_dir = str(state_dir() / "train" / run.run_id)
+    clips = reference_clips(clip_paths, e.robot)
+    run.set_tags({"stage": "train", "minibatch.requested": p.batch_size})
+    outcome = train_policy(p, t, e, clips, log_dir, logger={"class_name": WRITER, "run_id": run.run_id},
+                           resume_from=resume_from, on_iteration=progress)
+    curve = outcome.curve()
+    run.log_dict(curve, "learning_curve.json")
+    summary = outcome.summary()
+    run.log_dict(summary, "train_summary.json")
+    run.log_metrics({"env_steps": outcome.env_steps, "train_seconds": outcome.seconds,
+                     "minibatch.size": outcome.plan.mini_batch_size, "minibatch.unused": outcome.plan.unused,
+                     "minibatch.count": outcome.plan.num_mini_batches}, step=outcome.iterations)
+    return {**summary, "curve": curve, "mlflow_run_id": run.run_id, "log_dir": log_dir}
+
+
+@task(name="train-policy", cache_key_fn=stage_cache_key_fn, persist_result=True)
+def train_task(ppo: dict, train: dict, env: dict, clip_paths: list[str], resume_from: str | None = None,
+               _experiment: str = "tiangou-train", _parent_run_id: str | None = None,
+               _progress: Callable | None = None) -> dict[str, Any]:
+    """Train a policy; returns checkpoints, the learning curve and the MLflow run id. Raises on NaN."""
+    config = {"ppo": ppo, "train": train, "env": env, "clips": clip_paths, "resume_from": resume_from}
+    with tracked_run(_experiment, "train", config=config, parent_run_id=_parent_run_id) as run:
+        return _run_training(run, ppo, train, env, clip_paths, resume_from, _progress)
+
+
+def _run_evaluation(run: TrackedRun, checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths: list[str],
+                    prefix: str = "eval") -> dict[str, Any]:
+    p, t, e = _configs(ppo, train, env)
+    result = evaluate_checkpoint(checkpoint, p, t, e, reference_clips(clip_paths, e.robot))
+    metrics = result.metrics()
+    run.log_metrics({f"{prefix}.{k}": v for k, v in metrics.items()})
+    run.log_dict(result.to_dict(), f"{prefix}.json")
+    return metrics
+
+
+@task(name="evaluate-policy", cache_key_fn=stage_cache_key_fn, persist_result=True)
+def evaluate_task(checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths: list[str], label: str = "trained",
+                  _experiment: str = "tiangou-train", _parent_run_id: str | None = None) -> dict[str, Any]:
+    """Average return over M deterministic episodes and the tracking errors of a checkpoint."""
+    with tracked_run(_experiment, f"evaluate:{label}", parent_run_id=_parent_run_id,
+                     tags={"stage": "evaluate", "checkpoint": checkpoint}) as run:
+        metrics = _run_evaluation(run, checkpoint, ppo, train, env, clip_paths)
+        return {**metrics, "mlflow_run_id": run.run_id}
+
+
+@task(name="export-policy")
+def export_task(checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths: list[str],
+                _experiment: str = "tiangou-train", _parent_run_id: str | None = None) -> dict[str, Any]:
+    """TorchScript + ONNX (normaliser inside), checked in onnxruntime; MLflow model, registered with an alias."""
+    from tasks.policy_registry import log_and_register
+    from tiangou.learn import export_checkpoint
+
+    p, t, _ = _configs(ppo, train, env)
+    with tracked_run(_experiment, "export", parent_run_id=_parent_run_id,
+                     tags={"stage": "export", "checkpoint": checkpoint}) as run:
+        out_dir = state_dir() / "exports" / run.run_id
+        result = export_checkpoint(checkpoint, p, out_dir)
+        run.log_artifact(out_dir, "policy_files")
+        run.log_metrics({"export.max_abs_diff_onnx": result.max_abs_diff_onnx,
+                         "export.max_abs_diff_torchscript": result.max_abs_diff_torchscript})
+        registered = log_and_register(run.run_id, result, t.register_name, t.register_alias)
+        return {**result.to_dict(), **registered, "mlflow_run_id": run.run_id}
+
+
+def train_and_evaluate(ppo: dict, train: dict, env: dict, clip_paths: list[str], _experiment: str,
+                       _parent_run_id: str | None = None) -> dict[str, Any]:
+    """The BO trial objective: train, then evaluate, in one MLflow run; never raises on divergence.
+
+    Returns ``{"average_return": float | None, "status": "ok" | "failed", "reason": str | None,
+    "mlflow_run_id": str, "checkpoint": str | None, "env_steps": int, "metrics": dict}``. A NaN/inf
+    run (:class:`TrainingDiverged`) gives ``status: "failed"`` and its MLflow run ends FAILED with
+    the reason in the ``error`` tag; any other exception propagates (a bug, not a bad trial).
+    """
+    config = {"ppo": ppo, "train": train, "env": env, "clips": clip_paths}
+    holder: dict[str, str] = {}
+    try:
+        with tracked_run(_experiment, "trial", config=config, parent_run_id=_parent_run_id,
+                         tags={"stage": "trial"}) as run:
+            holder["run_id"] = run.run_id
+            trained = _run_training(run, ppo, train, env, clip_paths, None, None)
+            metrics = _run_evaluation(run, trained["checkpoint"], ppo, train, env, clip_paths)
+            run.log_metrics({"average_return": metrics["average_return"]})
+    except TrainingDiverged as exc:
+        return {"average_return": None, "status": "failed", "reason": str(exc), "mlflow_run_id": holder.get("run_id"),
+                "checkpoint": None, "env_steps": 0, "metrics": {}}
+    return {"average_return": metrics["average_return"], "status": "ok", "reason": None, "mlflow_run_id": run.run_id,
+            "checkpoint": trained["checkpoint"], "env_steps": trained["env_steps"], "metrics": metrics}
+
+
+train_and_evaluate_task = task(name="train-and-evaluate")(train_and_evaluate)

@@ -1,0 +1,42 @@
+"""PPO imitation training on rsl-rl: config mapping, training driver, evaluation, export.
+
+Flat API::
+
+    from tiangou.learn import PPOConfig, TrainConfig, train_policy, evaluate_checkpoint, export_checkpoint
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from tiangou.learn.checkpoint import build_actor, load_actor
+from tiangou.learn.config import PPOConfig, TrainConfig
+from tiangou.learn.evaluate import EvalResult, evaluate_policy
+from tiangou.learn.export import ExportMismatch, ExportResult, export_policy
+from tiangou.learn.rsl_config import MiniBatchPlan, minibatch_plan, train_cfg
+from tiangou.learn.run import TrainOutcome, train_policy
+from tiangou.learn.setup import make_env, reference_clips
+from tiangou.learn.trainer import IterationStats, PolicyTrainer
+from tiangou.motion.clip import MotionClip
+from tiangou.sim.config import EnvConfig
+
+
+def evaluate_checkpoint(checkpoint: str, ppo: PPOConfig, train: TrainConfig, env_cfg: EnvConfig,
+                        clips: list[MotionClip]) -> EvalResult:
+    """``train.eval_episodes`` deterministic episodes of the checkpoint's actor (seed ``train.seed``)."""
+    return evaluate_policy(load_actor(checkpoint, ppo), clips, env_cfg, train.eval_episodes, seed=train.seed,
+                           max_steps=train.eval_max_steps)
+
+
+def export_checkpoint(checkpoint: str, ppo: PPOConfig, out_dir: str | Path, **kwargs: Any) -> ExportResult:
+    """TorchScript + ONNX of the checkpoint's actor (normaliser inside), checked equal (see export)."""
+    return export_policy(load_actor(checkpoint, ppo), out_dir, **kwargs)
+
+
+__all__ = [
+    "EnvConfig", "EvalResult", "ExportMismatch", "ExportResult", "IterationStats", "MiniBatchPlan", "PPOConfig",
+    "PolicyTrainer", "TrainConfig", "TrainOutcome", "build_actor", "evaluate_checkpoint", "evaluate_policy",
+    "export_checkpoint", "export_policy", "load_actor", "make_env", "minibatch_plan", "reference_clips",
+    "train_cfg", "train_policy",
+]

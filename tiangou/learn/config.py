@@ -1,0 +1,74 @@
+"""Typed configuration of PPO imitation training: the ``ppo`` and ``train`` sections.
+
+``ppo`` holds the knobs of the paper's Tables I and II (the ones Bayesian optimisation tunes, §III-D)
+plus the few PPO settings the paper leaves at their defaults; ``train`` holds the budget (envs,
+steps per env, total env steps), the seed, checkpointing and evaluation. Defaults of ``ppo`` come
+from ``conf/ppo/baseline.yaml`` (Tables I/II baseline); ``conf/ppo/paper_optimum.yaml`` is Table III.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import Field, field_validator
+
+from tiangou.config import Section
+
+Activation = Literal["relu", "tanh", "elu"]
+
+
+class PPOConfig(Section):
+    """Network architecture and PPO hyperparameters (paper Tables I–III, Eq. 11)."""
+
+    activation: Activation = Field("relu", description="Hidden-layer activation of actor and critic.")
+    actor_hidden_dims: list[int] = Field([512, 512], description="Hidden layer widths of the actor MLP.")
+    critic_hidden_dims: list[int] = Field([512, 512], description="Hidden layer widths of the critic MLP.")
+    learning_rate: float = Field(1e-5, gt=0, description="Adam learning rate (initial value if adaptive).")
+    schedule: Literal["fixed", "adaptive"] = Field(
+        "fixed", description="fixed: the paper tunes the rate itself; adaptive: rsl-rl's KL-driven rate.")
+    desired_kl: float = Field(0.01, gt=0, description="Target KL of the adaptive schedule.")
+    clip_param: float = Field(0.2, gt=0, description="PPO clipping threshold epsilon of Eq. 11.")
+    num_learning_epochs: int = Field(1, ge=1, description="Optimisation epochs over each rollout.")
+    batch_size: int = Field(64, ge=1, description="Samples per mini-batch (mapped to num_mini_batches).")
+    gamma: float = Field(0.95, gt=0, le=1, description="Discount factor of Eq. 1.")
+    lam: float = Field(0.95, ge=0, le=1, description="GAE lambda.")
+    entropy_coef: float = Field(0.0, ge=0, description="Entropy bonus weight.")
+    value_loss_coef: float = Field(1.0, ge=0, description="Value-loss weight.")
+    max_grad_norm: float = Field(1.0, gt=0, description="Gradient-norm clip.")
+    init_noise_std: float = Field(0.5, gt=0, description="Initial action std (action units of the env).")
+    obs_normalization: bool = Field(True, description="Empirical observation normaliser in actor and critic.")
+
+    @field_validator("actor_hidden_dims", "critic_hidden_dims")
+    @classmethod
+    def _widths_positive(cls, v: list[int]) -> list[int]:
+        if not v or any(w < 1 for w in v):
+            raise ValueError("hidden sizes must be a non-empty list of positive integers")
+        return v
+
+
+class TrainConfig(Section):
+    """Training budget, seeding, checkpoints and evaluation."""
+
+    num_envs: int = Field(64, ge=1, description="Parallel environments.")
+    num_steps_per_env: int = Field(24, ge=1, description="Control steps per env per PPO iteration.")
+    total_env_steps: int = Field(2_000_000, ge=1, description="Budget: env steps over all envs.")
+    seed: int = Field(0, description="Seed of torch, the env and the evaluation.")
+    device: str = Field("cpu", description="Torch device of the networks.")
+    workers: int = Field(1, ge=1, description="Subprocess workers of the vectorised env.")
+    save_interval: int = Field(50, ge=1, description="Checkpoint every this many iterations.")
+    eval_episodes: int = Field(8, ge=1, description="M deterministic episodes of the evaluation (Algorithm 2).")
+    eval_max_steps: int | None = Field(None, ge=1, description="Step cap per eval episode (None: env limit).")
+    clips: list[str] = Field([], description="Reference clip files; empty: the synthetic trot reference.")
+    register_name: str = Field("tiangou-policy", description="MLflow registered-model name of exports.")
+    register_alias: str = Field("candidate", description="Alias set on the newly registered version.")
+
+    @property
+    def batch_per_iteration(self) -> int:
+        """Env steps collected per iteration (num_envs × num_steps_per_env)."""
+        return self.num_envs * self.num_steps_per_env
+
+    @property
+    def iterations(self) -> int:
+        """PPO iterations that cover ``total_env_steps`` (rounded up, at least 1)."""
+        return max(1, math.ceil(self.total_env_steps / self.batch_per_iteration))

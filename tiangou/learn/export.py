@@ -1,0 +1,94 @@
+"""Export the actor, observation normaliser included, to TorchScript and ONNX and check both.
+
+The exported function is ``actions = policy(obs)``: ``obs`` is the actor's observation vector (the
+env's ``policy`` group, unnormalised, shape (B, obs_dim)), ``actions`` the deterministic action (the
+Gaussian mean, shape (B, num_actions), in the env's action units). The empirical normaliser of
+rsl-rl sits inside both files, so a robot-side runtime feeds raw observations.
+
+Both files are checked against the live actor on random observations drawn around the
+normaliser's own statistics (so the normalisation is exercised, not bypassed): TorchScript and
+onnxruntime must agree with PyTorch within ``atol`` (1e-5 by default), or :class:`ExportMismatch`.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+
+class ExportMismatch(RuntimeError):
+    """An exported policy disagrees with the PyTorch actor beyond the tolerance."""
+
+
+@dataclass
+class ExportResult:
+    """Files written by :func:`export_policy` and how closely they match the actor."""
+
+    torchscript: str  #: path of the TorchScript module
+    onnx: str  #: path of the ONNX model (input "obs", output "actions", dynamic batch)
+    obs_dim: int
+    num_actions: int
+    max_abs_diff_torchscript: float
+    max_abs_diff_onnx: float
+    samples: int
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _probe_observations(actor: nn.Module, obs_dim: int, samples: int, seed: int) -> torch.Tensor:
+    """Random observations: N(mean, (3·std)²) of the actor's normaliser, or N(0, 9) without one."""
+    g = torch.Generator().manual_seed(seed)
+    x = torch.randn(samples, obs_dim, generator=g) * 3.0
+    norm = getattr(actor, "obs_normalizer", None)
+    if norm is not None and hasattr(norm, "_mean"):
+        x = x * norm._std.detach().cpu() + norm._mean.detach().cpu()
+    return x
+
+
+def export_policy(actor: nn.Module, out_dir: str | Path, samples: int = 256, atol: float = 1e-5,
+                  seed: int = 0, stem: str = "policy") -> ExportResult:
+    """Write ``<stem>.pt`` (TorchScript) and ``<stem>.onnx`` of ``actor`` into ``out_dir`` and check them.
+
+    actor: an rsl-rl ``MLPModel`` (it provides ``as_jit``/``as_onnx``, which copy the normaliser,
+    the MLP and the deterministic head). Returns an :class:`ExportResult`; also writes
+    ``<stem>.json`` with the same fields for the robot side.
+    """
+    import onnxruntime as ort
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    actor = copy.deepcopy(actor).cpu().eval()
+    obs_dim = int(actor.obs_dim)
+
+    jit_path = out / f"{stem}.pt"
+    scripted = torch.jit.script(actor.as_jit().cpu().eval())
+    scripted.save(str(jit_path))
+
+    onnx_path = out / f"{stem}.onnx"
+    onnx_module = actor.as_onnx(verbose=False).cpu().eval()
+    # the TorchScript-based exporter: no extra graph rewrites, and a named dynamic batch axis
+    torch.onnx.export(onnx_module, (torch.zeros(1, obs_dim),), str(onnx_path), dynamo=False,
+                      export_params=True, opset_version=18, input_names=["obs"], output_names=["actions"],
+                      dynamic_axes={"obs": {0: "batch"}, "actions": {0: "batch"}})
+
+    x = _probe_observations(actor, obs_dim, samples, seed)
+    with torch.no_grad():
+        reference = actor.as_jit().eval()(x).numpy()  # the un-scripted eager module: ground truth
+        from_jit = torch.jit.load(str(jit_path))(x).numpy()
+    session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
+    from_onnx = session.run(["actions"], {"obs": x.numpy().astype(np.float32)})[0]
+    d_jit = float(np.max(np.abs(from_jit - reference)))
+    d_onnx = float(np.max(np.abs(from_onnx - reference)))
+    result = ExportResult(str(jit_path), str(onnx_path), obs_dim, int(reference.shape[1]), d_jit, d_onnx, samples)
+    (out / f"{stem}.json").write_text(json.dumps(result.to_dict(), indent=2))
+    if not (d_jit <= atol and d_onnx <= atol):
+        raise ExportMismatch(f"exported policy differs from the actor: TorchScript {d_jit:.3g}, "
+                             f"ONNX {d_onnx:.3g} (tolerance {atol:g}) on {samples} random observations")
+    return result

@@ -1,0 +1,87 @@
+"""Map the typed ``ppo``/``train`` sections onto rsl-rl 5.x's ``train_cfg`` dictionary.
+
+Batch size → mini-batches. rsl-rl takes ``num_mini_batches``, the paper a mini-batch *size*. One
+rollout holds ``N = num_envs × num_steps_per_env`` samples, so ``num_mini_batches = N / batch_size``.
+When ``batch_size`` does not divide ``N`` the count is rounded to the nearest integer (at least 1),
+which keeps each mini-batch as close to the requested size as possible: rsl-rl then uses
+``N // num_mini_batches`` samples per mini-batch and leaves the last ``N mod num_mini_batches``
+samples of the rollout out of the update (fewer than one per mini-batch). A ``batch_size`` larger
+than ``N`` means one mini-batch of the whole rollout. :func:`minibatch_plan` reports all three.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from tiangou.learn.config import PPOConfig, TrainConfig
+
+
+@dataclass(frozen=True)
+class MiniBatchPlan:
+    """How one rollout of ``rollout`` samples is cut into mini-batches."""
+
+    rollout: int  #: samples per rollout (num_envs × num_steps_per_env)
+    requested: int  #: the configured batch size
+    num_mini_batches: int  #: what rsl-rl is given
+    mini_batch_size: int  #: samples per mini-batch actually used
+    unused: int  #: samples of each rollout left out of the update
+
+    @property
+    def exact(self) -> bool:
+        return self.unused == 0 and self.mini_batch_size == self.requested
+
+
+def minibatch_plan(num_envs: int, num_steps_per_env: int, batch_size: int) -> MiniBatchPlan:
+    """The mini-batch count for a requested mini-batch size (see the module docstring)."""
+    if min(num_envs, num_steps_per_env, batch_size) < 1:
+        raise ValueError("num_envs, num_steps_per_env and batch_size must be positive")
+    rollout = num_envs * num_steps_per_env
+    count = max(1, math.floor(rollout / batch_size + 0.5))  # round half up, not to even
+    size = rollout // count
+    return MiniBatchPlan(rollout, batch_size, count, size, rollout - count * size)
+
+
+def train_cfg(ppo: PPOConfig, train: TrainConfig, logger: dict[str, Any] | None = None,
+              obs_groups: dict[str, list[str]] | None = None) -> dict[str, Any]:
+    """rsl-rl's ``train_cfg`` for :class:`rsl_rl.runners.OnPolicyRunner`.
+
+    ``obs_groups`` defaults to the env's groups: the actor sees ``policy``, the critic ``critic``
+    (the policy group plus privileged state: asymmetric actor-critic). ``logger`` is rsl-rl's writer
+    config (``{"class_name": "module:Class", **kwargs}``); None means tensorboard if a log dir is
+    given to the runner.
+    """
+    plan = minibatch_plan(train.num_envs, train.num_steps_per_env, ppo.batch_size)
+    model = {"class_name": "rsl_rl.models:MLPModel", "activation": ppo.activation,
+             "obs_normalization": ppo.obs_normalization}
+    cfg: dict[str, Any] = {
+        "num_steps_per_env": train.num_steps_per_env,
+        "save_interval": train.save_interval,
+        "obs_groups": obs_groups or {"actor": ["policy"], "critic": ["critic"]},
+        "check_for_nan": True,
+        "actor": {**model, "hidden_dims": list(ppo.actor_hidden_dims),
+                  "distribution_cfg": {"class_name": "rsl_rl.modules.distribution:GaussianDistribution",
+                                       "init_std": ppo.init_noise_std, "std_type": "scalar"}},
+        "critic": {**model, "hidden_dims": list(ppo.critic_hidden_dims)},
+        "algorithm": {
+            "class_name": "rsl_rl.algorithms:PPO",
+            "learning_rate": ppo.learning_rate,
+            # rsl-rl changes the rate only under "adaptive"; any other name keeps it fixed
+            "schedule": ppo.schedule,
+            "desired_kl": ppo.desired_kl,
+            "clip_param": ppo.clip_param,
+            "num_learning_epochs": ppo.num_learning_epochs,
+            "num_mini_batches": plan.num_mini_batches,
+            "gamma": ppo.gamma,
+            "lam": ppo.lam,
+            "entropy_coef": ppo.entropy_coef,
+            "value_loss_coef": ppo.value_loss_coef,
+            "max_grad_norm": ppo.max_grad_norm,
+            "use_clipped_value_loss": True,
+            "optimizer": "adam",
+        },
+    }
+    if logger is not None:
+        cfg["logger"] = logger
+    return cfg

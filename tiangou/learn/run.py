@@ -1,0 +1,75 @@
+"""One training run end to end in the library: env, trainer, optional resume, budget, checkpoints.
+
+Kept free of MLflow and Prefect: the caller passes rsl-rl's writer config (``logger``) and a hook.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from tiangou.learn.config import PPOConfig, TrainConfig
+from tiangou.learn.rsl_config import MiniBatchPlan
+from tiangou.learn.setup import make_env
+from tiangou.learn.trainer import IterationStats, PolicyTrainer
+from tiangou.motion.clip import MotionClip
+
+
+@dataclass
+class TrainOutcome:
+    """Where a run left its checkpoints and what it did."""
+
+    checkpoint: str  #: final checkpoint
+    initial_checkpoint: str | None  #: the untrained policy (None when resumed)
+    iterations: int  #: completed iterations, resumed ones included
+    env_steps: int
+    seconds: float  #: wall time of this call [s]
+    plan: MiniBatchPlan
+    learning_rate: float  #: at the end (moves only under the adaptive schedule)
+    history: list[IterationStats] = field(default_factory=list)
+
+    def curve(self) -> list[dict[str, Any]]:
+        """The learning curve: one row per iteration of this call."""
+        return [{"iteration": s.iteration, "env_steps": s.env_steps, "mean_return": s.mean_return,
+                 "mean_episode_length": s.mean_episode_length, "mean_step_reward": s.mean_step_reward,
+                 "learning_rate": s.learning_rate, **{f"loss_{k}": v for k, v in s.losses.items()}}
+                for s in self.history]
+
+    def summary(self) -> dict[str, Any]:
+        return {"checkpoint": self.checkpoint, "initial_checkpoint": self.initial_checkpoint,
+                "iterations": self.iterations, "env_steps": self.env_steps, "seconds": self.seconds,
+                "learning_rate": self.learning_rate, "minibatch_plan": asdict(self.plan)}
+
+
+def train_policy(ppo: PPOConfig, train: TrainConfig, env_cfg: Any, clips: list[MotionClip], log_dir: str,
+                 logger: dict[str, Any] | None = None, resume_from: str | None = None,
+                 on_iteration: Callable[[IterationStats], None] | None = None,
+                 verbose: bool = False) -> TrainOutcome:
+    """Train until ``train.total_env_steps`` (counting steps done before a resume), checkpoint, return.
+
+    Writes ``model_0.pt`` (the untrained policy, for the before/after evaluation) unless resuming,
+    a checkpoint every ``train.save_interval`` iterations and ``model_<iterations>.pt`` at the end.
+    Raises :class:`~tiangou.errors.TrainingDiverged` on NaN/inf.
+    """
+    start = time.perf_counter()
+    env = make_env(env_cfg, clips, train.num_envs, train.seed, train.workers, train.device)
+    try:
+        trainer = PolicyTrainer(env, ppo, train, log_dir=log_dir, logger=logger, verbose=verbose)
+        initial = None
+        if resume_from:
+            trainer.load(resume_from)
+        else:
+            initial = trainer.save(os.path.join(log_dir, "model_0.pt"))
+        history = trainer.learn(max(0, train.iterations - trainer.iteration), on_iteration)
+        trainer.close()
+        final = os.path.join(log_dir, f"model_{trainer.iteration}.pt")
+        return TrainOutcome(final, initial, trainer.iteration, trainer.env_steps, time.perf_counter() - start,
+                            trainer.plan, trainer.learning_rate, history)
+    finally:
+        close = getattr(env, "close", None)
+        if close is not None:
+            close()
+

@@ -1,0 +1,196 @@
+"""Drive rsl-rl's PPO on a vectorised env: per-iteration hooks, divergence checks, resumable state.
+
+:class:`PolicyTrainer` builds rsl-rl's :class:`~rsl_rl.runners.OnPolicyRunner` from the typed
+config (its algorithm, models, storage and logging stack) and runs the rollout/update loop itself,
+so that it can (a) check actions, observations, rewards and losses for NaN/inf every step and
+stop with :class:`~tiangou.errors.TrainingDiverged`, (b) call a hook after every iteration (a
+progress bar, early stopping by the caller), and (c) keep the step counter across a resume.
+
+Checkpoints are rsl-rl's own format (actor, critic, optimizer state, ``iter``) with ``infos``
+holding the env-step counter. ``iter`` here is the number of *completed* iterations, so a resumed
+run continues at the next one; the optimizer state carries the learning rate (under the adaptive
+schedule it has moved away from the configured one and is kept as it was).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import torch
+
+from tiangou.learn.config import PPOConfig, TrainConfig
+from tiangou.learn.divergence import check_losses, check_observations, check_tensor
+from tiangou.learn.rsl_config import minibatch_plan, train_cfg
+
+
+@dataclass
+class IterationStats:
+    """What one PPO iteration did (returned per iteration and passed to the hook)."""
+
+    iteration: int  #: 0-based index of the iteration just completed
+    env_steps: int  #: env steps collected so far, over all envs (survives resume)
+    mean_return: float | None  #: mean undiscounted return of the last ≤100 finished episodes
+    mean_episode_length: float | None  #: their mean length [control steps]
+    mean_step_reward: float  #: mean reward per env step in this iteration's rollout
+    episodes_finished: int  #: episodes that ended during this iteration
+    losses: dict[str, float]
+    learning_rate: float
+    action_std: float
+    collect_s: float  #: wall time of the rollout [s]
+    learn_s: float  #: wall time of the PPO update [s]
+
+    @property
+    def steps_per_s(self) -> float:
+        return self.batch / max(self.collect_s + self.learn_s, 1e-9)
+
+    batch: int = field(default=0)  #: env steps in this iteration
+
+
+@contextlib.contextmanager
+def _quiet(enabled: bool):
+    """rsl-rl prints a report block per iteration; swallow it unless verbose."""
+    if not enabled:
+        yield
+        return
+    with contextlib.redirect_stdout(io.StringIO()):
+        yield
+
+
+class PolicyTrainer:
+    """PPO training of the actor-critic of ``ppo`` on ``env`` (an ``rsl_rl.env.VecEnv``).
+
+    log_dir: where checkpoints go (None: no writer, no checkpoints). logger: rsl-rl writer config
+    (``{"class_name": ..., **kwargs}``), e.g. the MLflow writer of ``tasks/``.
+    """
+
+    def __init__(self, env: Any, ppo: PPOConfig, train: TrainConfig, log_dir: str | None = None,
+                 logger: dict[str, Any] | None = None, verbose: bool = False):
+        from rsl_rl.runners import OnPolicyRunner
+
+        self.env, self.ppo, self.train = env, ppo, train
+        self.plan = minibatch_plan(env.num_envs, train.num_steps_per_env, ppo.batch_size)
+        self.cfg = train_cfg(ppo, train.model_copy(update={"num_envs": env.num_envs}), logger)
+        self.quiet = not verbose
+        torch.manual_seed(train.seed)
+        if log_dir is not None:
+            os.makedirs(log_dir, exist_ok=True)
+        with _quiet(self.quiet):
+            self.runner = OnPolicyRunner(env, self.cfg, log_dir=log_dir, device=train.device)
+        self.log_dir = log_dir
+        self.iteration = 0  # completed iterations
+        self.env_steps = 0
+        self._writer_ready = False
+        self._returns: deque[float] = deque(maxlen=100)
+        self._lengths: deque[float] = deque(maxlen=100)
+        n = env.num_envs
+        self._ep_return = torch.zeros(n, device=train.device)
+        self._ep_length = torch.zeros(n, device=train.device)
+
+    @property
+    def policy(self):
+        """The actor (an rsl-rl ``MLPModel``; ``policy(obs)`` gives the deterministic action)."""
+        return self.runner.alg.get_policy()
+
+    @property
+    def learning_rate(self) -> float:
+        return float(self.runner.alg.learning_rate)
+
+    def save(self, path: str) -> str:
+        """Write a checkpoint (and upload it through the writer, if any)."""
+        self._ensure_writer()
+        self.runner.current_learning_iteration = self.iteration
+        with _quiet(self.quiet):
+            self.runner.save(path, infos={"env_steps": self.env_steps, "iterations": self.iteration})
+        return path
+
+    def load(self, path: str) -> None:
+        """Resume from a checkpoint: weights, optimizer (and its learning rate), counters."""
+        infos = self.runner.load(path, map_location=self.train.device) or {}
+        self.iteration = int(self.runner.current_learning_iteration)
+        self.env_steps = int(infos.get("env_steps", self.iteration * self.plan.rollout))
+        self.runner.logger.tot_timesteps = self.env_steps
+
+    def learn(self, iterations: int, on_iteration: Callable[[IterationStats], None] | None = None
+              ) -> list[IterationStats]:
+        """Run ``iterations`` PPO iterations (rollout of ``num_steps_per_env`` steps, then an update)."""
+        runner, alg, env = self.runner, self.runner.alg, self.env
+        device = self.train.device
+        self._ensure_writer()
+        obs = env.get_observations().to(device)
+        alg.train_mode()
+        history = []
+        start = self.iteration
+        for it in range(start, start + iterations):
+            t0 = time.perf_counter()
+            reward_sum, finished = 0.0, 0
+            with torch.inference_mode():
+                for _ in range(self.train.num_steps_per_env):
+                    actions = alg.act(obs)
+                    check_tensor("actions", actions, it)
+                    obs, rewards, dones, extras = env.step(actions.to(env.device))
+                    check_observations(obs, it)
+                    check_tensor("rewards", rewards, it)
+                    obs, rewards, dones = obs.to(device), rewards.to(device), dones.to(device)
+                    alg.process_env_step(obs, rewards, dones, extras)
+                    runner.logger.process_env_step(rewards, dones, extras, None)
+                    reward_sum += float(rewards.sum())
+                    finished += self._book_episodes(rewards, dones)
+                collect_s = time.perf_counter() - t0
+                t1 = time.perf_counter()
+                alg.compute_returns(obs)
+            losses = alg.update()
+            check_losses(losses, it)
+            learn_s = time.perf_counter() - t1
+            self.iteration = it + 1
+            self.env_steps += self.plan.rollout
+            runner.current_learning_iteration = it
+            std = alg.get_policy().output_std
+            with _quiet(self.quiet):
+                runner.logger.log(it=it, start_it=start, total_it=start + iterations, collect_time=collect_s,
+                                  learn_time=learn_s, loss_dict=losses, learning_rate=alg.learning_rate,
+                                  action_std=std, rnd_weight=None)
+            stats = IterationStats(
+                iteration=it, env_steps=self.env_steps,
+                mean_return=sum(self._returns) / len(self._returns) if self._returns else None,
+                mean_episode_length=sum(self._lengths) / len(self._lengths) if self._lengths else None,
+                mean_step_reward=reward_sum / self.plan.rollout, episodes_finished=finished,
+                losses={k: float(v) for k, v in losses.items()}, learning_rate=float(alg.learning_rate),
+                action_std=float(std.detach().mean()), collect_s=collect_s, learn_s=learn_s, batch=self.plan.rollout)
+            history.append(stats)
+            if self.log_dir is not None and self.iteration % self.train.save_interval == 0:
+                self.save(os.path.join(self.log_dir, f"model_{self.iteration}.pt"))
+            if on_iteration is not None:
+                on_iteration(stats)
+        return history
+
+    def _ensure_writer(self) -> None:
+        """rsl-rl opens its writer lazily (in ``learn``); checkpoints before that need it too."""
+        if not self._writer_ready:
+            with _quiet(self.quiet):
+                self.runner.logger.init_logging_writer()
+            self._writer_ready = True
+
+    def _book_episodes(self, rewards: torch.Tensor, dones: torch.Tensor) -> int:
+        self._ep_return += rewards.reshape(-1)
+        self._ep_length += 1
+        ended = dones.reshape(-1) > 0
+        count = int(ended.sum())
+        if count:
+            self._returns.extend(self._ep_return[ended].tolist())
+            self._lengths.extend(self._ep_length[ended].tolist())
+            self._ep_return[ended] = 0
+            self._ep_length[ended] = 0
+        return count
+
+    def close(self) -> None:
+        """Write the final checkpoint (if logging) and stop the writer."""
+        if self.log_dir is not None and self._writer_ready:
+            self.save(os.path.join(self.log_dir, f"model_{self.iteration}.pt"))
+            self.runner.logger.stop_logging_writer()
