@@ -53,6 +53,9 @@ class _QuietUserErrors(logging.Filter):
                     and any(name in record.getMessage() for name in _USER_ERRORS))
 
 
+#: commands that run flows (and so touch the embedded stores)
+_FLOW_COMMANDS = {"run", "stage", "robots", "go1", "ingest", "retarget", "ablation", "sweep", "train", "bo", "deploy", "evaluate"}
+
 _USER_ERRORS = ("ConfigError(", "RobotSpecError(", "DataError(", "TrainingDiverged(")
 
 
@@ -67,6 +70,10 @@ def main() -> None:
 
     _quiet_prefect()
     try:
+        if len(sys.argv) > 1 and sys.argv[1] in _FLOW_COMMANDS and "--help" not in sys.argv:
+            from tasks.settings import initialise_stores
+
+            initialise_stores()
         app()
     except TiangouError as exc:
         Console(stderr=True).print(f"[bold red]error:[/] {exc}", highlight=False)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 from prefect import flow
@@ -15,8 +14,8 @@ from tiangou.robots.spec import robot_yaml
 
 
 @flow(name="robots", log_prints=False)
-def _robots_flow(preset: str | None = None, overrides: Sequence[str] = (), refresh: bool = False) -> list[dict[str, Any]]:
-    cfg = load_config(preset, overrides)
+def _robots_flow(preset: str | None = None, overrides: list[str] | None = None, refresh: bool = False) -> list[dict[str, Any]]:
+    cfg = load_config(preset, overrides or [])
     experiment = flow_experiment("robots", cfg.run.experiment_prefix)
     task = robot_card.with_options(refresh_cache=True) if refresh else robot_card
     with tracked_run(experiment, "robots", config=cfg.to_dict(["run", "robots"])) as parent:
@@ -29,7 +28,7 @@ def _robots_flow(preset: str | None = None, overrides: Sequence[str] = (), refre
     return cards
 
 
-def robots_flow(preset: str | None = None, overrides: Sequence[str] = (), refresh: bool = False, workers: int = 1,
+def robots_flow(preset: str | None = None, overrides: list[str] | None = None, refresh: bool = False, workers: int = 1,
                 dask_address: str | None = None) -> list[dict[str, Any]]:
     """Build every configured robot, compute its model card and log cards and URDFs.
 
@@ -37,4 +36,4 @@ def robots_flow(preset: str | None = None, overrides: Sequence[str] = (), refres
     """
     runner = make_task_runner(workers, dask_address)
     f = _robots_flow.with_options(task_runner=runner) if runner is not None else _robots_flow
-    return f(preset, list(overrides), refresh)
+    return f(preset, list(overrides or []), refresh)

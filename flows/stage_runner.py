@@ -59,3 +59,16 @@ def run_stage(name: str, task: Any, refresh: bool = False, require_cached: bool 
     state = runnable(**params, return_state=True)
     result = state.result()  # re-raises the task's exception if it failed
     return StageOutcome(name, result, cached=state.name == "Cached", seconds=time.perf_counter() - start)
+
+
+def record_cached(outcome: StageOutcome, experiment: str, parent_run_id: str, source_run_ids: list[str]) -> None:
+    """Give a cached stage a child run under this flow's parent too, pointing at the runs that made it.
+
+    A cache hit runs no task body, so without this the parent run of a fully cached flow would
+    show no stages at all.
+    """
+    from tasks.tracking import tracked_run
+
+    with tracked_run(experiment, f"{outcome.name} (cached)", parent_run_id=parent_run_id,
+                     tags={"stage": outcome.name, "cached": "true", "cached_from": ",".join(source_run_ids)}) as run:
+        run.log_dict({"stage": outcome.name, "cached_from": source_run_ids, "metrics": outcome.metrics}, "cached.json")

@@ -8,12 +8,11 @@ stage from the cache (it fails, naming the stage, where an upstream result is no
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 from prefect import flow
 
-from flows.stage_runner import StageOutcome, run_stage
+from flows.stage_runner import StageOutcome, record_cached, run_stage
 from tasks.robots import robot_card
 from tasks.tracking import flow_experiment, tracked_run
 from tiangou.config import Config, load_config
@@ -33,17 +32,24 @@ def _robots(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOut
     return out
 
 
+def _run_ids(result: Any) -> list[str]:
+    """MLflow run ids a stage's result names (``mlflow_run_id`` keys, in dicts or lists of dicts)."""
+    items = result if isinstance(result, list) else [result]
+    return [str(r["mlflow_run_id"]) for r in items if isinstance(r, dict) and r.get("mlflow_run_id")]
+
+
 STAGE_FUNCS = {"robots": _robots}
 
 
 @flow(name="transfer", log_prints=False)
-def transfer_flow(preset: str | None = "quick", overrides: Sequence[str] = (), refresh: Sequence[str] = (),
+def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = None, refresh: list[str] | None = None,
                   only: str | None = None) -> dict[str, Any]:
     """Run the landed stages in order; returns a summary (stage rows and the parent run id)."""
+    refresh = list(refresh or [])
     for name in [*refresh, *([only] if only else [])]:
         if name not in STAGES:
             raise ConfigError(f"unknown stage {name!r} (stages: {', '.join(STAGES)})")
-    cfg = load_config(preset, overrides)
+    cfg = load_config(preset, overrides or [])
     experiment = flow_experiment("transfer", cfg.run.experiment_prefix)
     rows: list[dict[str, Any]] = []
     run_name = f"stage:{only}" if only else f"transfer:{preset or 'default'}"
@@ -54,6 +60,8 @@ def transfer_flow(preset: str | None = "quick", overrides: Sequence[str] = (), r
             upstream_of_only = only is not None and i < stop
             mode = {"refresh": name in refresh, "require_cached": upstream_of_only}
             outcome = STAGE_FUNCS[name](cfg, ctx, mode)
+            if outcome.cached:
+                record_cached(outcome, experiment, parent.run_id, _run_ids(outcome.result))
             ctx[name] = outcome.result
             rows.append({"stage": name, "cached": outcome.cached, "seconds": round(outcome.seconds, 3),
                          "metrics": outcome.metrics})

@@ -38,3 +38,31 @@ def configure_environment() -> None:
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
     # mlflow's sqlite store logs alembic migrations at INFO on first use; keep the CLI quiet
     os.environ.setdefault("MLFLOW_LOGGING_LEVEL", "WARNING")
+
+
+def initialise_stores() -> None:
+    """Create or migrate the embedded stores once, under a file lock.
+
+    Two flows started at once on a fresh state folder would otherwise both run MLflow's (and
+    Prefect's) SQLite migrations concurrently and one would fail. A real server (``http…`` URIs,
+    ``PREFECT_API_URL``) migrates itself, so only the embedded stores are touched.
+    """
+    import fcntl
+
+    lock_path = state_dir() / ".stores.lock"
+    with open(lock_path, "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            uri = os.environ.get("MLFLOW_TRACKING_URI", default_tracking_uri())
+            if uri.startswith("sqlite:"):
+                from mlflow import MlflowClient
+
+                MlflowClient(uri).search_experiments(max_results=1)
+            if not os.environ.get("PREFECT_API_URL"):
+                import asyncio
+
+                from prefect.server.database import provide_database_interface
+
+                asyncio.run(provide_database_interface().create_db())
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)

@@ -8,7 +8,7 @@ from tasks.tracking import PREFECT_FLOW_RUN_TAG, client
 def test_robots_flow_logs_parent_and_children(tmp_path):
     from flows.robots import robots_flow
 
-    cards = robots_flow(None, ["robots.cards=[go1, tiangou]"])
+    cards = robots_flow(None, ["robots.cards=[go1, tiangou]"], refresh=True)
     assert [c["name"] for c in cards] == ["go1", "tiangou"]
     c = client()
     exp = c.get_experiment_by_name("tiangou-robots")

@@ -1,0 +1,163 @@
+"""Flow ``bo``: Bayesian optimisation of PPO — trials as tasks, asynchronous, resumable.
+
+The study (suggest/observe, :class:`tiangou.bo.Study`) is the flow's own scheduling state and
+lives in this process; only the trials run as tasks — on Prefect's thread pool by default, on a
+Dask LocalCluster with ``bo.workers > 1`` or on an existing scheduler with ``bo.dask_address``.
+Up to ``workers`` trials run at once; each result is observed as it arrives and the freed worker
+gets a new Thompson suggestion at once. The study file is rewritten after every observation, so
+running the same command again resumes: interrupted trials run first, completed ones never rerun.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from prefect import flow
+from prefect.futures import as_completed
+
+from tasks.bo import bo_trial
+from tasks.tracking import flow_experiment, tracked_run
+from tiangou.bo import SearchSpace, Study
+from tiangou.bo.report import convergence_plot, sampling_heatmap, write_posterior_table
+from tiangou.config import load_config, stable_hash
+from tiangou.paths import state_dir
+
+#: bo keys that do not change what a study is (so changing them continues the same study)
+RUN_ONLY_KEYS = ("trials", "workers", "dask_address", "resume", "retrain_best")
+
+
+def trial_settings(cfg: Any, space: SearchSpace) -> dict[str, Any]:
+    """What every trial of the objective needs, as plain data (it travels to Dask workers)."""
+    bo = cfg.bo
+    if bo.objective == "synthetic":
+        return {"space": space.to_dict(), "synthetic": bo.synthetic.model_dump(mode="json")}
+    train = {**cfg.train.model_dump(mode="json"), **bo.train}
+    return {"ppo": cfg.ppo.model_dump(mode="json"), "train": train, "env": cfg.env.model_dump(mode="json"),
+            "clips": [str(c) for c in train.get("clips", [])]}
+
+
+def study_path(cfg: Any, settings: dict[str, Any]) -> Path:
+    """``<state>/bo/<study>-<hash>.json``: the hash covers the study's definition and its objective."""
+    key = {k: v for k, v in cfg.bo.model_dump(mode="json").items() if k not in RUN_ONLY_KEYS}
+    return state_dir() / "bo" / f"{cfg.bo.study}-{stable_hash({'bo': key, 'objective': settings})}.json"
+
+
+def open_study(cfg: Any, space: SearchSpace, path: Path) -> Study:
+    bo = cfg.bo
+    if bo.resume and path.exists():
+        return Study.load(path)
+    return Study(space, bo.gp, bo.mode, bo.hierarchical, bo.seed, path)
+
+
+def _log_artifacts(parent: Any, study: Study) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        t = Path(tmp)
+        parent.log_artifact(convergence_plot(study, t / "fig7_convergence.png"), "figures")
+        parent.log_artifact(sampling_heatmap(study, t / "fig8_sampling_heatmap.png"), "figures")
+        parent.log_artifact(write_posterior_table(study, t / "posterior_table.csv"), "tables")
+        study.save(t / "study.json")
+        parent.log_artifact(t / "study.json", "study")
+
+
+def run_trials(study: Study, target: int, workers: int, objective: str, settings: dict[str, Any],
+               experiment: str, parent: Any) -> None:
+    """Keep ``workers`` trials in flight until ``target`` trials exist and none is running."""
+    queue = list(study.pending())  # interrupted by a previous kill: these run first
+    running: dict[Any, Any] = {}
+    best = max((t.value for t in study.completed()), default=float("-inf"))
+
+    def submit(trial: Any) -> None:
+        fut = bo_trial.submit(trial.id, trial.config, objective, settings, experiment, parent.run_id)
+        running[fut] = trial
+
+    while True:
+        while len(running) < workers:
+            if queue:
+                submit(queue.pop(0))
+                continue
+            room = min(workers - len(running), target - len(study.trials))
+            new = study.suggest_trials(room) if room > 0 else []
+            if not new:
+                break
+            for trial in new:
+                submit(trial)
+        if not running:
+            return
+        fut = next(as_completed(list(running)))
+        trial = running.pop(fut)
+        res = fut.result()
+        if res["status"] == "ok":
+            study.observe(trial.config, res["value"], seconds=res["seconds"], mlflow_run_id=res.get("mlflow_run_id"))
+            best = max(best, res["value"])
+            parent.log_metrics({"trial_value": res["value"], "best_so_far": best}, step=trial.id)
+        else:
+            study.fail(trial.config, res.get("error", "failed"))
+            parent.log_metrics({"trial_failed": 1.0}, step=trial.id)
+
+
+@flow(name="bo", log_prints=False, validate_parameters=False)
+def bo_flow(preset: str | None = None, overrides: Sequence[str] = ()) -> dict[str, Any]:
+    """Run (or resume) the study of ``bo``: ``bo.trials`` trials in all, then h* and the artifacts."""
+    cfg = load_config(preset, overrides)
+    bo = cfg.bo
+    space = SearchSpace.from_yaml(bo.space)
+    settings = trial_settings(cfg, space)
+    path = study_path(cfg, settings)
+    study = open_study(cfg, space, path)
+    experiment = flow_experiment("bo", cfg.run.experiment_prefix)
+    sections = ["run", "bo"] + (["ppo", "train", "env"] if bo.objective == "train" else [])
+    with tracked_run(experiment, f"study:{bo.study}:{bo.mode}", config=cfg.to_dict(sections),
+                     tags={"bo.study_path": str(path), "bo.objective": bo.objective,
+                           "bo.resumed_trials": len(study.trials)}) as parent:
+        workers = bo.workers if bo.dask_address is None else max(bo.workers, 2)
+        run_trials(study, bo.trials, workers, bo.objective, settings, experiment, parent)
+        _log_artifacts(parent, study)
+        summary: dict[str, Any] = {"study_path": str(path), "parent_run_id": parent.run_id, "experiment": experiment,
+                                   "complete": len(study.completed()), "failed": len(study.failed()),
+                                   "trials": len(study.trials)}
+        if study.completed():
+            table = study.posterior_table(1)[0]
+            summary |= {"best": study.best(), "best_posterior_mean": table["posterior_mean"],
+                        "best_posterior_sd": table["posterior_sd"],
+                        "best_observed": max(t.value for t in study.completed())}
+            parent.log_metrics({"best_posterior_mean": table["posterior_mean"],
+                                "best_observed": summary["best_observed"]})
+            parent.log_dict(summary["best"], "best_config.json")
+        parent.log_metrics({"trials_complete": summary["complete"], "trials_failed": summary["failed"]})
+        if bo.retrain_best and bo.objective == "train" and study.completed():
+            from flows.train import train_flow
+            from tasks.bo import ppo_overrides
+
+            sets = [f"ppo.{k}={v}" for k, v in ppo_overrides(summary["best"]).items()]
+            summary["retrain"] = {"parent_run_id": train_flow(preset, [*overrides, *sets])["parent_run_id"]}
+            parent.set_tags({"bo.retrain_run_id": summary["retrain"]["parent_run_id"]})
+    return summary
+
+
+def shared_prefect_api() -> None:
+    """Start Prefect's ephemeral API once in this process and point ``PREFECT_API_URL`` at it, so Dask
+    worker processes report to it instead of each starting a server of their own."""
+    if os.environ.get("PREFECT_API_URL"):
+        return
+    from prefect.server.api.server import SubprocessASGIServer
+
+    server = SubprocessASGIServer()
+    server.start()
+    os.environ["PREFECT_API_URL"] = server.api_url
+
+
+def run_bo(preset: str | None = None, overrides: Sequence[str] = ()) -> dict[str, Any]:
+    """``bo_flow`` on the task runner that ``bo.workers`` / ``bo.dask_address`` ask for."""
+    from flows.runners import make_task_runner
+
+    cfg = load_config(preset, overrides)
+    runner = make_task_runner(cfg.bo.workers, cfg.bo.dask_address)
+    if runner is None:
+        return bo_flow(preset, list(overrides))
+    shared_prefect_api()
+    runner = make_task_runner(cfg.bo.workers, cfg.bo.dask_address)  # again: now it forwards the API URL
+    return bo_flow.with_options(task_runner=runner)(preset, list(overrides))

@@ -1,0 +1,60 @@
+"""The transfer flow: cache hits on a second run, --refresh, one stage alone, two flows at once."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tasks.tracking import client
+
+
+def _stages(result):
+    return {r["stage"]: r for r in result["stages"]}
+
+
+def test_second_run_is_all_cache_hits_and_refresh_reruns():
+    from flows.transfer import transfer_flow
+
+    transfer_flow("quick", [])
+    again = transfer_flow("quick", [])
+    assert all(r["cached"] for r in again["stages"]), again["stages"]
+    children = client().search_runs([client().get_run(again["parent_run_id"]).info.experiment_id],
+                                    f"tags.mlflow.parentRunId = '{again['parent_run_id']}'")
+    assert {r.data.tags["cached"] for r in children} == {"true"}  # cached stages still show under the parent
+    refreshed = transfer_flow("quick", [], refresh=["robots"])
+    assert not _stages(refreshed)["robots"]["cached"]
+
+
+def test_unknown_stage_is_a_clear_error():
+    from flows.transfer import transfer_flow
+    from tiangou.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="unknown stage 'retarge'"):
+        transfer_flow("quick", [], refresh=["retarge"])
+
+
+def test_two_flows_at_once_on_one_state_folder(tmp_path):
+    """Two `tiangou run` processes share one state folder; both finish and keep their own runs."""
+    env = dict(os.environ, TIANGOU_HOME=str(tmp_path / "state"), PREFECT_HOME=str(tmp_path / "state" / "prefect"),
+               MLFLOW_TRACKING_URI=f"sqlite:///{tmp_path / 'state' / 'mlflow.db'}")
+    env.pop("PREFECT_LOCAL_STORAGE_PATH", None)
+    tiangou = str(Path(sys.executable).parent / "tiangou")
+    procs = [subprocess.Popen([tiangou, "run", "transfer", "--set", f"run.seed={i}"], env=env, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True) for i in (1, 2)]
+    outs = [p.communicate(timeout=600)[0] for p in procs]
+    for p, out in zip(procs, outs, strict=True):
+        assert p.returncode == 0, out[-3000:]
+    from mlflow import MlflowClient
+
+    c = MlflowClient(env["MLFLOW_TRACKING_URI"])
+    exp = c.get_experiment_by_name("tiangou-transfer")
+    parents = c.search_runs([exp.experiment_id], "tags.mlflow.runName = 'transfer:quick'")
+    assert len(parents) == 2 and {r.info.status for r in parents} == {"FINISHED"}
+    assert sorted(r.data.params["run.seed"] for r in parents) == ["1", "2"]
+    for parent in parents:
+        kids = c.search_runs([exp.experiment_id], f"tags.mlflow.parentRunId = '{parent.info.run_id}'")
+        assert kids, f"parent {parent.info.run_id} lost its stage runs"
