@@ -1,0 +1,2 @@
+-- MLflow uses the default database (mlflow); Prefect gets its own.
+CREATE DATABASE prefect;
