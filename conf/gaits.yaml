@@ -12,7 +12,7 @@ gaits:
   Backward Trot: {period: 0.36, duty: 0.5, offsets: [0.0, 0.5, 0.5, 0.0], vx: -0.6, seconds: 8.0}
 sequence: [Stand, Pace, Trot, Bound, Canter, Turn Left, Turn Right, Backward Trot]
 start_stand_s: 0.5
-physics: {hz: 500, log_hz: 100, friction: 0.8, contact_threshold: 1.0, ramp_s: 0.6}
+physics: {hz: 500, log_hz: 100, friction: 0.8, contact_threshold: 5.0, ramp_s: 0.6}
 mpc:
   horizon: 10
   dt: 0.03

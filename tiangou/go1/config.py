@@ -40,7 +40,7 @@ class PhysicsConfig(Section):
     hz: float = Field(500.0, ge=200, le=2000, description="Physics and leg-control rate [Hz].")
     log_hz: float = Field(100.0, gt=0, description="Rate of the written log [Hz] (divides hz).")
     friction: float = Field(0.8, gt=0, description="Ground/foot lateral friction coefficient.")
-    contact_threshold: float = Field(1.0, ge=0, description="Normal force [N] above which a foot counts as in contact.")
+    contact_threshold: float = Field(5.0, ge=0, description="Normal force [N] above which a foot counts as in contact.")
     ramp_s: float = Field(0.6, ge=0, description="Commands blend linearly to a new gait's over this time [s].")
 
 
