@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
+
+# the ephemeral Prefect server needs more than its default 20 s to start on a loaded 2-core machine
+os.environ.setdefault("PREFECT_SERVER_EPHEMERAL_STARTUP_TIMEOUT_SECONDS", "120")
 
 TINY_PPO = {"actor_hidden_dims": [32, 32], "critic_hidden_dims": [32, 32], "learning_rate": 1e-3,
             "batch_size": 8, "num_learning_epochs": 1}
