@@ -38,4 +38,4 @@ def test_unknown_gait():
 
 def test_config_rejects_bad_offsets():
     with pytest.raises(ConfigError, match=r"gaits\.gaits\.Trot\.offsets"):
-        load_config(overrides=["gaits.gaits.Trot.offsets=[0, 0.5, 1.5, 0]"]).gaits
+        _ = load_config(overrides=["gaits.gaits.Trot.offsets=[0, 0.5, 1.5, 0]"]).gaits
