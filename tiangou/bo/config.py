@@ -1,0 +1,63 @@
+"""The ``bo`` configuration section (defaults in ``conf/bo.yaml``)."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field
+
+from tiangou.config import Section
+
+
+class GPConfig(Section):
+    """Surrogate model: RBF product kernel, noise, prior (Algorithm 2 or standardised outputs)."""
+
+    prior: Literal["paper", "standardised"] = Field(
+        "standardised", description="paper: raw returns with prior N(prior_mean, signal_var); standardised: (y-ȳ)/sd(y)")
+    prior_mean: float = Field(0.0, description="prior mean of the average return (paper prior)")
+    signal_var: float = Field(100.0, gt=0, description="prior variance s² (Algorithm 2: 100; 1 when standardised)")
+    noise_var: float = Field(0.01, gt=0, description="observation noise σ_n² of an average return, latent units")
+    length_scale: float | dict[str, float] = Field(
+        0.5, description="RBF length scale in encoded units (axes span [0, 1]); one value or one per factor")
+    fit: bool = Field(True, description="fit length scales and noise by marginal likelihood (scipy)")
+    refit_every: int = Field(5, ge=1, description="refit after every this many observations")
+    min_fit_obs: int = Field(5, ge=2, description="no fitting below this many observations")
+
+
+class HierarchicalConfig(Section):
+    """The paper's hierarchical mode: architecture, then PPO knobs, then a narrowed pool."""
+
+    arch_trials: int = Field(10, ge=1, description="phase 1: trials over the 21 networks, PPO knobs at baseline")
+    ppo_trials: int = Field(20, ge=1, description="phase 2: trials over the PPO knobs with the best network")
+    pool_architectures: int = Field(4, ge=1, description="pool: this many best networks ...")
+    pool_ppo: int = Field(7, ge=1, description="... times this many best PPO combinations (4 × 7 = 28)")
+
+
+class SyntheticConfig(Section):
+    """The synthetic objective (a known function of the grid; for tests and benchmarks only)."""
+
+    name: Literal["ppo_like", "gp_sample", "bumps"] = "ppo_like"
+    seed: int = 0
+    noise_sd: float = Field(0.05, ge=0, description="sd of the Gaussian noise on each evaluation")
+    work_s: float = Field(0.0, ge=0, description="CPU time each evaluation burns [s] (throughput benchmarks)")
+    divergence: bool = Field(True, description="the most aggressive corner (lr 5e-4, clip 0.4) returns NaN")
+
+
+class BOConfig(Section):
+    """Bayesian optimisation of PPO (paper §III-D, Algorithm 2)."""
+
+    space: str = Field("search_space.yaml", description="search-space file (relative to conf/)")
+    trials: int = Field(40, ge=1, description="trials in all (hierarchical: over the three phases)")
+    mode: Literal["full", "hierarchical"] = "full"
+    objective: str = Field("train", description="'train' (PPO training + evaluation) or 'synthetic'")
+    workers: int = Field(1, ge=1, description="parallel trials (>1: a Dask LocalCluster)")
+    dask_address: str | None = Field(None, description="tcp://host:port of an existing Dask scheduler")
+    seed: int = 0
+    study: str = Field("ppo", description="study name; its state file is <state>/bo/<name>-<config hash>.json")
+    resume: bool = Field(True, description="continue a study with the same name and configuration")
+    retrain_best: bool = Field(False, description="retrain h* to convergence with the train flow at the end")
+    gp: GPConfig = Field(default_factory=GPConfig)
+    hierarchical: HierarchicalConfig = Field(default_factory=HierarchicalConfig)
+    synthetic: SyntheticConfig = Field(default_factory=SyntheticConfig)
+    train: dict[str, Any] = Field(default_factory=dict,
+                                  description="overrides of the PPO config for every trial (e.g. a short budget)")

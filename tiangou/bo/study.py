@@ -1,0 +1,222 @@
+"""A BO study: trials, the GP posterior, suggestions, persistence and resumption.
+
+A trial is suggested (``pending``), then either observed (``complete``, its value conditions the
+GP) or failed (``failed``: a NaN return or a crash; the configuration is never suggested again,
+so a broken configuration is not retried forever). The state is written to ``path`` (atomic
+JSON) after every change, so a study killed at any point loads back with every completed trial;
+the trials that were running come back ``pending`` (:meth:`Study.pending`) to be run again.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tiangou.bo.config import GPConfig, HierarchicalConfig
+from tiangou.bo.fit import fit_hyperparameters
+from tiangou.bo.gp import GridGP
+from tiangou.bo.hierarchical import HierarchicalSchedule
+from tiangou.bo.kernel import KernelParams
+from tiangou.bo.space import SearchSpace
+from tiangou.bo.thompson import thompson_batch
+from tiangou.errors import ConfigError, DataError
+
+
+@dataclass
+class Trial:
+    """One evaluation: grid ``index``, its ``config`` dict, ``status``, ``value`` (average return)."""
+
+    id: int
+    index: int
+    config: dict[str, Any]
+    status: str = "pending"  # pending | complete | failed
+    value: float | None = None
+    phase: str = "full"
+    error: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def _length_scales(space: SearchSpace, gp: GPConfig) -> np.ndarray:
+    if isinstance(gp.length_scale, dict):
+        unknown = set(gp.length_scale) - {f.name for f in space.factors}
+        if unknown:
+            raise ConfigError(f"bo.gp.length_scale: unknown factors {sorted(unknown)}")
+        return np.array([gp.length_scale.get(f.name, 0.5) for f in space.factors], dtype=float)
+    return np.full(len(space.factors), float(gp.length_scale))
+
+
+class Study:
+    """Thompson-sampling BO over ``space`` (all of it in ``mode="full"``, phased in ``"hierarchical"``)."""
+
+    def __init__(self, space: SearchSpace, gp: GPConfig | None = None, mode: str = "full",
+                 hierarchical: HierarchicalConfig | None = None, seed: int = 0, path: str | Path | None = None):
+        if mode not in ("full", "hierarchical"):
+            raise ConfigError(f"bo.mode must be 'full' or 'hierarchical', got {mode!r}")
+        self.space, self.mode, self.seed = space, mode, int(seed)
+        self.gp_config = gp or GPConfig()
+        self.hier_config = hierarchical or HierarchicalConfig()
+        self.path = Path(path) if path else None
+        c = self.gp_config
+        signal = c.signal_var if c.prior == "paper" else 1.0
+        self.gp = GridGP(space, KernelParams(signal, _length_scales(space, c)), c.noise_var, c.prior, c.prior_mean)
+        self.trials: list[Trial] = []
+        self.schedule = HierarchicalSchedule(space, self.hier_config) if mode == "hierarchical" else None
+
+    # ---- queries --------------------------------------------------------------------------------
+    def completed(self) -> list[Trial]:
+        return [t for t in self.trials if t.status == "complete"]
+
+    def pending(self) -> list[Trial]:
+        return [t for t in self.trials if t.status == "pending"]
+
+    def failed(self) -> list[Trial]:
+        return [t for t in self.trials if t.status == "failed"]
+
+    def _find_pending(self, index: int) -> Trial | None:
+        return next((t for t in self.trials if t.status == "pending" and t.index == index), None)
+
+    # ---- suggestions ----------------------------------------------------------------------------
+    def _allowed(self, candidates: np.ndarray | None, repeats: bool) -> np.ndarray:
+        allowed = np.zeros(self.space.size, dtype=bool)
+        if candidates is None:
+            allowed[:] = True
+        else:
+            allowed[candidates] = True
+        for t in self.trials:
+            if t.status == "pending" or t.status == "failed" or (t.status == "complete" and not repeats):
+                allowed[t.index] = False
+        return allowed
+
+    def suggest_trials(self, q: int = 1) -> list[Trial]:
+        """Up to ``q`` new pending trials (distinct, none of them pending already); saved at once."""
+        out: list[Trial] = []
+        while len(out) < q:
+            if self.schedule is None:
+                phase, candidates, repeats, room = "full", None, False, q - len(out)
+            else:
+                phase, candidates, repeats, room = self.schedule.phase(self, q - len(out))
+            rng = np.random.default_rng([self.seed, len(self.trials), 1])
+            picks = thompson_batch(self.gp, room, rng, self._allowed(candidates, repeats))
+            for i in picks:
+                trial = Trial(len(self.trials), int(i), self.space.config(int(i)), phase=phase)
+                self.trials.append(trial)
+                out.append(trial)
+            if len(picks) < room:  # the candidates are exhausted
+                break
+        self.save()
+        return out
+
+    def suggest(self, q: int = 1) -> list[dict[str, Any]]:
+        """Configs of up to ``q`` new trials (Thompson draws over every allowed candidate)."""
+        return [t.config for t in self.suggest_trials(q)]
+
+    # ---- results --------------------------------------------------------------------------------
+    def observe(self, config: dict[str, Any], value: float, **extra: Any) -> Trial:
+        """Record ``value`` for ``config`` (its pending trial, or a new one); NaN/inf -> :meth:`fail`."""
+        index = self.space.index_of(config)
+        if value is None or not math.isfinite(float(value)):
+            return self.fail(config, f"non-finite value {value!r}")
+        trial = self._find_pending(index) or self._new_trial(index)
+        trial.status, trial.value, trial.extra = "complete", float(value), dict(extra)
+        self.gp.add(index, float(value))
+        self._maybe_refit()
+        self.save()
+        return trial
+
+    def fail(self, config: dict[str, Any], error: str = "failed") -> Trial:
+        """Record ``config``'s trial as failed; the configuration is excluded from later suggestions."""
+        index = self.space.index_of(config)
+        trial = self._find_pending(index) or self._new_trial(index)
+        trial.status, trial.error = "failed", str(error)[:2000]
+        self.save()
+        return trial
+
+    def _new_trial(self, index: int) -> Trial:
+        t = Trial(len(self.trials), index, self.space.config(index), phase="external")
+        self.trials.append(t)
+        return t
+
+    def _maybe_refit(self) -> None:
+        c, n = self.gp_config, self.gp.n
+        if c.fit and n >= c.min_fit_obs and n % c.refit_every == 0:
+            params, noise = fit_hyperparameters(self.gp, rng=np.random.default_rng([self.seed, n]))
+            self.gp.set_hyperparameters(params, noise)
+
+    # ---- the answer -----------------------------------------------------------------------------
+    def region(self) -> np.ndarray | None:
+        """Where h* is looked for: the whole grid (full) or the explored phases (hierarchical)."""
+        return None if self.schedule is None else self.schedule.region(self)
+
+    def best_index(self) -> int:
+        if not self.completed():
+            raise DataError("bo study: no completed trial yet, so there is no best configuration")
+        mean = self.gp.mean()
+        region = self.region()
+        if region is None:
+            return int(np.argmax(mean))
+        return int(region[np.argmax(mean[region])])
+
+    def best(self) -> dict[str, Any]:
+        """h*: the configuration with the highest posterior mean (Algorithm 2, step 8)."""
+        return self.space.config(self.best_index())
+
+    def posterior_table(self, top: int = 28) -> list[dict[str, Any]]:
+        """The ``top`` configurations by posterior mean (region of :meth:`region`): mean, sd, visits."""
+        mean = self.gp.mean()
+        region = self.region()
+        idx = np.arange(self.space.size) if region is None else region
+        order = idx[np.argsort(-mean[idx], kind="stable")[:top]]
+        sd = np.sqrt(self.gp.variance(order))
+        visits: dict[int, list[float]] = {}
+        for t in self.completed():
+            visits.setdefault(t.index, []).append(t.value)
+        return [{"rank": r + 1, "index": int(i), **self.space.config(int(i)), "posterior_mean": float(mean[i]),
+                 "posterior_sd": float(s), "visits": len(visits.get(int(i), [])),
+                 "observed_mean": float(np.mean(visits[int(i)])) if int(i) in visits else None}
+                for r, (i, s) in enumerate(zip(order, sd, strict=True))]
+
+    # ---- persistence ----------------------------------------------------------------------------
+    def state(self) -> dict[str, Any]:
+        p = self.gp.kernel.params
+        return {"version": 1, "space": self.space.to_dict(), "mode": self.mode, "seed": self.seed,
+                "gp": self.gp_config.model_dump(mode="json"), "hierarchical": self.hier_config.model_dump(mode="json"),
+                "hyper": {"signal_var": p.signal_var, "length_scales": p.length_scales.tolist(),
+                          "noise_var": self.gp.noise_var},
+                "phases": self.schedule.state() if self.schedule else {},
+                "trials": [asdict(t) for t in self.trials]}
+
+    def save(self, path: str | Path | None = None) -> None:
+        """Write the state atomically (a temp file renamed over the old one)."""
+        path = Path(path) if path else self.path
+        if path is None:
+            return
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(json.dumps(self.state(), indent=1, default=float))
+        os.replace(tmp, path)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Study:
+        """A study from its state file: completed trials re-condition the GP, pending ones stay pending."""
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise DataError(f"{path}: not a readable study state ({exc})") from None
+        study = cls(SearchSpace.from_dict(data["space"], str(path)), GPConfig(**data["gp"]), data["mode"],
+                    HierarchicalConfig(**data["hierarchical"]), data["seed"], path)
+        h = data["hyper"]
+        study.gp.set_hyperparameters(KernelParams(h["signal_var"], np.asarray(h["length_scales"])), h["noise_var"])
+        study.trials = [Trial(**t) for t in data["trials"]]
+        for t in study.trials:
+            if t.status == "complete":
+                study.gp.add(t.index, t.value)
+        if study.schedule is not None:
+            study.schedule.load_state(data.get("phases", {}))
+        return study
