@@ -1,9 +1,14 @@
-"""Flow ``transfer``: the end-to-end pipeline, on the stages that have landed.
+"""Flow ``transfer``: the end-to-end pipeline.
 
-robots → (source → retarget → ablation → BO → retrain → evaluate → register → deploy, as they land).
-Each stage is a cached task with its own child run under this flow's parent run. ``refresh``
-names stages to rerun regardless of the cache; ``only`` runs one stage, reading every upstream
-stage from the cache (it fails, naming the stage, where an upstream result is not stored).
+robots → source (Go1 under MPC, or an ingested log) → retarget (CAR clips of ``transfer.train_gaits``)
+→ ablation (gaits × variants, table and Fig. 3–6) → bo (when ``transfer.optimise``) → train → evaluate
+→ register (export, MLflow model ``train.register_name`` with ``train.register_alias``) → [deploy: the
+seam for the deployment stage, which selects the policy by that alias].
+
+Each stage is one or more cached tasks with their own child runs under this flow's parent run; a
+cached stage gets a "(cached)" child run pointing at the run that made it. ``refresh`` names
+stages to rerun regardless of the cache (downstream stages rerun only where their inputs' contents
+changed); ``only`` runs one stage, reading every upstream stage from the cache.
 """
 
 from __future__ import annotations
@@ -19,52 +24,190 @@ from tiangou.config import Config, load_config
 from tiangou.errors import ConfigError
 from tiangou.robots.spec import robot_yaml
 
-#: stage names in pipeline order (the deploy stage joins at the end)
-STAGES: tuple[str, ...] = ("robots",)
+#: stage names in pipeline order (a deploy stage joins at the end)
+STAGES: tuple[str, ...] = ("robots", "source", "retarget", "ablation", "bo", "train", "evaluate", "register")
+
+
+def _combine(name: str, outcomes: list[StageOutcome], result: Any) -> StageOutcome:
+    return StageOutcome(name, result, all(o.cached for o in outcomes), sum(o.seconds for o in outcomes))
 
 
 def _robots(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
-    outcomes = [run_stage("robots", robot_card, robot_yaml=str(robot_yaml(n)), _experiment=ctx["experiment"],
-                          _parent_run_id=ctx["parent_run_id"], **mode) for n in cfg.robots.cards]
-    cards = [o.result for o in outcomes]
-    out = StageOutcome("robots", cards, all(o.cached for o in outcomes), sum(o.seconds for o in outcomes))
-    out.metrics = {c["name"]: f"{c['mass_kg']:.1f} kg, ratio {c['body_leg_ratio']:.2f}" for c in cards}
+    outs = [run_stage("robots", robot_card, robot_yaml=str(robot_yaml(n)), _experiment=ctx["experiment"],
+                      _parent_run_id=ctx["parent_run_id"], **mode) for n in cfg.robots.cards]
+    out = _combine("robots", outs, [o.result for o in outs])
+    out.metrics = {c["name"]: f"{c['mass_kg']:.1f} kg, ratio {c['body_leg_ratio']:.2f}" for c in out.result}
     return out
+
+
+def _source(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+    from tasks.retarget import go1_source
+
+    tr, ab = cfg.transfer, cfg.retarget.ablation
+    gaits = list(dict.fromkeys([*ab.gaits, *tr.train_gaits]))
+    if tr.source == "mpc":
+        out = run_stage("source", go1_source, gaits=gaits, seconds=ab.seconds,
+                        gaits_config=cfg.section("gaits").model_dump(mode="json"), _experiment=ctx["experiment"],
+                        _parent_run_id=ctx["parent_run_id"], **mode)
+        path = out.result
+    else:
+        from tasks.ingest import ingest
+
+        out = run_stage("source", ingest, path=tr.source, format=None, robot=cfg.robots.source, fps=None,
+                        _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"], **mode)
+        path = out.result["clip"] if isinstance(out.result, dict) else out.result
+    out.result = {"clip": str(path), "gaits": gaits}
+    out.metrics = {"clip": str(path).rsplit("/", 1)[-1], "gaits": len(gaits)}
+    return out
+
+
+def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, pairs: list[tuple[str, str]]) -> list[StageOutcome]:
+    from tasks.retarget import retarget_cell
+
+    rc = cfg.retarget.model_dump(mode="json")
+    return [run_stage(stage, retarget_cell, source_clip=ctx["source"]["clip"], gait=g, variant=v, retarget_config=rc,
+                      _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"], **mode) for g, v in pairs]
+
+
+def _retarget(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+    tr = cfg.transfer
+    outs = _cells(cfg, ctx, mode, "retarget", [(g, tr.variant) for g in tr.train_gaits])
+    rows = [o.result for o in outs]
+    failed = [r["gait"] for r in rows if not r["checks"]["passed"]]
+    if failed:
+        raise ConfigError(f"retargeted clip(s) of {', '.join(failed)} fail the physical checks; see their MLflow runs")
+    out = _combine("retarget", outs, {"clips": [r["clip"] for r in rows], "rows": rows})
+    out.metrics = {r["gait"]: f"EE {r.get('ee_pos_l2', float('nan')):.3f} m" for r in rows}
+    return out
+
+
+def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+    from tasks.retarget import ablation_report
+
+    if not cfg.transfer.ablation:
+        return StageOutcome("ablation", None, True, 0.0, {"skipped": "transfer.ablation=false"})
+    ab = cfg.retarget.ablation
+    outs = _cells(cfg, ctx, mode, "ablation", [(g, v) for g in ab.gaits for v in ab.variants])
+    from tiangou.paths import state_dir
+
+    report = ablation_report([o.result for o in outs], str(state_dir() / "ablation" / ctx["parent_run_id"]),
+                             ctx["experiment"], ctx["parent_run_id"])
+    out = _combine("ablation", outs, report)
+    out.metrics = {"cells": len(outs), "table": "ablation/ablation.csv"}
+    return out
+
+
+def _bo(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+    if not cfg.transfer.optimise:
+        return StageOutcome("bo", {"overrides": []}, True, 0.0, {"skipped": "transfer.optimise=false (baseline ppo)"})
+    import time
+
+    from flows.bo import run_bo
+    from tasks.bo import ppo_overrides
+
+    start = time.perf_counter()
+    clips = "[" + ", ".join(ctx["retarget"]["clips"]) + "]"
+    summary = run_bo(ctx["preset"], [*ctx["overrides"], f"train.clips={clips}", "bo.retrain_best=false"])
+    sets = [f"ppo.{k}={v}" for k, v in ppo_overrides(summary["best"]).items()] if summary.get("best") else []
+    out = StageOutcome("bo", {"overrides": sets, "summary": summary}, False, time.perf_counter() - start)
+    out.metrics = {"trials": summary["trials"], "best_observed": round(summary.get("best_observed", float("nan")), 3)}
+    return out
+
+
+def _train_sections(cfg: Config, ctx: dict[str, Any]) -> tuple[dict, dict, dict, list[str]]:
+    tuned = load_config(ctx["preset"], [*ctx["overrides"], *ctx["bo"]["overrides"]]) if ctx["bo"]["overrides"] else cfg
+    ppo, train, env = (tuned.section(n).model_dump(mode="json") for n in ("ppo", "train", "env"))
+    return ppo, train, env, list(ctx["retarget"]["clips"])
+
+
+def _train(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+    from tasks.train import train_task
+
+    ppo, train, env, clips = _train_sections(cfg, ctx)
+    out = run_stage("train", train_task, ppo=ppo, train=train, env=env, clip_paths=clips, resume_from=None,
+                    _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"], **mode)
+    out.metrics = {"env_steps": out.result["env_steps"], "train_s": round(out.result["seconds"], 1)}
+    return out
+
+
+def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+    from tasks.train import evaluate_task
+
+    ppo, train, env, clips = _train_sections(cfg, ctx)
+    common = {"ppo": ppo, "train": train, "env": env, "clip_paths": clips, "_experiment": ctx["experiment"],
+              "_parent_run_id": ctx["parent_run_id"], **mode}
+    outs = [run_stage("evaluate", evaluate_task, checkpoint=ctx["train"]["checkpoint"], label="trained", **common)]
+    if ctx["train"].get("initial_checkpoint"):
+        outs.append(run_stage("evaluate", evaluate_task, checkpoint=ctx["train"]["initial_checkpoint"], label="untrained",
+                              **common))
+    result = {"trained": outs[0].result, "untrained": outs[1].result if len(outs) > 1 else None}
+    out = _combine("evaluate", outs, result)
+    out.metrics = {"return": round(result["trained"]["average_return"], 3)}
+    if result["untrained"]:
+        out.metrics["untrained"] = round(result["untrained"]["average_return"], 3)
+    return out
+
+
+def _register(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+    import time
+
+    from tasks.train import export_task
+
+    if not cfg.transfer.register_policy:
+        return StageOutcome("register", None, True, 0.0, {"skipped": "transfer.register_policy=false"})
+    ppo, train, env, clips = _train_sections(cfg, ctx)
+    start = time.perf_counter()
+    result = export_task(ctx["train"]["checkpoint"], ppo, train, env, clips, _experiment=ctx["experiment"],
+                         _parent_run_id=ctx["parent_run_id"])
+    out = StageOutcome("register", result, False, time.perf_counter() - start)
+    out.metrics = {k: result[k] for k in ("registered_name", "version", "alias") if k in result}
+    return out
+
+
+STAGE_FUNCS = {"robots": _robots, "source": _source, "retarget": _retarget, "ablation": _ablation, "bo": _bo,
+               "train": _train, "evaluate": _evaluate, "register": _register}
 
 
 def _run_ids(result: Any) -> list[str]:
     """MLflow run ids a stage's result names (``mlflow_run_id`` keys, in dicts or lists of dicts)."""
-    items = result if isinstance(result, list) else [result]
-    return [str(r["mlflow_run_id"]) for r in items if isinstance(r, dict) and r.get("mlflow_run_id")]
+    if isinstance(result, dict):
+        items = [result, *[v for v in result.values() if isinstance(v, dict | list)]]
+    else:
+        items = result if isinstance(result, list) else [result]
+    flat: list[Any] = []
+    for it in items:
+        flat.extend(it if isinstance(it, list) else [it])
+    return [str(r["mlflow_run_id"]) for r in flat if isinstance(r, dict) and r.get("mlflow_run_id")]
 
 
-STAGE_FUNCS = {"robots": _robots}
-
-
-@flow(name="transfer", log_prints=False)
+@flow(name="transfer", log_prints=False, validate_parameters=False)
 def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = None, refresh: list[str] | None = None,
-                  only: str | None = None) -> dict[str, Any]:
-    """Run the landed stages in order; returns a summary (stage rows and the parent run id)."""
+                  only: str | None = None, until: str | None = None) -> dict[str, Any]:
+    """Run the stages in order (up to ``until``); returns a summary (stage rows and the parent run id)."""
     refresh = list(refresh or [])
-    for name in [*refresh, *([only] if only else [])]:
+    overrides = list(overrides or [])
+    for name in [*refresh, *[s for s in (only, until) if s]]:
         if name not in STAGES:
             raise ConfigError(f"unknown stage {name!r} (stages: {', '.join(STAGES)})")
-    cfg = load_config(preset, overrides or [])
+    cfg = load_config(preset, overrides)
     experiment = flow_experiment("transfer", cfg.run.experiment_prefix)
     rows: list[dict[str, Any]] = []
     run_name = f"stage:{only}" if only else f"transfer:{preset or 'default'}"
+    last = STAGES.index(only or until) if (only or until) else len(STAGES) - 1
     with tracked_run(experiment, run_name, config=cfg.to_dict()) as parent:
-        ctx: dict[str, Any] = {"experiment": experiment, "parent_run_id": parent.run_id}
-        stop = STAGES.index(only) if only else len(STAGES) - 1
-        for i, name in enumerate(STAGES[: stop + 1]):
-            upstream_of_only = only is not None and i < stop
-            mode = {"refresh": name in refresh, "require_cached": upstream_of_only}
+        ctx: dict[str, Any] = {"experiment": experiment, "parent_run_id": parent.run_id, "preset": preset,
+                               "overrides": overrides}
+        for i, name in enumerate(STAGES[: last + 1]):
+            mode = {"refresh": name in refresh, "require_cached": only is not None and i < last}
             outcome = STAGE_FUNCS[name](cfg, ctx, mode)
-            if outcome.cached:
-                record_cached(outcome, experiment, parent.run_id, _run_ids(outcome.result))
+            ids = _run_ids(outcome.result)
+            if outcome.cached and ids:
+                record_cached(outcome, experiment, parent.run_id, ids)
             ctx[name] = outcome.result
             rows.append({"stage": name, "cached": outcome.cached, "seconds": round(outcome.seconds, 3),
                          "metrics": outcome.metrics})
+            parent.log_metrics({f"stage.{name}.seconds": outcome.seconds})
         parent.log_dict(rows, "summary.json")
         parent.set_tags({"stages.cached": ",".join(r["stage"] for r in rows if r["cached"]) or "-"})
-    return {"parent_run_id": parent.run_id, "experiment": experiment, "stages": rows}
+    return {"parent_run_id": parent.run_id, "experiment": experiment, "stages": rows,
+            "registered": ctx.get("register")}

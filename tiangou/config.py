@@ -38,6 +38,7 @@ class Section(BaseModel):
 SECTIONS: dict[str, str] = {
     "run": "tiangou.run_config:RunConfig",
     "robots": "tiangou.robots.config:RobotsConfig",
+    "transfer": "tiangou.transfer_config:TransferConfig",
     "env": "tiangou.sim.config:EnvConfig",
     "bo": "tiangou.bo.config:BOConfig",
     "retarget": "tiangou.retarget.config:RetargetConfig",
