@@ -23,9 +23,9 @@ from tiangou.robots.spec import RobotSpec, load_robot
 from tiangou.robots.stand import static_stand_torque
 from tiangou.sim.config import EnvConfig
 from tiangou.sim.motion_table import MotionTable
-from tiangou.sim.observations import critic_size, fill_observations, policy_size
+from tiangou.sim.observations import critic_size, fill_observations, policy_size, reference_rows
 from tiangou.sim.randomization import sample_physics
-from tiangou.sim.reward import imitation_reward, size_scale
+from tiangou.sim.reward import ImitationReward, size_scale
 from tiangou.sim.termination import REASONS, termination_reasons
 from tiangou.sim.worlds import BulletWorlds
 
@@ -66,11 +66,19 @@ class ImitationBatch:
         self.policy_dim = policy_size(len(self.horizon))
         self.critic_dim = critic_size(len(self.horizon))
         self.size_scale = size_scale(cfg.reward, body_length(self.spec))
+        self.reward_fn = ImitationReward(cfg.reward, self.size_scale)
+        self._q_lower, self._q_upper = self.spec.q_lower, self.spec.q_upper
+        t = self.table
+        clip_of_row = np.repeat(np.arange(t.num_clips), t.lengths)
+        self._clip_last_row = t.offsets + t.lengths - 1
+        self._ref_fixed, self._ref_future_root = reference_rows(
+            t.phase_command, t.q, t.root_pos, self._clip_last_row[clip_of_row], self.horizon)
         self._unit_offset = static_stand_torque(self.spec, 1.0) / self.kp  # per kg of total mass
         w = self.table.durations if cfg.clip_sampling == "duration" else np.ones(self.table.num_clips)
         self._clip_p = w / w.sum()
         self.clip = np.zeros(n, dtype=int)
-        self.frame = np.zeros(n, dtype=int)
+        self.row = np.zeros(n, dtype=int)  # reference row being tracked (not clamped to the clip)
+        self.last_row = np.zeros(n, dtype=int)  # last row of each env's clip
         self.steps = np.zeros(n, dtype=int)
         self.action = np.zeros((n, 12))
         self.target = np.zeros((n, 12))
@@ -81,6 +89,7 @@ class ImitationBatch:
         self.terms = np.zeros((n, 4))
         self.reasons = np.zeros((n, len(REASONS)), dtype=bool)
         self.ep_sum = np.zeros((n, 5))  # total and the 4 terms, summed over the episode
+        self.reset()
 
     # -- episodes --------------------------------------------------------------------------------
     def reset(self, ids: np.ndarray | list[int] | None = None) -> None:
@@ -103,17 +112,19 @@ class ImitationBatch:
         self.action[ids] = 0.0
         self.ep_sum[ids] = 0.0
         self.worlds.read_state()
-        rows = self.table.row(self.clip, self.frame)
+        rows = self.row
         self.target[ids] = self.table.q[rows[ids]] + self.offset[ids]
-        reward, terms = self._reward(rows)
-        self.reward[ids], self.terms[ids], self.reasons[ids] = reward[ids], terms[ids], False
+        out5, _ = self.reward_fn(self.worlds.state, self.table.state[rows])
+        # new arrays, not writes into the old ones: step_autoreset has handed those out
+        self.reward, self.terms, self.reasons = self.reward.copy(), self.terms.copy(), self.reasons.copy()
+        self.reward[ids], self.terms[ids], self.reasons[ids] = out5[ids, 0], out5[ids, 1:], False
         self._observe(rows)
 
     def set_reference_state(self, i: int, clip: int, frame: int) -> None:
         """Teleport world ``i`` to frame ``frame`` of ``clip`` (pose and velocities of the reference)."""
         t = self.table
         r = int(t.offsets[clip] + min(frame, t.lengths[clip] - 1))
-        self.clip[i], self.frame[i] = clip, frame
+        self.clip[i], self.row[i], self.last_row[i] = clip, r, self._clip_last_row[clip]
         self.worlds.reset(i, t.q[r], t.dq[r], t.root_pos[r], t.root_quat[r], t.lin_vel[r], t.ang_vel[r])
 
     # -- stepping --------------------------------------------------------------------------------
@@ -124,27 +135,27 @@ class ImitationBatch:
         limit ``cfg.max_episode_length``. Rewards and terms land in :attr:`reward` / :attr:`terms`.
         """
         cfg, t, w = self.cfg, self.table, self.worlds
-        a = np.clip(actions, -cfg.action_clip, cfg.action_clip)
-        self.frame += 1
+        a = np.minimum(np.maximum(actions, -cfg.action_clip), cfg.action_clip)
+        self.row += 1
         self.steps += 1
-        rows = t.row(self.clip, self.frame)
-        base = t.q[rows] + cfg.action_scale * a if cfg.action_mode == "offset" else a
+        rows = np.minimum(self.row, self.last_row)
+        ref = t.state[rows]
+        base = ref[:, :12] + cfg.action_scale * a if cfg.action_mode == "offset" else a
         previous = self.target
-        self.target = np.clip(base, self.spec.q_lower, self.spec.q_upper) + self.offset
-        delay = self.latency if cfg.randomization.enabled else None
-        w.step(self.target, cfg.substeps, previous, delay)
+        self.target = np.minimum(np.maximum(base, self._q_lower), self._q_upper) + self.offset
+        w.step(self.target, cfg.substeps, previous, self.latency if cfg.randomization.enabled else None)
         w.read_state()
-        self.action[:] = a
-        self.reward, terms = self._reward(rows)
-        self.terms = terms
-        self.ep_sum[:, 0] += self.reward
-        self.ep_sum[:, 1:] += terms
-        self.reasons = termination_reasons(cfg.termination, w.pos, w.quat, w.other_contact, t.root_pos[rows])
+        self.action = a
+        out5, err = self.reward_fn(w.state, ref)
+        self.ep_sum += out5
+        self.reward, self.terms = out5[:, 0], out5[:, 1:]
+        self.reasons = termination_reasons(cfg.termination, err[:, 2], w.rot, w.other_contact)
         terminated = self.reasons.any(axis=1)
-        limit = self.steps >= cfg.max_episode_length if time_out is None else time_out
-        truncated = (self.frame >= t.lengths[self.clip] - 1) | limit
+        truncated = self.row >= self.last_row
+        truncated |= self.steps >= cfg.max_episode_length if time_out is None else time_out
+        truncated &= ~terminated
         self._observe(rows)
-        return terminated, truncated & ~terminated
+        return terminated, truncated
 
     def step_autoreset(self, actions: np.ndarray, time_out: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """:meth:`step`, then reset the finished episodes; what a vectorised env returns.
@@ -154,31 +165,35 @@ class ImitationBatch:
         (mean total reward and terms per step), ``episode_steps`` (n,) and ``reasons`` (n, 3).
         """
         terminated, truncated = self.step(actions, time_out)
+        # step() hands out fresh arrays for reward, terms and reasons, so no copies are needed
+        out = {"reward": self.reward, "terminated": terminated, "truncated": truncated, "terms": self.terms,
+               "reasons": self.reasons}
         done = terminated | truncated
-        out = {"reward": self.reward.copy(), "terminated": terminated, "truncated": truncated,
-               "terms": self.terms.copy(), "reasons": self.reasons.copy(), "episode_steps": self.steps.copy(),
-               "episode_mean": self.ep_sum / np.maximum(self.steps, 1)[:, None]}
-        self.reset(np.flatnonzero(done))
+        if done.any():
+            out["episode_steps"] = self.steps.copy()
+            out["episode_mean"] = self.ep_sum / np.maximum(self.steps, 1)[:, None]
+            self.reset(np.flatnonzero(done))
+        else:
+            out["episode_steps"] = np.zeros(self.n, dtype=int)
+            out["episode_mean"] = np.zeros((self.n, 5))
         out["obs"] = self.obs.copy()
         return out
+
+    @property
+    def frame(self) -> np.ndarray:
+        """Frame index (n,) within each env's clip of the reference being tracked."""
+        return self.row - self.table.offsets[self.clip]
 
     def compute_reward(self) -> tuple[np.ndarray, np.ndarray]:
         """Reward (n,) and terms (n, 4) of the current simulator state against the current frame."""
         self.worlds.read_state()
-        return self._reward(self.table.row(self.clip, self.frame))
-
-    def _reward(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        w, t = self.worlds, self.table
-        return imitation_reward(self.cfg.reward, self.size_scale, w.q, w.dq, w.pos, w.quat, w.lin_vel, w.ang_vel,
-                                t.q[rows], t.dq[rows], t.root_pos[rows], t.root_quat[rows], t.lin_vel[rows],
-                                t.ang_vel[rows])
+        out5, _ = self.reward_fn(self.worlds.state, self.table.state[np.minimum(self.row, self.last_row)])
+        return out5[:, 0], out5[:, 1:]
 
     def _observe(self, rows: np.ndarray) -> None:
-        t, w = self.table, self.worlds
-        future = t.row(np.repeat(self.clip, len(self.horizon)), (self.frame[:, None] + self.horizon).ravel())
-        future = future.reshape(self.n, -1)
-        fill_observations(self.obs, w.q, w.dq, w.quat, w.lin_vel, w.ang_vel, w.pos, w.foot_contact, self.action,
-                          t.phase[rows], t.command[rows], t.q[future], t.root_pos[future], privileged=True)
+        w = self.worlds
+        fill_observations(self.obs, w.state, w.rot, w.foot_contact, self.action, self._ref_fixed[rows],
+                          self._ref_future_root[rows])
 
     @property
     def policy_obs(self) -> np.ndarray:

@@ -9,6 +9,8 @@ arrays have G = Σ lengths rows:
 - ``lin_vel`` (G, 3) [m/s] and ``ang_vel`` (G, 3) [rad/s], both in the world frame
 - ``command`` (G, 3): forward and lateral velocity [m/s] in the root's heading frame, yaw rate [rad/s]
 - ``phase`` (G, 2): (sin, cos) of 2π · progress through the clip
+- ``state`` (G, 37): q, dq, root_pos, root_quat, lin_vel, ang_vel side by side, the layout of
+  :data:`tiangou.sim.worlds.STATE_SLICES`; ``phase_command`` (G, 5): phase then command
 """
 
 from __future__ import annotations
@@ -89,6 +91,8 @@ class MotionTable:
         for name in self.FIELDS:
             setattr(self, name, np.concatenate([p[name] for p in parts]))
         self.durations = (self.lengths - 1) * dt
+        self.state = np.concatenate([self.q, self.dq, self.root_pos, self.root_quat, self.lin_vel, self.ang_vel], axis=1)
+        self.phase_command = np.concatenate([self.phase, self.command], axis=1)
 
     @property
     def num_clips(self) -> int:

@@ -11,9 +11,12 @@ previous action        12   last (clipped) action
 phase                   2   sin, cos of 2π · clip progress
 command                 3   forward, lateral velocity [m/s] in the heading frame, yaw rate [rad/s];
                             the reference root's velocity during training, a joystick's later
-per future frame h     15   reference joint angles at k+h (12) and the reference root at k+h
-                            relative to the base, in the base's heading frame [m] (3)
+future joint angles   12H  reference joint angles at frames k+h, h in ``ref_horizon``
+future root            3H  reference root at k+h relative to the base, in the base frame [m]
 ====================  ====  =====================================================================
+
+Phase, command and future joint angles do not depend on the robot's state; they are gathered per
+reference row once (:func:`reference_rows`) and copied with a single indexing per step.
 
 Critic group = the policy group followed by base linear velocity in the base frame [m/s] (3), foot
 contact flags (4) and base height [m] (1), so rsl-rl's default ``critic`` set alone suffices.
@@ -23,9 +26,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tiangou.transforms import quat_to_matrix
-
 DQ_SCALE = 0.1
+_JOINT_SCALE = np.array([1.0] * 12 + [DQ_SCALE] * 12)
 POLICY_BASE = 12 + 12 + 3 + 3 + 12 + 2 + 3
 PER_FRAME = 15
 PRIVILEGED = 3 + 4 + 1
@@ -40,36 +42,36 @@ def critic_size(horizon: int) -> int:
     return policy_size(horizon) + PRIVILEGED
 
 
-def fill_observations(out: np.ndarray, q, dq, quat, lin_vel, ang_vel, pos, foot_contact, prev_action,
-                      phase, command, future_q, future_root, privileged: bool) -> None:
-    """Write the observations into ``out`` (B, critic_size) (the policy group is ``out[:, :policy_size]``).
+def reference_rows(phase_command: np.ndarray, q: np.ndarray, root_pos: np.ndarray, last_row: np.ndarray,
+                   horizon: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per reference row g: (phase, command, q of rows g+h) (G, 5 + 12H) and root positions (G, H, 3).
 
-    ``future_q`` (B, H, 12) and ``future_root`` (B, H, 3) are reference joint angles and root
-    positions [m] (world) of the H future frames; other shapes as in the module table.
+    ``last_row`` (G,) is the last row of each row's clip; future rows are clamped to it.
     """
-    b, h = future_q.shape[:2]
-    rot = quat_to_matrix(quat)  # (B, 3, 3) world from base
-    out[:, 0:12] = q
-    out[:, 12:24] = dq
-    out[:, 12:24] *= DQ_SCALE
-    out[:, 24:27] = -rot[:, 2, :]  # Rᵀ (0, 0, -1)
-    out[:, 27:30] = np.einsum("bji,bj->bi", rot, ang_vel)
+    g = np.arange(len(q))
+    future = np.minimum(g[:, None] + horizon[None, :], last_row[:, None])  # (G, H)
+    fixed = np.concatenate([phase_command, q[future].reshape(len(q), -1)], axis=1)
+    return fixed, root_pos[future]
+
+
+def fill_observations(out: np.ndarray, state: np.ndarray, rot: np.ndarray, foot_contact: np.ndarray,
+                      prev_action: np.ndarray, fixed: np.ndarray, future_root: np.ndarray) -> None:
+    """Write both groups into ``out`` (B, critic_size); the policy group is ``out[:, :policy_size]``.
+
+    ``state`` (B, 37) and ``rot`` (B, 3, 3) as in :class:`tiangou.sim.worlds.BulletWorlds`;
+    ``fixed`` (B, 5 + 12H) and ``future_root`` (B, H, 3) the rows of :func:`reference_rows`.
+    """
+    b, h = future_root.shape[:2]
+    np.multiply(state[:, :24], _JOINT_SCALE, out=out[:, :24])
+    np.negative(rot[:, 2, :], out=out[:, 24:27])  # Rᵀ (0, 0, -1)
+    vel_base = np.matmul(state[:, 31:37].reshape(b, 2, 3), rot)  # rows: (Rᵀ v)ᵀ, (Rᵀ ω)ᵀ
+    out[:, 27:30] = vel_base[:, 1]
     out[:, 30:42] = prev_action
-    out[:, 42:44] = phase
-    out[:, 44:47] = command
-    # heading frame of the base: yaw only, so the relative target does not tilt with the body
-    yaw_c, yaw_s = rot[:, 0, 0], rot[:, 1, 0]
-    norm = np.sqrt(yaw_c * yaw_c + yaw_s * yaw_s) + 1e-9
-    yaw_c, yaw_s = yaw_c / norm, yaw_s / norm
-    rel = future_root - pos[:, None, :]
-    block = out[:, POLICY_BASE:POLICY_BASE + PER_FRAME * h].reshape(b, h, PER_FRAME)
-    block[:, :, :12] = future_q
-    block[:, :, 12] = yaw_c[:, None] * rel[:, :, 0] + yaw_s[:, None] * rel[:, :, 1]
-    block[:, :, 13] = -yaw_s[:, None] * rel[:, :, 0] + yaw_c[:, None] * rel[:, :, 1]
-    block[:, :, 14] = rel[:, :, 2]
-    out[:, POLICY_BASE:POLICY_BASE + PER_FRAME * h] = block.reshape(b, -1)
-    if privileged:
-        p0 = POLICY_BASE + PER_FRAME * h
-        out[:, p0:p0 + 3] = np.einsum("bji,bj->bi", rot, lin_vel)
-        out[:, p0 + 3:p0 + 7] = foot_contact
-        out[:, p0 + 7] = pos[:, 2]
+    p0 = 42 + fixed.shape[1]
+    out[:, 42:p0] = fixed
+    rel = out[:, p0:p0 + 3 * h].reshape(b, h, 3)  # a view into out
+    np.matmul(future_root - state[:, None, 24:27], rot, out=rel)  # world offsets into the base frame
+    p0 += 3 * h
+    out[:, p0:p0 + 3] = vel_base[:, 0]
+    out[:, p0 + 3:p0 + 7] = foot_contact
+    out[:, p0 + 7] = state[:, 26]

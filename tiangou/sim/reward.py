@@ -6,6 +6,10 @@
 with hats for the reference, θ the angle between reference and actual base orientations and
 s = (S₀ / body length)² the size normalisation (1 when disabled). The weights sum to 1 in the
 paper (0.6, 0.1, 0.15, 0.15), so the reward is 1 when the state equals the reference.
+
+States are rows of 37 numbers (q, dq, pos, quat, lin_vel, ang_vel; :data:`STATE_SLICES`), so one
+subtraction, one square and one segmented sum give every error; the kernel scales are a (6, 4)
+matrix. This keeps the per-step cost to a dozen numpy calls whatever the batch size.
 """
 
 from __future__ import annotations
@@ -13,8 +17,10 @@ from __future__ import annotations
 import numpy as np
 
 from tiangou.sim.config import RewardConfig
+from tiangou.sim.worlds import STATE_SLICES
 
 TERM_NAMES: tuple[str, ...] = ("pose", "velocity", "root_pose", "root_velocity")
+_SEGMENTS = np.array([s.start for s in STATE_SLICES.values()])  # q, dq, pos, quat, lin_vel, ang_vel
 
 
 def orientation_error(q_ref: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -28,20 +34,33 @@ def size_scale(cfg: RewardConfig, body_length: float) -> float:
     return (cfg.size_reference / body_length) ** 2 if cfg.normalize_size else 1.0
 
 
-def imitation_reward(cfg: RewardConfig, scale: float, q, dq, pos, quat, lin_vel, ang_vel,
-                     q_ref, dq_ref, pos_ref, quat_ref, lin_vel_ref, ang_vel_ref) -> tuple[np.ndarray, np.ndarray]:
-    """Total reward (B,) and the four kernel values (B, 4) in :data:`TERM_NAMES` order.
+class ImitationReward:
+    """Eq. 13 for ``cfg`` with size normalisation ``scale`` (see module docstring)."""
 
-    Shapes: q, dq (B, 12) [rad, rad/s]; pos (B, 3) [m]; quat (B, 4) (x, y, z, w); lin_vel (B, 3)
-    [m/s]; ang_vel (B, 3) [rad/s], world frame; the ``_ref`` arguments alike.
-    """
-    terms = np.empty((q.shape[0], 4))
-    terms[:, 0] = cfg.pose_scale * np.square(q_ref - q).sum(axis=1)
-    terms[:, 1] = cfg.velocity_scale * np.square(dq_ref - dq).sum(axis=1)
-    rot = orientation_error(quat_ref, quat)
-    terms[:, 2] = cfg.root_pose_scale * (scale * np.square(pos_ref - pos).sum(axis=1) + cfg.root_rot_ratio * rot * rot)
-    terms[:, 3] = cfg.root_velocity_scale * (scale * np.square(lin_vel_ref - lin_vel).sum(axis=1)
-                                            + cfg.root_ang_vel_ratio * np.square(ang_vel_ref - ang_vel).sum(axis=1))
-    np.exp(-terms, out=terms)
-    weights = np.array([cfg.w_pose, cfg.w_velocity, cfg.w_root_pose, cfg.w_root_velocity])
-    return terms @ weights, terms
+    def __init__(self, cfg: RewardConfig, scale: float):
+        self.cfg = cfg
+        m = np.zeros((6, 4))  # error (q, dq, pos, rot², lin, ang) -> kernel exponent per term
+        m[0, 0] = cfg.pose_scale
+        m[1, 1] = cfg.velocity_scale
+        m[2, 2] = cfg.root_pose_scale * scale
+        m[3, 2] = cfg.root_pose_scale * cfg.root_rot_ratio
+        m[4, 3] = cfg.root_velocity_scale * scale
+        m[5, 3] = cfg.root_velocity_scale * cfg.root_ang_vel_ratio
+        self.exponents = -m
+        self.weights = np.array([cfg.w_pose, cfg.w_velocity, cfg.w_root_pose, cfg.w_root_velocity])
+        # kernels (B, 4) @ this (4, 5) = [total, kernels]: the sum and the copy in one product
+        self._total_and_terms = np.concatenate([self.weights[:, None], np.eye(4)], axis=1)
+
+    def errors(self, state: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """Squared errors (B, 6): joints [rad²], joint velocities, root position [m²], root angle
+        [rad²], root linear and angular velocity; ``state`` and ``ref`` are (B, 37) rows."""
+        err = np.add.reduceat(np.square(state - ref), _SEGMENTS, axis=1)
+        # for unit quaternions |q - q̂|² = 2 - 2 q·q̂, and the angle is 2 acos|q·q̂|
+        angle = 2.0 * np.arccos(np.minimum(np.abs(1.0 - 0.5 * err[:, 3]), 1.0))
+        err[:, 3] = angle * angle
+        return err
+
+    def __call__(self, state: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(B, 5): the total reward then the kernels in :data:`TERM_NAMES` order; and the errors (B, 6)."""
+        err = self.errors(state, ref)
+        return np.exp(err @ self.exponents) @ self._total_and_terms, err

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from tiangou.sim.config import TerminationConfig
@@ -9,21 +11,16 @@ from tiangou.sim.config import TerminationConfig
 REASONS: tuple[str, ...] = ("root_distance", "tilt", "contact")
 
 
-def tilt_cosine(quat: np.ndarray) -> np.ndarray:
-    """cos of the angle between the base z axis and world z, (B,), for quaternions (B, 4) (x, y, z, w)."""
-    x, y = quat[:, 0], quat[:, 1]
-    return 1.0 - 2.0 * (x * x + y * y)
-
-
-def termination_reasons(cfg: TerminationConfig, pos: np.ndarray, quat: np.ndarray, other_contact: np.ndarray,
-                        root_ref: np.ndarray) -> np.ndarray:
+def termination_reasons(cfg: TerminationConfig, root_distance_sq: np.ndarray, rot: np.ndarray,
+                        other_contact: np.ndarray) -> np.ndarray:
     """Flags (B, 3) in :data:`REASONS` order.
 
-    pos, root_ref: base and reference root positions [m] (B, 3); quat: base orientation (B, 4);
-    other_contact: (B,) bool, a link other than a foot touches the ground.
+    root_distance_sq: squared distance [m²] (B,) between base and reference root; rot: world-from-
+    base rotations (B, 3, 3) (rot[:, 2, 2] is the cosine of the tilt from upright); other_contact:
+    (B,) bool, a link other than a foot touches the ground.
     """
-    out = np.empty((pos.shape[0], len(REASONS)), dtype=bool)
-    out[:, 0] = np.square(pos - root_ref).sum(axis=1) > cfg.max_root_distance ** 2
-    out[:, 1] = tilt_cosine(quat) < np.cos(cfg.max_tilt)
+    out = np.empty((rot.shape[0], len(REASONS)), dtype=bool)
+    np.greater(root_distance_sq, cfg.max_root_distance * cfg.max_root_distance, out=out[:, 0])
+    np.less(rot[:, 2, 2], math.cos(cfg.max_tilt), out=out[:, 1])
     out[:, 2] = other_contact if cfg.non_foot_contact else False
     return out

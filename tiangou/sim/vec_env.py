@@ -43,6 +43,7 @@ class TiangouVecEnv(VecEnv):
         self.num_actions = 12
         self.max_episode_length = self.cfg.max_episode_length
         self.device = torch.device(device)
+        self._on_cpu = self.device.type == "cpu"
         self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
         horizon = len(self.cfg.ref_horizon)
         self.num_obs, self.num_privileged_obs = policy_size(horizon), critic_size(horizon)
@@ -53,13 +54,12 @@ class TiangouVecEnv(VecEnv):
         self._pool: WorkerPool | None = None
         if workers == 1:
             self._batch = ImitationBatch(clips, self.num_envs, self.cfg, spec, seeds)
-            self._batch.reset()
             obs = self._batch.obs.copy()
         else:
             parts = np.array_split(np.arange(self.num_envs), workers)
             self._pool = WorkerPool(clips, [len(p) for p in parts], self.cfg.model_dump(mode="json"), spec.source,
                                     [[seeds[i] for i in p] for p in parts])
-            obs = np.concatenate(self._pool.reset())
+            obs = np.concatenate(self._pool.observations())
         self._obs = self._to_obs(obs)
 
     # -- VecEnv ----------------------------------------------------------------------------------
@@ -87,15 +87,19 @@ class TiangouVecEnv(VecEnv):
             parts = self._pool.step(a, time_out)
             r = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
         done = r["terminated"] | r["truncated"]
-        self.episode_length_buf[torch.from_numpy(done).to(self.device)] = 0
+        if done.any():
+            self.episode_length_buf[self._tensor(done)] = 0
         self._obs = self._to_obs(r["obs"])
-        extras = {"time_outs": torch.from_numpy(r["truncated"]).to(self.device), "log": self._episode_log(r, done)}
-        rewards = torch.from_numpy(r["reward"].astype(np.float32)).to(self.device)
-        return self._obs, rewards, torch.from_numpy(done.astype(np.int64)).to(self.device), extras
+        extras = {"time_outs": self._tensor(r["truncated"]), "log": self._episode_log(r, done)}
+        return self._obs, self._tensor(r["reward"].astype(np.float32)), self._tensor(done.astype(np.int64)), extras
 
     # -- helpers ---------------------------------------------------------------------------------
+    def _tensor(self, a: np.ndarray) -> torch.Tensor:
+        t = torch.from_numpy(a)
+        return t if self._on_cpu else t.to(self.device)
+
     def _to_obs(self, obs: np.ndarray) -> TensorDict:
-        t = torch.from_numpy(np.ascontiguousarray(obs, dtype=np.float32)).to(self.device)
+        t = self._tensor(np.ascontiguousarray(obs, dtype=np.float32))
         return TensorDict({"policy": t[:, :self.num_obs], "critic": t}, batch_size=[self.num_envs], device=self.device)
 
     def _episode_log(self, r: dict[str, np.ndarray], done: np.ndarray) -> dict[str, float]:
@@ -108,6 +112,10 @@ class TiangouVecEnv(VecEnv):
         log["Episode_Termination/time_out"] = float(r["truncated"][done].mean())
         log["Episode/length_s"] = float(r["episode_steps"][done].mean() * self.cfg.control_dt)
         return log
+
+    def worker_cpu_seconds(self) -> float:
+        """CPU time [s] used by the worker processes (0 when stepping in-process)."""
+        return self._pool.cpu_seconds() if self._pool is not None else 0.0
 
     def close(self) -> None:
         if self._batch is not None:

@@ -9,6 +9,7 @@ without an ``if __name__ == "__main__"`` guard); they use only numpy and PyBulle
 from __future__ import annotations
 
 import multiprocessing as mp
+import time
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,10 @@ def _serve(conn: Connection, clips: list[MotionClip], n: int, cfg_data: dict, ro
         try:
             if cmd == "step":
                 conn.send(("ok", batch.step_autoreset(*data)))
+            elif cmd == "obs":
+                conn.send(("ok", batch.obs.copy()))
+            elif cmd == "cpu":
+                conn.send(("ok", time.process_time()))
             elif cmd == "reset":
                 batch.reset()
                 conn.send(("ok", batch.obs.copy()))
@@ -84,10 +89,22 @@ class WorkerPool:
             conn.send(("step", (actions[a:b], time_out[a:b])))
         return [self._receive(conn) for conn in self.conns]
 
+    def observations(self) -> list[np.ndarray]:
+        """Every worker's current observations (n_w, critic_dim)."""
+        for conn in self.conns:
+            conn.send(("obs", None))
+        return [self._receive(conn) for conn in self.conns]
+
     def reset(self) -> list[np.ndarray]:
         for conn in self.conns:
             conn.send(("reset", None))
         return [self._receive(conn) for conn in self.conns]
+
+    def cpu_seconds(self) -> float:
+        """CPU time [s] the worker processes have used so far, summed."""
+        for conn in self.conns:
+            conn.send(("cpu", None))
+        return float(sum(self._receive(conn) for conn in self.conns))
 
     def close(self) -> None:
         for conn in self.conns:

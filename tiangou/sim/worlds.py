@@ -17,13 +17,20 @@ import pybullet_data
 from tiangou.robots.pybullet_model import BulletRobot, new_client
 from tiangou.robots.spec import RobotSpec
 
+#: column ranges of one world's row of :attr:`BulletWorlds.state` (the reference table uses the same)
+STATE_SLICES: dict[str, slice] = {"q": slice(0, 12), "dq": slice(12, 24), "pos": slice(24, 27),
+                                  "quat": slice(27, 31), "lin_vel": slice(31, 34), "ang_vel": slice(34, 37)}
+STATE_SIZE = 37
+
 
 class BulletWorlds:
     """``n`` worlds; state arrays have a leading axis of length n.
 
     State after :meth:`read_state`: ``q``/``dq`` (n, 12) [rad, rad/s], ``pos`` (n, 3) [m],
     ``quat`` (n, 4) (x, y, z, w), ``lin_vel``/``ang_vel`` (n, 3) world frame [m/s, rad/s],
-    ``foot_contact`` (n, 4) bool, ``other_contact`` (n,) bool (a non-foot link touches the ground).
+    ``foot_contact`` (n, 4) bool, ``other_contact`` (n,) bool (a non-foot link touches the ground),
+    ``rot`` (n, 3, 3) world-from-base rotation; ``state`` (n, 37) holds q, dq, pos, quat, lin_vel,
+    ang_vel side by side (:data:`STATE_SLICES`).
     ``tau`` (n, 12) [N·m] is the torque applied at the last physics step.
     """
 
@@ -53,9 +60,14 @@ class BulletWorlds:
         self.total_mass0 = sum(pb.getDynamicsInfo(r0.id, j, physicsClientId=self.clients[0])[0]
                                for j in range(-1, self.num_links))
         self.base_mass = np.full(n, self.base_mass0)
-        for name, shape in (("q", (12,)), ("dq", (12,)), ("tau", (12,)), ("pos", (3,)), ("quat", (4,)),
-                            ("lin_vel", (3,)), ("ang_vel", (3,))):
-            setattr(self, name, np.zeros((n, *shape)))
+        # one contiguous state row per world, so the reward takes all its differences in one go;
+        # q, dq, pos, quat, lin_vel and ang_vel are views into it (layout: STATE_SLICES)
+        self.state = np.zeros((n, STATE_SIZE))
+        for name, sl in STATE_SLICES.items():
+            setattr(self, name, self.state[:, sl])
+        self.rot = np.zeros((n, 3, 3))  # world-from-base rotation matrices
+        self._rot_flat = self.rot.reshape(n, 9)
+        self.tau = np.zeros((n, 12))
         self.foot_contact = np.zeros((n, 4), dtype=bool)
         self.other_contact = np.zeros(n, dtype=bool)
 
@@ -107,18 +119,14 @@ class BulletWorlds:
 
     def read_state(self) -> None:
         """Refresh every state array from the simulators (see class docstring)."""
-        foot_set, feet = self._foot_set, self.feet
+        foot_set, feet, joints, state, rot = self._foot_set, self.feet, self.joints, self.state, self._rot_flat
         for i in range(self.n):
             c, rid = self.clients[i], self.ids[i]
-            st = pb.getJointStates(rid, self.joints, physicsClientId=c)
-            self.q[i] = [s[0] for s in st]
-            self.dq[i] = [s[1] for s in st]
+            st = pb.getJointStates(rid, joints, physicsClientId=c)
             p, o = pb.getBasePositionAndOrientation(rid, physicsClientId=c)
             v, w = pb.getBaseVelocity(rid, physicsClientId=c)
-            self.pos[i] = p
-            self.quat[i] = o
-            self.lin_vel[i] = v
-            self.ang_vel[i] = w
+            state[i] = [s[0] for s in st] + [s[1] for s in st] + list(p + o + v + w)
+            rot[i] = pb.getMatrixFromQuaternion(o)
             links = {cp[3] for cp in pb.getContactPoints(rid, self.planes[i], physicsClientId=c)}
             self.foot_contact[i] = [f in links for f in feet]
             self.other_contact[i] = bool(links - foot_set)
