@@ -11,3 +11,4 @@ eval_max_steps: null         # null: the env's time limit
 clips: []                    # reference clip files; empty: the synthetic trot reference (development only)
 register_name: tiangou-policy
 register_alias: candidate
+torch_threads: 1             # the simulator shares the process: torch's extra threads only compete with it

@@ -25,6 +25,10 @@ from tiangou.sim.config import EnvConfig
 def evaluate_checkpoint(checkpoint: str, ppo: PPOConfig, train: TrainConfig, env_cfg: EnvConfig,
                         clips: list[MotionClip]) -> EvalResult:
     """``train.eval_episodes`` deterministic episodes of the checkpoint's actor (seed ``train.seed``)."""
+    if train.torch_threads:
+        import torch
+
+        torch.set_num_threads(train.torch_threads)
     return evaluate_policy(load_actor(checkpoint, ppo), clips, env_cfg, train.eval_episodes, seed=train.seed,
                            max_steps=train.eval_max_steps)
 

@@ -55,6 +55,9 @@ class TrainConfig(Section):
     total_env_steps: int = Field(2_000_000, ge=1, description="Budget: env steps over all envs.")
     seed: int = Field(0, description="Seed of torch, the env and the evaluation.")
     device: str = Field("cpu", description="Torch device of the networks.")
+    torch_threads: int = Field(1, ge=0, description=(
+        "torch intra-op threads (0: torch's default). The simulator steps in the same process; on a "
+        "few cores torch's spinning worker threads take CPU from it (2.3x slower rollouts on 2 cores)."))
     workers: int = Field(1, ge=1, description="Subprocess workers of the vectorised env.")
     save_interval: int = Field(50, ge=1, description="Checkpoint every this many iterations.")
     eval_episodes: int = Field(8, ge=1, description="M deterministic episodes of the evaluation (Algorithm 2).")

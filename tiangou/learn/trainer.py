@@ -78,6 +78,8 @@ class PolicyTrainer:
         self.plan = minibatch_plan(env.num_envs, train.num_steps_per_env, ppo.batch_size)
         self.cfg = train_cfg(ppo, train.model_copy(update={"num_envs": env.num_envs}), logger)
         self.quiet = not verbose
+        if train.torch_threads:
+            torch.set_num_threads(train.torch_threads)
         torch.manual_seed(train.seed)
         if log_dir is not None:
             os.makedirs(log_dir, exist_ok=True)
