@@ -5,3 +5,4 @@ train: {num_envs: 16, num_steps_per_env: 24, total_env_steps: 150000, save_inter
 retarget: {ablation: {seconds: 1.5}}
 gaits: {seconds: 1.5, start_stand_s: 0.5, physics: {log_hz: 50}}
 bo: {trials: 4, train: {total_env_steps: 3000, num_envs: 8, eval_episodes: 2, eval_max_steps: 100}, gp: {min_fit_obs: 3, refit_every: 2}}
+env: {episode_seconds: 4.0}

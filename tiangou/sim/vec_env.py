@@ -3,7 +3,7 @@
 - ``get_observations()`` → TensorDict with groups ``policy`` (num_envs, policy_dim) and ``critic``
   (num_envs, critic_dim) = policy + privileged (base linear velocity, foot contacts, height);
   a runner's ``obs_groups`` of ``{"actor": ["policy"], "critic": ["critic"]}`` is the intended use.
-- ``step(actions)`` → (obs, rewards (N,), dones (N,) long, extras); finished environments are
+- ``step(actions)`` → (obs, rewards (N,), dones (N,) long 0/1, extras); finished environments are
   reset inside ``step`` and their new observation returned. ``extras["time_outs"]`` (N,) marks
   truncations (time limit via ``episode_length_buf``, or the clip's end) for value bootstrapping;
   ``extras["log"]`` holds episode statistics of the environments that finished at this step
@@ -45,6 +45,7 @@ class TiangouVecEnv(VecEnv):
         self.device = torch.device(device)
         self._on_cpu = self.device.type == "cpu"
         self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long, device=self.device)
+        self._lengths_of: torch.Tensor | None = None
         horizon = len(self.cfg.ref_horizon)
         self.num_obs, self.num_privileged_obs = policy_size(horizon), critic_size(horizon)
         workers = max(1, min(int(workers), self.num_envs))
@@ -78,9 +79,10 @@ class TiangouVecEnv(VecEnv):
         return self._obs
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
-        a = actions.detach().to("cpu", torch.float64).numpy()
-        self.episode_length_buf += 1
-        time_out = (self.episode_length_buf >= self.max_episode_length).cpu().numpy()
+        a = actions.detach().cpu().numpy()
+        lengths = self._lengths()
+        lengths += 1
+        time_out = lengths >= self.max_episode_length
         if self._batch is not None:
             r = self._batch.step_autoreset(a, time_out)
         else:
@@ -88,12 +90,28 @@ class TiangouVecEnv(VecEnv):
             r = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
         done = r["terminated"] | r["truncated"]
         if done.any():
-            self.episode_length_buf[self._tensor(done)] = 0
+            lengths[done] = 0
+        if not self._on_cpu:
+            self.episode_length_buf.copy_(torch.from_numpy(lengths))
         self._obs = self._to_obs(r["obs"])
         extras = {"time_outs": self._tensor(r["truncated"]), "log": self._episode_log(r, done)}
         return self._obs, self._tensor(r["reward"].astype(np.float32)), self._tensor(done.astype(np.int64)), extras
 
     # -- helpers ---------------------------------------------------------------------------------
+    def _lengths(self) -> np.ndarray:
+        """Episode lengths as numpy (N,); on the CPU a view of ``episode_length_buf``.
+
+        rsl-rl may assign a new tensor to ``episode_length_buf`` (``init_at_random_ep_len``), so
+        the view is rebuilt whenever the attribute is no longer the tensor it was made from.
+        """
+        buf = self.episode_length_buf
+        if buf is not self._lengths_of:
+            self._lengths_of = buf
+            self._lengths_np = buf.numpy() if self._on_cpu else buf.cpu().numpy()
+        elif not self._on_cpu:
+            self._lengths_np = buf.cpu().numpy()
+        return self._lengths_np
+
     def _tensor(self, a: np.ndarray) -> torch.Tensor:
         t = torch.from_numpy(a)
         return t if self._on_cpu else t.to(self.device)
