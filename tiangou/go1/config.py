@@ -57,6 +57,10 @@ class MPCConfig(Section):
     weights: tuple[float, ...] = Field((1.0, 1.0, 10.0, 2.0, 2.0, 50.0, 0.0, 0.0, 0.3, 0.2, 0.2, 0.1, 0.0),
                                        description="State weights: roll pitch yaw, x y z, wx wy wz, vx vy vz, g.")
     force_weight: float = Field(4e-5, gt=0, description="Weight on squared foot forces [1/N²].")
+    integral_gain: tuple[float, float, float] = Field(
+        (2.0, 2.0, 2.0), description="Integral reference correction on roll, pitch, height [1/s] (0 = off).")
+    integral_limit: tuple[float, float, float] = Field(
+        (0.1, 0.1, 0.06), description="Clamp of the roll [rad], pitch [rad], height [m] reference corrections.")
 
     @field_validator("weights")
     @classmethod
@@ -74,6 +78,8 @@ class SwingConfig(Section):
     kp: float = Field(60.0, gt=0, description="Swing joint stiffness [N·m/rad].")
     kd: float = Field(1.5, ge=0, description="Swing joint damping [N·m·s/rad].")
     stance_kd: float = Field(0.5, ge=0, description="Joint damping added in stance [N·m·s/rad].")
+    hold_kp: float = Field(300.0, ge=0, description="Stance foot horizontal hold stiffness about its touchdown point [N/m].")
+    hold_kd: float = Field(4.0, ge=0, description="Stance foot horizontal damping of its sliding velocity [N·s/m].")
     early_contact: float = Field(0.75, gt=0, le=1, description="Swing fraction after which a touching foot switches to stance.")
 
 

@@ -50,6 +50,7 @@ class ControlOutput:
 class _Swing:
     start: np.ndarray = field(default_factory=lambda: np.zeros((4, 3)))
     active: np.ndarray = field(default_factory=lambda: np.zeros(4, bool))
+    anchor: np.ndarray | None = None  # where each stance foot touched down (4, 3) [m] world
 
 
 class Go1Controller:
@@ -65,6 +66,10 @@ class Go1Controller:
         self._swing = _Swing()
         self._stance_prev = np.ones(4, bool)
         self._goal: np.ndarray | None = None  # commanded (x, y, yaw) of the COM [m, m, rad]
+        # integral reference correction of (roll [rad], pitch [rad], height [m]): the single-body model
+        # misses the legs' own dynamics, so a steady error (sinking, slow pitch creep) is otherwise
+        # never removed
+        self._integ = np.zeros(3)
         nominal = self.legs.kin.foot_positions(spec.default_q)[0]
         self.nominal_xy = nominal.copy()
         self.nominal_xy[:, 2] = 0.0
@@ -85,12 +90,18 @@ class Go1Controller:
         self._goal[2] = rpy[2] + np.clip(np.angle(np.exp(1j * (self._goal[2] - rpy[2]))), -0.1, 0.1)
         yaw, p = self._goal[2], self._goal[:2].copy()
         height = height + self.com_offset[2]  # the reference is the trunk's height; the model's point is the COM
+        m = self.cfg.mpc
+        err = np.array([-rpy[0], -rpy[1], height - com[2]])
+        lim = np.asarray(m.integral_limit)
+        self._integ = np.clip(self._integ + np.asarray(m.integral_gain) * err * m.solve_every, -lim, lim)
+        roll_ref, pitch_ref = self._integ[0], self._integ[1]
+        height = height + self._integ[2]
         for k in range(n):
             yaw_k = yaw + cmd[2] * (k + 1) * dt
             c, s = np.cos(yaw_k), np.sin(yaw_k)
             v = np.array([c * cmd[0] - s * cmd[1], s * cmd[0] + c * cmd[1]])
             p = p + v * dt
-            ref[k] = [0.0, 0.0, yaw_k, p[0], p[1], height, 0.0, 0.0, cmd[2], v[0], v[1], 0.0, 9.81]
+            ref[k] = [roll_ref, pitch_ref, yaw_k, p[0], p[1], height, 0.0, 0.0, cmd[2], v[0], v[1], 0.0, 9.81]
         return x0, ref
 
     def step(self, t: float, st: RobotState) -> ControlOutput:
@@ -126,7 +137,17 @@ class Go1Controller:
         for i in range(4):
             js = slice(3 * i, 3 * i + 3)
             if stance[i]:
-                f_b = rot.T @ (-self._forces[i])
+                if self._swing.active[i] or self._swing.anchor is None:
+                    if self._swing.anchor is None:
+                        self._swing.anchor = feet_w.copy()
+                    self._swing.anchor[i] = feet_w[i]
+                # torque-controlled stance legs have an unobserved internal mode: the feet can slide
+                # apart (splay) under lateral forces the MPC balances only globally; a horizontal
+                # spring-damper about the touchdown point holds them
+                v_foot = st.vel + np.cross(st.omega, feet_w[i] - st.pos) + rot @ (jac[i] @ st.dq[js])
+                hold = self.cfg.swing.hold_kp * (self._swing.anchor[i] - feet_w[i]) - self.cfg.swing.hold_kd * v_foot
+                hold[2] = 0.0
+                f_b = rot.T @ (-self._forces[i] + hold)
                 tau[js] = jac[i].T @ f_b - self.cfg.swing.stance_kd * st.dq[js]
                 self._swing.active[i] = False
                 continue
