@@ -3,7 +3,7 @@
 ==============================  ==========================================================
 ``tiangou/Imitation-v0``         one clip (the first of ``clips``/``clip_paths``)
 ``tiangou/ImitationMulti-v0``    several clips, one drawn per episode
-``tiangou/ImitationPayload-v0``  one clip with extra base mass (``payload_kg``, default 20)
+``tiangou/ImitationPayload-v0``  one clip with extra base mass (``payload_kg``, else the config's, else 20)
 ==============================  ==========================================================
 
 Each takes ``clips`` (MotionClips) or ``clip_paths`` (parquet files); without either it uses the
@@ -51,7 +51,8 @@ def make_env(variant: str = "single", clips: Sequence[MotionClip] | None = None,
 
     cfg = cfg or load_config(preset, list(overrides)).section("env")
     if variant == "payload":
-        cfg = cfg.model_copy(update={"payload_kg": 20.0 if payload_kg is None else float(payload_kg)})
+        kg = float(payload_kg) if payload_kg is not None else (cfg.payload_kg or 20.0)
+        cfg = cfg.model_copy(update={"payload_kg": kg})
         EnvConfig.model_validate(cfg.model_dump())  # range check of payload_kg
     spec = load_robot(cfg.robot)
     if clips is None and clip_paths is not None:
