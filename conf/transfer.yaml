@@ -1,7 +1,8 @@
 # The end-to-end transfer flow (`tiangou run transfer`).
 source: mpc            # mpc: simulate Go1 under convex MPC; or a path to a Go1 log (parquet/csv/lcm/json)
 train_gaits: [Trot]    # retargeted clips of these gaits train the policy
-variant: car           # retargeting variant of the training clips
+variant: car-jl        # CAR without the joint low-pass: on the MPC data JL (eta=0.12 at 100 Hz) lags the IK
+                       # by ~80 ms and sinks feet below the ground in 5 of 6 gaits; CAR-JL passes every check
 ablation: true         # the 6 gaits x 7 variants ablation of retarget.ablation
 optimise: false        # Bayesian optimisation of PPO (bo section) before the final training
 register_policy: true         # export (TorchScript + ONNX) and register the policy as train.register_name@alias

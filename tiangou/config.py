@@ -39,6 +39,7 @@ SECTIONS: dict[str, str] = {
     "run": "tiangou.run_config:RunConfig",
     "robots": "tiangou.robots.config:RobotsConfig",
     "transfer": "tiangou.transfer_config:TransferConfig",
+    "sweep": "tiangou.sweep:SweepConfig",
     "env": "tiangou.sim.config:EnvConfig",
     "bo": "tiangou.bo.config:BOConfig",
     "retarget": "tiangou.retarget.config:RetargetConfig",

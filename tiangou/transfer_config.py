@@ -12,7 +12,7 @@ class TransferConfig(Section):
 
     source: str = Field("mpc", description="'mpc': simulate the Go1 under MPC; else a Go1 log file to ingest.")
     train_gaits: list[str] = Field(default_factory=lambda: ["Trot"], description="Gaits whose retargeted clips train the policy.")
-    variant: str = Field("car", description="Retargeting variant of the training clips (car, ik, car-cc, ...).")
+    variant: str = Field("car-jl", description="Retargeting variant of the training clips (car, car-jl, ik, ...).")
     ablation: bool = Field(True, description="Run the retargeting ablation (gaits x variants of retarget.ablation).")
     optimise: bool = Field(False, description="Tune PPO by Bayesian optimisation (bo section) before the final training.")
     register_policy: bool = Field(True, description="Export the final policy and register it (train.register_name, alias).")

@@ -63,7 +63,14 @@ def load_source(path: str | Path, spec: RobotSpec) -> MotionClip:
     if path.suffix == ".json":
         return read_motion_imitation(path, spec)
     if path.suffix == ".parquet":
-        return MotionClip.load(path)
+        try:
+            return MotionClip.load(path)
+        except DataError as exc:
+            if "not a MotionClip file" not in str(exc):
+                raise
+        from tiangou.motion import read_any  # a Go1 log in the platform's schema
+
+        return read_any(path, robot=spec.name)
     try:
         from tiangou.motion import read_any  # type: ignore[attr-defined]
     except ImportError:

@@ -1,0 +1,47 @@
+"""Flow ``sweep``: CAR parameters over grids (conf/sweep.yaml), one comparison table.
+
+source (the same cached Go1 MPC clip as the ablation) → a cached ``retarget-cell`` per (grid
+point, gait) → the table (parquet, CSV) logged on the parent run. Served on a schedule with
+``tiangou serve sweep --cron "0 3 * * *"`` (needs a real Prefect server).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from prefect import flow
+
+from flows.ablation import source_stage
+from tasks.retarget import retarget_cell
+from tasks.tracking import flow_experiment, tracked_run
+from tiangou.config import load_config
+from tiangou.paths import state_dir
+from tiangou.sweep import grid_points, sweep_table
+
+
+@flow(name="sweep", log_prints=False, validate_parameters=False)
+def sweep_flow(preset: str | None = "quick", overrides: list[str] | None = None) -> dict[str, Any]:
+    """Retarget every gait at every grid point; returns the table's path and the parent run id."""
+    cfg = load_config(preset, list(overrides or []))
+    sw = cfg.section("sweep")
+    experiment = flow_experiment("sweep", cfg.run.experiment_prefix)
+    base = cfg.retarget.model_dump(mode="json")
+    cfg.retarget.components_of(sw.variant)  # unknown variant -> ConfigError before anything runs
+    with tracked_run(experiment, "sweep", config=cfg.to_dict(["run", "retarget", "sweep"])) as parent:
+        source = source_stage(cfg, list(sw.gaits), experiment, parent.run_id)
+        rows = []
+        for param, value in grid_points(sw):
+            rc = dict(base) if value is None else {**base, param: value}
+            for gait in sw.gaits:
+                cell = retarget_cell(source, gait, sw.variant, rc, experiment, parent.run_id)
+                rows.append({"parameter": param, "value": value, **{k: v for k, v in cell.items()
+                                                                     if k not in ("checks", "clip", "mlflow_run_id", "variant")}})
+        table = sweep_table(rows)
+        out = state_dir() / "sweep" / parent.run_id
+        out.mkdir(parents=True, exist_ok=True)
+        table.to_parquet(out / "sweep.parquet", index=False)
+        table.to_csv(out / "sweep.csv", index=False, float_format="%.6g")
+        parent.log_artifact(out / "sweep.csv", "sweep")
+        parent.log_artifact(out / "sweep.parquet", "sweep")
+        parent.log_metrics({"cells": float(len(rows))})
+    return {"table": str(out / "sweep.csv"), "rows": len(rows), "parent_run_id": parent.run_id, "experiment": experiment}

@@ -1,0 +1,64 @@
+"""Stage caching across the source and retarget stages, `tiangou stage`, and the CAR sweep."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from tiangou.paths import PROJECT_ROOT
+
+SAMPLE = str(PROJECT_ROOT / "data" / "sample_go1_log.parquet")
+SMALL = ["transfer.train_gaits=[Trot]", "retarget.ablation.gaits=[Trot]",
+         "retarget.ablation.variants=[ik, car]"]
+
+
+def _stages(result):
+    return {r["stage"]: r for r in result["stages"]}
+
+
+def test_retarget_change_reruns_retarget_not_source():
+    from flows.transfer import transfer_flow
+
+    first = _stages(transfer_flow("quick", SMALL, until="ablation"))
+    assert first["retarget"]["metrics"]["Trot"].startswith("EE ")
+    again = _stages(transfer_flow("quick", SMALL, until="ablation"))
+    assert all(r["cached"] for r in again.values())
+    changed = _stages(transfer_flow("quick", [*SMALL, "retarget.eta=0.2"], until="ablation"))
+    assert changed["source"]["cached"] and changed["robots"]["cached"]
+    assert not changed["retarget"]["cached"] and not changed["ablation"]["cached"]
+    # --refresh retarget: retarget reruns; its output is identical, so the ablation cells stay cached
+    refreshed = _stages(transfer_flow("quick", SMALL, refresh=["retarget"], until="ablation"))
+    assert not refreshed["retarget"]["cached"] and refreshed["source"]["cached"]
+    assert refreshed["ablation"]["cached"]
+
+
+def test_stage_alone_needs_cached_upstream():
+    from flows.transfer import transfer_flow
+    from tiangou.errors import ConfigError
+
+    alone = _stages(transfer_flow("quick", SMALL, refresh=["retarget"], only="retarget"))
+    assert list(alone) == ["robots", "source", "retarget"]
+    assert alone["source"]["cached"] and not alone["retarget"]["cached"]
+    with pytest.raises(ConfigError, match="stage 'source' has no cached result"):
+        transfer_flow("quick", [*SMALL, "retarget.ablation.variants=[car]", "gaits.seconds=1.25"], only="retarget")
+
+
+def test_sweep_table_compares_against_baseline():
+    from flows.sweep import sweep_flow
+
+    result = sweep_flow("quick", [f"retarget.ablation.source={SAMPLE}", "sweep.gaits=[Trot]",
+                                  "sweep.grids={}", "sweep.grids.eta=[0.3]"])
+    df = pd.read_csv(result["table"])
+    assert set(df["parameter"]) >= {"baseline", "eta"}
+    base = df[df["parameter"] == "baseline"].iloc[0]
+    eta = df[(df["parameter"] == "eta") & (df["value"] == 0.3)].iloc[0]
+    assert base["ee_pos_l2_vs_baseline_pct"] == 0.0
+    assert eta["joint_vel_l2"] != base["joint_vel_l2"]
+
+
+def test_sweep_rejects_unknown_parameter():
+    from tiangou.config import load_config
+    from tiangou.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="sweep.grids: .*kp: not a sweepable"):
+        load_config(None, ["sweep.grids.kp=[1]"]).section("sweep")
