@@ -71,3 +71,16 @@ def test_flow_on_two_dask_workers():
     _, _, children = _runs(out["parent_run_id"])
     assert len(children) == 4
     assert all(r.data.tags.get("mlflow.parentRunId") == out["parent_run_id"] for r in children)
+
+
+def test_cli_bo_synthetic():
+    from typer.testing import CliRunner
+
+    from flows.cli import app
+
+    res = CliRunner().invoke(app, ["bo", "--trials", "3", "--mode", "hierarchical", "--objective", "synthetic",
+                                   "--set", "bo.gp.fit=false", "--set", "bo.study=cli",
+                                   "--set", "bo.hierarchical.arch_trials=2", "--set", "bo.hierarchical.ppo_trials=1"])
+    assert res.exit_code == 0, res.output
+    assert "3 complete" in res.output or "failed" in res.output
+    assert "h* (highest posterior mean)" in res.output

@@ -138,12 +138,15 @@ class GridGP:
     def draws(self, q: int, rng: np.random.Generator) -> np.ndarray:
         """``q`` exact joint posterior draws of ``f`` over the whole grid, shape (N, q)."""
         r, shift, scale = self.transform()
-        f = self.kernel.prior_draws(rng.standard_normal((self.space.size, q)))
-        if self.n:
-            eps = np.sqrt(self.noise_var) * rng.standard_normal((self.n, q))
-            V = self._solve(r[:, None] - f[self.idx] - eps)
-            f += self.cross_matmul(V)
-        return shift + scale * f
+        out = np.empty((self.space.size, q))
+        # one column at a time: each stays in cache, which beats the batched tensordots for q > 1
+        for j in range(q):
+            f = self.kernel.prior_draws(rng.standard_normal((self.space.size, 1)))
+            if self.n:
+                eps = np.sqrt(self.noise_var) * rng.standard_normal((self.n, 1))
+                f += self.cross_matmul(self._solve(r[:, None] - f[self.idx] - eps))
+            out[:, j] = shift + scale * f[:, 0]
+        return out
 
     def log_marginal_likelihood(self) -> float:
         """log p(r | X) of the latent targets under the current hyperparameters."""

@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")  # files only; never a display (flows run headless and on Dask workers)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from tiangou.bo.study import Study  # noqa: E402
 
@@ -33,6 +34,8 @@ def convergence_plot(study: Study, path: str | Path) -> Path:
     if failed:
         lo = ax.get_ylim()[0]
         ax.plot(failed, [lo] * len(failed), "x", color="grey", label="failed")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.margins(y=0.15)  # room for the annotation of the best trial
     ax.set_xlabel("trial")
     ax.set_ylabel("average return")
     ax.set_title(f"BO convergence ({study.mode}, {len(x)} trials complete)")
@@ -67,7 +70,7 @@ def sampling_heatmap(study: Study, path: str | Path) -> Path:
             ax.text(j, i, str(v), ha="center", va="center", fontsize=7)
     ax.set_xlabel("activation")
     ax.set_title("sampling frequency")
-    fig.colorbar(im, ax=ax, label="trials")
+    fig.colorbar(im, ax=ax, label="trials", ticks=MaxNLocator(integer=True))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
