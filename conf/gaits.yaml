@@ -21,6 +21,6 @@ mpc:
   mu: 0.6
   fz_max: 160.0
   fz_min: 0.0
-  weights: [1.0, 1.0, 10.0, 2.0, 2.0, 50.0, 0.0, 0.0, 0.3, 0.2, 0.2, 0.1, 0.0]
+  weights: [1.0, 1.0, 10.0, 2.0, 2.0, 50.0, 0.0, 0.0, 0.3, 0.5, 0.5, 0.1, 0.0]
   force_weight: 4.0e-5
 swing: {height: 0.08, k_velocity: 0.03, kp: 60.0, kd: 1.5, stance_kd: 0.5, early_contact: 0.75}
