@@ -13,6 +13,7 @@ changed); ``only`` runs one stage, reading every upstream stage from the cache.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from prefect import flow
@@ -182,8 +183,12 @@ def _run_ids(result: Any) -> list[str]:
 
 @flow(name="transfer", log_prints=False, validate_parameters=False)
 def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = None, refresh: list[str] | None = None,
-                  only: str | None = None, until: str | None = None) -> dict[str, Any]:
-    """Run the stages in order (up to ``until``); returns a summary (stage rows and the parent run id)."""
+                  only: str | None = None, until: str | None = None,
+                  progress: Callable[[str, dict[str, Any] | None], None] | None = None) -> dict[str, Any]:
+    """Run the stages in order (up to ``until``); returns a summary (stage rows and the parent run id).
+
+    ``progress(stage, None)`` is called when a stage starts and ``progress(stage, row)`` when it ends.
+    """
     refresh = list(refresh or [])
     overrides = list(overrides or [])
     for name in [*refresh, *[s for s in (only, until) if s]]:
@@ -199,6 +204,8 @@ def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = No
                                "overrides": overrides}
         for i, name in enumerate(STAGES[: last + 1]):
             mode = {"refresh": name in refresh, "require_cached": only is not None and i < last}
+            if progress:
+                progress(name, None)
             outcome = STAGE_FUNCS[name](cfg, ctx, mode)
             ids = _run_ids(outcome.result)
             if outcome.cached and ids:
@@ -207,6 +214,8 @@ def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = No
             rows.append({"stage": name, "cached": outcome.cached, "seconds": round(outcome.seconds, 3),
                          "metrics": outcome.metrics})
             parent.log_metrics({f"stage.{name}.seconds": outcome.seconds})
+            if progress:
+                progress(name, rows[-1])
         parent.log_dict(rows, "summary.json")
         parent.set_tags({"stages.cached": ",".join(r["stage"] for r in rows if r["cached"]) or "-"})
     return {"parent_run_id": parent.run_id, "experiment": experiment, "stages": rows,

@@ -26,6 +26,26 @@ def print_summary(result: dict[str, Any], title: str) -> None:
                   f"http://127.0.0.1:5000/#/experiments/{info.experiment_id}/runs/{info.run_id}", highlight=False)
 
 
+class StageProgress:
+    """A rich progress display with one line per stage (spinner while it runs, time when done)."""
+
+    def __init__(self, stages: tuple[str, ...]):
+        from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+        self.progress = Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
+                                 console=console, transient=False)
+        self.overall = self.progress.add_task("transfer", total=len(stages))
+        self.tasks: dict[str, int] = {}
+
+    def __call__(self, stage: str, row: dict[str, Any] | None) -> None:
+        if row is None:
+            self.tasks[stage] = self.progress.add_task(f"  {stage}", total=1)
+            return
+        note = "cached" if row["cached"] else f"{row['seconds']:.1f} s"
+        self.progress.update(self.tasks[stage], completed=1, description=f"  {stage} [dim]({note})[/]")
+        self.progress.advance(self.overall)
+
+
 def register(app: typer.Typer) -> None:
     @app.command("run")
     def run(
@@ -42,7 +62,11 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"unknown flow {flow!r} (known: {', '.join(FLOWS)})")
         from flows.transfer import transfer_flow
 
-        result = transfer_flow(preset, overrides_of(set_), refresh=list(refresh or []))
+        from flows.transfer import STAGES
+
+        bar = StageProgress(STAGES)
+        with bar.progress:
+            result = transfer_flow(preset, overrides_of(set_), refresh=list(refresh or []), progress=bar)
         print_summary(result, f"flow {flow} (preset {preset})")
 
     @app.command("stage")
@@ -55,5 +79,9 @@ def register(app: typer.Typer) -> None:
         """Run one stage alone on the cached results of the stages upstream of it."""
         from flows.transfer import transfer_flow
 
-        result = transfer_flow(preset, overrides_of(set_), refresh=[name] if refresh else [], only=name)
+        from flows.transfer import STAGES
+
+        bar = StageProgress(STAGES[: STAGES.index(name) + 1] if name in STAGES else STAGES)
+        with bar.progress:
+            result = transfer_flow(preset, overrides_of(set_), refresh=[name] if refresh else [], only=name, progress=bar)
         print_summary(result, f"stage {name} (preset {preset})")
