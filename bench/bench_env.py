@@ -98,31 +98,34 @@ def vec_env(spec, cfg: EnvConfig, clip, num_envs: int, workers: int, steps: int)
     return rate, wall_rate
 
 
-def best(fn, repeats: int):
-    return max(fn() for _ in range(repeats))
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=1500, help="control steps per measurement (per env)")
-    parser.add_argument("--repeats", type=int, default=3, help="best of this many runs")
+    parser.add_argument("--repeats", type=int, default=3, help="rounds; each configuration reports its best")
     args = parser.parse_args()
     spec = load_robot("tiangou")
     cfg = EnvConfig()
     stand = synthetic_trot_clip(spec, seconds=cfg.episode_seconds + 1, fps=50.0, speed=0.0, lift=0.0)
     n = args.steps
-    raw = best(lambda: raw_loop(spec, cfg, n), args.repeats)
-    single = best(lambda: gym_env(spec, cfg, stand, n), args.repeats)
+    configs = {
+        "raw PyBullet loop (1 robot)": lambda: (raw_loop(spec, cfg, n), None),
+        "TiangouImitationEnv (gymnasium, 1 env)": lambda: (gym_env(spec, cfg, stand, n), None),
+    }
+    for k in (1, 8, 32):
+        configs[f"TiangouVecEnv {k} envs, in-process"] = lambda k=k: vec_env(spec, cfg, stand, k, 1, max(50, n // k))
+    configs["TiangouVecEnv 8 envs, 2 worker processes"] = lambda: vec_env(spec, cfg, stand, 8, 2, max(50, n // 8))
+    # rounds interleave the configurations, so drifting load on a shared machine hits all alike
+    results: dict[str, list[tuple[float, float | None]]] = {name: [] for name in configs}
+    for _ in range(args.repeats):
+        for name, fn in configs.items():
+            results[name].append(fn())
+    best = {name: max(r, key=lambda x: x[0]) for name, r in results.items()}
+    raw = best["raw PyBullet loop (1 robot)"][0]
     print(f"robot tiangou, {cfg.substeps} physics steps of {cfg.sim_dt * 1e3:.0f} ms per control step, "
-          f"best of {args.repeats} × {n} control steps")
+          f"best of {args.repeats} interleaved rounds of {n} control steps")
     print(f"{'configuration':<44}{'steps/s/core':>13}{'vs raw':>8}{'wall steps/s':>14}")
-    print(f"{'raw PyBullet loop (1 robot)':<44}{raw:>13.0f}{1.0:>8.2f}")
-    print(f"{'TiangouImitationEnv (gymnasium, 1 env)':<44}{single:>13.0f}{single / raw:>8.2f}")
-    rows = [(f"TiangouVecEnv {k} envs, in-process", k, 1) for k in (1, 8, 32)]
-    rows += [("TiangouVecEnv 8 envs, 2 worker processes", 8, 2)]
-    for label, num_envs, workers in rows:
-        r, wall = best(lambda k=num_envs, w=workers: vec_env(spec, cfg, stand, k, w, max(50, n // k)), args.repeats)
-        print(f"{label:<44}{r:>13.0f}{r / raw:>8.2f}{wall:>14.0f}")
+    for name, (rate, wall) in best.items():
+        print(f"{name:<44}{rate:>13.0f}{rate / raw:>8.2f}" + (f"{wall:>14.0f}" if wall else ""))
 
 
 if __name__ == "__main__":

@@ -153,9 +153,8 @@ class ImitationBatch:
         terminated = self.reasons.any(axis=1)
         truncated = self.row >= self.last_row
         truncated |= self.steps >= cfg.max_episode_length if time_out is None else time_out
-        truncated &= ~terminated
         self._observe(rows)
-        return terminated, truncated
+        return terminated, np.greater(truncated, terminated)  # truncated and not terminated
 
     def step_autoreset(self, actions: np.ndarray, time_out: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """:meth:`step`, then reset the finished episodes; what a vectorised env returns.

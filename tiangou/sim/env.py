@@ -21,6 +21,9 @@ from tiangou.sim.config import EnvConfig
 from tiangou.sim.reward import TERM_NAMES
 from tiangou.sim.termination import REASONS
 
+_TERM_KEYS = tuple(f"reward_{n}" for n in TERM_NAMES)
+_REASON_KEYS = tuple(f"terminated_{n}" for n in REASONS)
+
 
 class TiangouImitationEnv(gym.Env):
     """Imitation of ``clips`` by one simulated robot; ``cfg`` is the ``env`` section."""
@@ -63,11 +66,12 @@ class TiangouImitationEnv(gym.Env):
 
     def _info(self) -> dict[str, Any]:
         b = self._batch
-        info: dict[str, Any] = {f"reward_{n}": float(b.terms[0, i]) for i, n in enumerate(TERM_NAMES)}
-        info.update({f"terminated_{n}": bool(b.reasons[0, i]) for i, n in enumerate(REASONS)})
+        # one tolist() per array: scalar indexing costs a numpy call per entry
+        info: dict[str, Any] = dict(zip(_TERM_KEYS, b.terms[0].tolist(), strict=True))
+        info.update(zip(_REASON_KEYS, b.reasons[0].tolist(), strict=True))
         info["critic"] = b.obs[0].copy()
         info["clip"] = int(b.clip[0])
-        info["frame"] = int(b.frame[0])
+        info["frame"] = int(b.row[0] - b.table.offsets[b.clip[0]])
         return info
 
     def close(self) -> None:

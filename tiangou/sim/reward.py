@@ -43,7 +43,7 @@ class ImitationReward:
         m[0, 0] = cfg.pose_scale
         m[1, 1] = cfg.velocity_scale
         m[2, 2] = cfg.root_pose_scale * scale
-        m[3, 2] = cfg.root_pose_scale * cfg.root_rot_ratio
+        m[3, 2] = cfg.root_pose_scale * cfg.root_rot_ratio * 4.0  # θ² = 4 acos²|q·q̂| (errors() keeps acos²)
         m[4, 3] = cfg.root_velocity_scale * scale
         m[5, 3] = cfg.root_velocity_scale * cfg.root_ang_vel_ratio
         self.exponents = -m
@@ -52,12 +52,15 @@ class ImitationReward:
         self._total_and_terms = np.concatenate([self.weights[:, None], np.eye(4)], axis=1)
 
     def errors(self, state: np.ndarray, ref: np.ndarray) -> np.ndarray:
-        """Squared errors (B, 6): joints [rad²], joint velocities, root position [m²], root angle
+        """Squared errors (B, 6): joints [rad²], joint velocities, root position [m²], (root angle / 2)²
         [rad²], root linear and angular velocity; ``state`` and ``ref`` are (B, 37) rows."""
         err = np.add.reduceat(np.square(state - ref), _SEGMENTS, axis=1)
-        # for unit quaternions |q - q̂|² = 2 - 2 q·q̂, and the angle is 2 acos|q·q̂|
-        angle = 2.0 * np.arccos(np.minimum(np.abs(1.0 - 0.5 * err[:, 3]), 1.0))
-        err[:, 3] = angle * angle
+        # for unit quaternions |q - q̂|² = 2 - 2 q·q̂, and the angle is 2 acos|q·q̂|; the factor 4
+        # of θ² lives in the kernel matrix (every numpy call costs here, the loop is that tight)
+        half = np.abs(1.0 - 0.5 * err[:, 3])
+        np.minimum(half, 1.0, out=half)
+        np.arccos(half, out=half)
+        np.multiply(half, half, out=err[:, 3])
         return err
 
     def __call__(self, state: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
