@@ -13,6 +13,7 @@ synthetic Tiangou trot of :mod:`tiangou.sim.reference` (a test reference, not CA
 
     import gymnasium, tiangou.sim
     env = gymnasium.make("tiangou/ImitationMulti-v0", clip_paths=["trot.parquet", "pace.parquet"])
+    # or, without the import: gymnasium.make("tiangou.sim:tiangou/ImitationPayload-v0", payload_kg=40)
 """
 
 from __future__ import annotations
