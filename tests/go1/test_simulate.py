@@ -75,3 +75,17 @@ def test_sample_log_schedules_match_definitions():
             planned = [(o - spec.offsets[0]) % 1.0 for o in spec.offsets]
             errs = [phase_error(m, p) for m, p in zip(got["offsets"], planned, strict=True)]
             assert max(errs) < 0.1, (name, got, planned)
+
+
+def test_long_stand_holds_height_and_footprint():
+    """A 3.5 s stand: the torque-controlled stance feet must not splay apart and the base must not sink
+    (without the stance hold the feet slid outward from about 2 s and the base dropped ~5 cm)."""
+    cfg = load_config(overrides=["gaits.start_stand_s=0.5"]).gaits
+    df = simulate_go1(["Stand"], seconds=3.0, config=cfg)
+    late = df[df["t"] > 1.0]
+    feet_y = late[[f"foot_{leg}_y" for leg in ("FR", "FL", "RR", "RL")]].to_numpy()
+    assert np.abs(feet_y - feet_y[0]).max() < 0.01
+    height = cfg.mpc.body_height
+    assert np.abs(late["base_z"] - height).max() < 0.01, late["base_z"].describe()
+    rpy = rpy_of(late[["imu_qx", "imu_qy", "imu_qz", "imu_qw"]].to_numpy())
+    assert np.abs(rpy[:, :2]).max() < 0.03
