@@ -36,6 +36,8 @@ def configure_environment() -> None:
     os.environ.setdefault("PREFECT_RESULTS_PERSIST_BY_DEFAULT", "true")
     os.environ.setdefault("PREFECT_LOCAL_STORAGE_PATH", str(state / "prefect" / "storage"))
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
+    # the ephemeral server needs more than its default 20 s to start on a loaded 2-core machine
+    os.environ.setdefault("PREFECT_SERVER_EPHEMERAL_STARTUP_TIMEOUT_SECONDS", "120")
     # mlflow's sqlite store logs alembic migrations at INFO on first use; keep the CLI quiet
     os.environ.setdefault("MLFLOW_LOGGING_LEVEL", "WARNING")
 
