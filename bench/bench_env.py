@@ -113,7 +113,8 @@ def main() -> None:
     }
     for k in (1, 8, 32):
         configs[f"TiangouVecEnv {k} envs, in-process"] = lambda k=k: vec_env(spec, cfg, stand, k, 1, max(50, n // k))
-    configs["TiangouVecEnv 8 envs, 2 worker processes"] = lambda: vec_env(spec, cfg, stand, 8, 2, max(50, n // 8))
+    for k in (8, 32):
+        configs[f"TiangouVecEnv {k} envs, 2 worker processes"] = lambda k=k: vec_env(spec, cfg, stand, k, 2, max(50, n // k))
     # rounds interleave the configurations, so drifting load on a shared machine hits all alike
     results: dict[str, list[tuple[float, float | None]]] = {name: [] for name in configs}
     for _ in range(args.repeats):
