@@ -12,7 +12,10 @@
 - ``episode_length_buf`` (N,) is the time-limit counter; rsl-rl may randomise it
   (``init_at_random_ep_len``) and the env honours it.
 
-``workers=1`` steps every world in this process; ``workers=k>1`` spreads them over k subprocesses.
+``workers=1`` steps every world in this process; ``workers=k>1`` spreads them over k subprocesses
+(forked; ``start_method="spawn"`` or ``"forkserver"`` where the caller's threads make fork unsafe,
+which then needs the usual ``if __name__ == "__main__":`` guard in scripts). Every environment has
+its own seed, so results do not depend on the number of workers.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ class TiangouVecEnv(VecEnv):
     """``num_envs`` imitation environments of ``clips`` (see module docstring)."""
 
     def __init__(self, clips: list[MotionClip], num_envs: int, cfg: EnvConfig | None = None, device: str = "cpu",
-                 workers: int = 1, seed: int = 0, spec: RobotSpec | None = None):
+                 workers: int = 1, seed: int = 0, spec: RobotSpec | None = None, start_method: str = "fork"):
         self.cfg = cfg or EnvConfig()
         spec = spec or load_robot(self.cfg.robot)
         self.num_envs = int(num_envs)
@@ -59,7 +62,7 @@ class TiangouVecEnv(VecEnv):
         else:
             parts = np.array_split(np.arange(self.num_envs), workers)
             self._pool = WorkerPool(clips, [len(p) for p in parts], self.cfg.model_dump(mode="json"), spec.source,
-                                    [[seeds[i] for i in p] for p in parts])
+                                    [[seeds[i] for i in p] for p in parts], start_method)
             obs = np.concatenate(self._pool.observations())
         self._obs = self._to_obs(obs)
 
