@@ -4,7 +4,8 @@
    ≤ 20 ms at 200, ≤ 100 ms at 1000): one exact joint posterior draw + masked argmax, and a
    batch of q = 4; the O(n²) observe (incremental factor) too.
 2. Simple regret after 10/20/40 trials on the synthetic objectives (tiangou.bo.synthetic) over the
-   same grid, Thompson sampling against random search, median over the seeds.
+   same grid, median over the seeds: random search; Thompson sampling over all 64,512 with fixed
+   (ts-fixed) or fitted (ts-fit) hyperparameters; the hierarchical mode (ts-hier).
 3. Trial throughput of the bo flow with 1 and 2 Dask workers (synthetic trials burning
    ``--work-s`` seconds of CPU each, so the figure is about the runner, not the objective).
 
@@ -26,7 +27,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tiangou.bo import GPConfig, GridGP, KernelParams, SearchSpace, Study, SyntheticObjective  # noqa: E402
+from tiangou.bo import GPConfig, GridGP, HierarchicalConfig, KernelParams, SearchSpace, Study, SyntheticObjective  # noqa: E402
 from tiangou.bo.thompson import thompson_batch  # noqa: E402
 
 CHECKPOINTS = (10, 20, 40)
@@ -73,8 +74,11 @@ def _one_run(args: tuple[str, int, str]) -> list[float]:
             best = max(best, v) if np.isfinite(v) else best
             regret.append(obj.best_value - best)
         return regret
-    gp = GPConfig(fit=(method == "ts-fit"))
-    study = Study(space, gp, seed=seed)
+    gp = GPConfig(fit=(method != "ts-fixed"))
+    if method == "ts-hier":  # the paper's phases: 8 network trials, 20 PPO trials, then the pool of 28
+        study = Study(space, gp, "hierarchical", HierarchicalConfig(arch_trials=8, ppo_trials=20), seed=seed)
+    else:
+        study = Study(space, gp, seed=seed)
     while len(study.trials) < max(CHECKPOINTS):
         [cfg] = study.suggest(1)
         study.observe(cfg, obj(cfg, noise))
@@ -86,7 +90,7 @@ def _one_run(args: tuple[str, int, str]) -> list[float]:
 
 def bench_regret(seeds: int, jobs: int) -> None:
     print(f"== simple regret (true optimum − best true value found), median over {seeds} seeds ==")
-    methods = ("random", "ts-fixed", "ts-fit")
+    methods = ("random", "ts-fixed", "ts-fit", "ts-hier")
     for name in ("ppo_like", "gp_sample", "bumps"):
         span = np.ptp(SyntheticObjective(SearchSpace.from_yaml(), name, seed=0).values)
         work = [(name, s, m) for m in methods for s in range(seeds)]

@@ -10,6 +10,7 @@ running the same command again resumes: interrupted trials run first, completed 
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from collections.abc import Sequence
@@ -113,8 +114,7 @@ def bo_flow(preset: str | None = None, overrides: Sequence[str] = ()) -> dict[st
     with tracked_run(experiment, f"study:{bo.study}:{bo.mode}", config=cfg.to_dict(sections),
                      tags={"bo.study_path": str(path), "bo.objective": bo.objective,
                            "bo.resumed_trials": len(study.trials)}) as parent:
-        workers = bo.workers if bo.dask_address is None else max(bo.workers, 2)
-        run_trials(study, bo.trials, workers, bo.objective, settings, experiment, parent)
+        run_trials(study, bo.trials, bo.workers, bo.objective, settings, experiment, parent)
         _log_artifacts(parent, study)
         summary: dict[str, Any] = {"study_path": str(path), "parent_run_id": parent.run_id, "experiment": experiment,
                                    "complete": len(study.completed()), "failed": len(study.failed()),
@@ -132,10 +132,36 @@ def bo_flow(preset: str | None = None, overrides: Sequence[str] = ()) -> dict[st
             from flows.train import train_flow
             from tasks.bo import ppo_overrides
 
-            sets = [f"ppo.{k}={v}" for k, v in ppo_overrides(summary["best"]).items()]
+            sets = retrain_overrides(ppo_overrides(summary["best"]))
             summary["retrain"] = {"parent_run_id": train_flow(preset, [*overrides, *sets])["parent_run_id"]}
             parent.set_tags({"bo.retrain_run_id": summary["retrain"]["parent_run_id"]})
     return summary
+
+
+def retrain_overrides(ppo: dict[str, Any]) -> list[str]:
+    """``--set ppo.key=value`` lines for h* (floats written so YAML reads them back as floats)."""
+    out = []
+    for k, v in ppo.items():
+        text = json.dumps(v)
+        if isinstance(v, float) and "." not in text and "e" in text:
+            text = text.replace("e", ".0e", 1)  # YAML 1.1 reads 5e-05 as a string, 5.0e-05 as a float
+        out.append(f"ppo.{k}={text}")
+    return out
+
+
+def _set_env(env: dict[str, str]) -> None:
+    os.environ.update(env)
+
+
+def existing_cluster_workers(address: str) -> int:
+    """Forward the tracking environment to every worker of the scheduler at ``address``; its worker count."""
+    from distributed import Client
+
+    from flows.runners import worker_env
+
+    with Client(address, timeout=30) as client:
+        client.run(_set_env, worker_env())
+        return max(1, len(client.scheduler_info().get("workers", {})))
 
 
 def shared_prefect_api() -> None:
@@ -146,7 +172,8 @@ def shared_prefect_api() -> None:
     from prefect.server.api.server import SubprocessASGIServer
 
     server = SubprocessASGIServer()
-    server.start()
+    # generous: on a loaded 2-core machine the server's first start (SQLite migrations) can take a minute
+    server.start(timeout=int(os.environ.get("PREFECT_SERVER_EPHEMERAL_STARTUP_TIMEOUT_SECONDS", "180")))
     os.environ["PREFECT_API_URL"] = server.api_url
 
 
@@ -155,9 +182,13 @@ def run_bo(preset: str | None = None, overrides: Sequence[str] = ()) -> dict[str
     from flows.runners import make_task_runner
 
     cfg = load_config(preset, overrides)
-    runner = make_task_runner(cfg.bo.workers, cfg.bo.dask_address)
-    if runner is None:
-        return bo_flow(preset, list(overrides))
     shared_prefect_api()
+    if make_task_runner(cfg.bo.workers, cfg.bo.dask_address) is None:
+        return bo_flow(preset, list(overrides))
+    overrides = list(overrides)
+    if cfg.bo.dask_address:
+        n = existing_cluster_workers(cfg.bo.dask_address)
+        if cfg.bo.workers == 1:  # unless told otherwise, keep every worker of the cluster busy
+            overrides.append(f"bo.workers={n}")
     runner = make_task_runner(cfg.bo.workers, cfg.bo.dask_address)  # again: now it forwards the API URL
-    return bo_flow.with_options(task_runner=runner)(preset, list(overrides))
+    return bo_flow.with_options(task_runner=runner)(preset, overrides)

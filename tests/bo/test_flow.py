@@ -84,3 +84,25 @@ def test_cli_bo_synthetic():
     assert res.exit_code == 0, res.output
     assert "3 complete" in res.output or "failed" in res.output
     assert "h* (highest posterior mean)" in res.output
+
+
+def test_retrain_overrides_load_back_as_h_star(paper_space):
+    from flows.bo import retrain_overrides
+    from tasks.bo import ppo_overrides
+    from tiangou.config import load_config
+
+    for i in (0, 1234, 64511):
+        ppo = ppo_overrides(paper_space.config(i))
+        loaded = load_config(None, retrain_overrides(ppo)).ppo.model_dump()
+        assert {k: loaded[k] for k in ppo} == ppo
+
+
+def test_flow_on_an_existing_dask_scheduler():
+    from distributed import LocalCluster
+
+    from flows.bo import run_bo
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None,
+                      host="127.0.0.1") as cluster:
+        out = run_bo(None, [*SYN, "bo.study=address", "bo.trials=3", f"bo.dask_address={cluster.scheduler_address}"])
+    assert out["trials"] == 3 and len(_runs(out["parent_run_id"])[2]) == 3
