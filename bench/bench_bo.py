@@ -27,7 +27,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tiangou.bo import GPConfig, GridGP, HierarchicalConfig, KernelParams, SearchSpace, Study, SyntheticObjective  # noqa: E402
+from tiangou.bo import (  # noqa: E402
+    GPConfig,
+    GridGP,
+    HierarchicalConfig,
+    KernelParams,
+    SearchSpace,
+    Study,
+    SyntheticObjective,
+)
 from tiangou.bo.thompson import thompson_batch  # noqa: E402
 
 CHECKPOINTS = (10, 20, 40)
