@@ -167,10 +167,9 @@ class SearchSpace:
     def subgrid(self, fixed: dict[str, int | list[int]]) -> np.ndarray:
         """Flat indices of every grid point whose factor ``name`` has a level in ``fixed[name]``."""
         axes = []
-        for i, f in enumerate(self.factors):
+        for f in self.factors:
             v = fixed.get(f.name)
             axes.append(np.arange(f.size) if v is None else np.atleast_1d(np.asarray(v, dtype=int)))
-            del i
         mesh = np.meshgrid(*axes, indexing="ij")
         return np.ravel_multi_index(tuple(m.ravel() for m in mesh), self.shape)
 
