@@ -86,7 +86,7 @@ class Go1Controller:
         # the actual one, so position and yaw errors are fed back instead of forgotten every solve
         if self._goal is None:
             self._goal = np.array([com[0], com[1], rpy[2]])
-        self._goal[:2] = com[:2] + np.clip(self._goal[:2] - com[:2], -0.15, 0.15)
+        self._goal[:2] = com[:2] + np.clip(self._goal[:2] - com[:2], -0.3, 0.3)
         self._goal[2] = rpy[2] + np.clip(np.angle(np.exp(1j * (self._goal[2] - rpy[2]))), -0.1, 0.1)
         yaw, p = self._goal[2], self._goal[:2].copy()
         height = height + self.com_offset[2]  # the reference is the trunk's height; the model's point is the COM
