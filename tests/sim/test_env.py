@@ -162,3 +162,19 @@ def test_domain_randomisation_draws_friction_mass_and_latency(trot, cfg, tiangou
     batch.step(np.zeros((3, 12)))
     assert np.all(np.isfinite(batch.obs))
     batch.close()
+
+
+def test_observation_layout_matches_the_state_and_reference(trot, cfg, tiangou_spec):
+    batch = ImitationBatch([trot], 1, cfg, tiangou_spec, seed=0)
+    batch.set_reference_state(0, 0, 20)
+    batch.worlds.read_state()
+    batch._observe(batch.row)
+    o, t, w = batch.obs[0].astype(float), batch.table, batch.worlds
+    assert np.allclose(o[:12], t.q[20], atol=1e-5) and np.allclose(o[12:24], 0.1 * t.dq[20], atol=1e-5)
+    assert np.allclose(o[24:27], [0, 0, -1], atol=1e-5)  # upright: gravity straight down the base z
+    assert np.allclose(o[44:47], [0.5, 0.0, 0.0], atol=1e-5)  # command = the trot's root velocity
+    assert np.allclose(o[47:59], t.q[21], atol=1e-5) and np.allclose(o[59:71], t.q[22], atol=1e-5)
+    assert np.allclose(o[71:74], t.root_pos[21] - t.root_pos[20], atol=1e-5)  # one step ahead, base frame
+    assert np.allclose(o[77:80], [0.5, 0.0, 0.0], atol=1e-4)  # critic: base linear velocity
+    assert o[84] == pytest.approx(w.pos[0, 2], abs=1e-6)
+    batch.close()
