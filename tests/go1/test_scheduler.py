@@ -39,3 +39,18 @@ def test_unknown_gait():
 def test_config_rejects_bad_offsets():
     with pytest.raises(ConfigError, match=r"gaits\.gaits\.Trot\.offsets"):
         _ = load_config(overrides=["gaits.gaits.Trot.offsets=[0, 0.5, 1.5, 0]"]).gaits
+
+
+def test_gait_change_continues_the_contact_state():
+    """Bound → Canter: the Canter starts at a phase where no leg mid-swing in the Bound is planned to land."""
+    cfg = load_config().gaits
+    prog = GaitProgramme(cfg, ["Bound", "Canter"], 1.0)
+    bound, canter = prog.segments[-2:]
+    assert bound.phase0 == 0.0 and canter.phase0 != 0.0
+    s_old, p_old, _ = prog.leg_phase(canter.start - 1e-6)
+    s_new, _, _ = prog.leg_phase(canter.start + 1e-6)
+    assert not np.any(~s_old & s_new & (p_old < 0.5)), (s_old, p_old, s_new)
+    # whole cycles from the matched phase: the schedule is still the Canter's own
+    ts = np.arange(canter.start, canter.end, 0.001)
+    stance = np.array([prog.leg_phase(t)[0] for t in ts])
+    assert np.allclose(stance.mean(axis=0), cfg.gaits["Canter"].duty, atol=0.01)

@@ -2,7 +2,9 @@
 
 The programme is laid out in advance (:class:`GaitProgramme`): each gait occupies a whole number of
 its own cycles, so the contact schedule is a pure function of time and the MPC can look ahead
-across a gait change. Commands blend linearly into each new gait's over ``ramp_s`` so the body is
+across a gait change. Each new gait starts at the phase of its cycle whose contact state best
+continues the previous gait's (:func:`_matched_phase`), so no leg is made to touch down early in
+the middle of its swing or to lift off just after landing. Commands blend linearly into each new gait's over ``ramp_s`` so the body is
 not jerked at a transition.
 """
 
@@ -23,6 +25,36 @@ class Segment:
     spec: GaitSpec
     start: float
     end: float
+    phase0: float = 0.0  # phase of the gait cycle at ``start`` [cycles]
+
+
+def _leg_state(spec: GaitSpec, phase: float) -> tuple[np.ndarray, np.ndarray]:
+    """(stance (4,) bool, progress in the stance or swing (4,)) of ``spec`` at cycle phase ``phase``."""
+    rel = (phase - np.asarray(spec.offsets)) % 1.0
+    if spec.duty >= 1.0:
+        return np.ones(4, bool), np.ones(4)  # a stand's stance is always complete: any leg may lift
+    stance = rel < spec.duty - 1e-12
+    return stance, np.where(stance, rel / spec.duty, (rel - spec.duty) / (1.0 - spec.duty))
+
+
+def _matched_phase(old: GaitSpec, old_phase: float, new: GaitSpec, steps: int = 40) -> float:
+    """Start phase [cycles] of ``new`` that best continues ``old`` ending at ``old_phase``.
+
+    Cost per leg: a swing cut into a stance costs its unfinished swing (twice: an early touchdown
+    meets the ground with the foot still moving); a stance cut into a swing costs its unfinished
+    stance plus how far into the swing it would jump; a swing continued as a swing costs the jump
+    of its progress. Ties keep the smaller phase (0 when nothing is gained).
+    """
+    s_o, p_o = _leg_state(old, old_phase)
+    best, best_cost = 0.0, np.inf
+    for phi in np.arange(steps) / steps:
+        s_n, p_n = _leg_state(new, phi)
+        cost = np.where(s_o & s_n, 0.0,
+               np.where(~s_o & s_n, 2.0 * (1.0 - p_o),
+               np.where(s_o & ~s_n, (1.0 - p_o) + p_n, np.abs(p_o - p_n)))).sum()
+        if cost < best_cost - 1e-9:
+            best, best_cost = float(phi), cost
+    return best
 
 
 class GaitProgramme:
@@ -47,7 +79,9 @@ class GaitProgramme:
             spec = cfg.gaits[name]
             dur = seconds if seconds is not None else spec.seconds
             cycles = max(1, int(np.ceil(dur / spec.period - 1e-9)))
-            self.segments.append(Segment(name, spec, t, t + cycles * spec.period))
+            # whole cycles: the previous gait ends at its own start phase
+            phase0 = _matched_phase(self.segments[-1].spec, self.segments[-1].phase0, spec) if self.segments else 0.0
+            self.segments.append(Segment(name, spec, t, t + cycles * spec.period, phase0))
             t += cycles * spec.period
         self.duration = t
         self._starts = np.array([s.start for s in self.segments])
@@ -62,7 +96,7 @@ class GaitProgramme:
         """Per-leg (stance flag (4,) bool, progress in the current stance or swing (4,) in [0, 1))."""
         seg = self.segment(t)
         spec = seg.spec
-        phase = ((t - seg.start) / spec.period) % 1.0
+        phase = (seg.phase0 + (t - seg.start) / spec.period) % 1.0
         rel = (phase - np.asarray(spec.offsets)) % 1.0
         stance = rel < spec.duty - 1e-12
         if spec.duty >= 1.0:
