@@ -120,3 +120,14 @@ def test_hierarchical_phases(paper_space, tmp_path):
     assert study.best_index() in set(cand["pool"].tolist())
     resumed = Study.load(tmp_path / "h.json")
     assert np.array_equal(resumed.schedule.candidates["pool"], cand["pool"])
+
+
+def test_hierarchical_phase_with_too_few_candidates_hands_on(paper_space):
+    # 25 network trials but only 21 networks: the last 4 go to the next phase
+    cfg = HierarchicalConfig(arch_trials=25, ppo_trials=3)
+    study = Study(paper_space, GPConfig(fit=False), mode="hierarchical", hierarchical=cfg)
+    for _ in range(6):
+        for c in study.suggest(q=5):
+            study.observe(c, 1.0)
+    phases = [t.phase for t in study.trials]
+    assert len(phases) == 30 and phases[:21] == ["arch"] * 21 and phases[21:28] == ["ppo"] * 7

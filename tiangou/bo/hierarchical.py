@@ -38,6 +38,7 @@ class HierarchicalSchedule:
         self.arch_axes = [i for i, f in enumerate(space.factors) if f.name in space.architecture]
         self.ppo_axes = [i for i, f in enumerate(space.factors) if f.name not in space.architecture]
         self.candidates: dict[str, np.ndarray] = {}
+        self.exhausted: set[str] = set()
 
     def _levels_fixed(self, levels: np.ndarray, axes: list[int]) -> dict[str, int]:
         return {self.space.factors[a].name: int(levels[a]) for a in axes}
@@ -70,9 +71,10 @@ class HierarchicalSchedule:
         """(phase name, candidates, repeats allowed, how many of ``q`` fit in this phase)."""
         started = len(study.trials)
         ends = (self.cfg.arch_trials, self.cfg.arch_trials + self.cfg.ppo_trials)
-        if started < ends[0]:
+        # a phase whose candidates ran out (all tried or failed) hands its remaining trials on
+        if started < ends[0] and "arch" not in self.exhausted:
             name, room = "arch", ends[0] - started
-        elif started < ends[1]:
+        elif started < ends[1] and "ppo" not in self.exhausted:
             name, room = "ppo", ends[1] - started
         else:
             name, room = "pool", q
@@ -89,7 +91,8 @@ class HierarchicalSchedule:
         return np.unique(np.concatenate(list(self.candidates.values())))
 
     def state(self) -> dict[str, Any]:
-        return {k: v.tolist() for k, v in self.candidates.items()}
+        return {**{k: v.tolist() for k, v in self.candidates.items()}, "exhausted": sorted(self.exhausted)}
 
     def load_state(self, data: dict[str, Any]) -> None:
-        self.candidates = {k: np.asarray(v, dtype=np.int64) for k, v in data.items()}
+        self.exhausted = set(data.get("exhausted", []))
+        self.candidates = {k: np.asarray(v, dtype=np.int64) for k, v in data.items() if k in PHASES}

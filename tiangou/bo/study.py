@@ -108,7 +108,9 @@ class Study:
                 self.trials.append(trial)
                 out.append(trial)
             if len(picks) < room:  # the candidates are exhausted
-                break
+                if self.schedule is None or phase == "pool":
+                    break
+                self.schedule.exhausted.add(phase)
         self.save()
         return out
 
