@@ -103,13 +103,13 @@ def _bo(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome
         return StageOutcome("bo", {"overrides": []}, True, 0.0, {"skipped": "transfer.optimise=false (baseline ppo)"})
     import time
 
-    from flows.bo import run_bo
+    from flows.bo import retrain_overrides, run_bo
     from tasks.bo import ppo_overrides
 
     start = time.perf_counter()
     clips = "[" + ", ".join(ctx["retarget"]["clips"]) + "]"
     summary = run_bo(ctx["preset"], [*ctx["overrides"], f"train.clips={clips}", "bo.retrain_best=false"])
-    sets = [f"ppo.{k}={v}" for k, v in ppo_overrides(summary["best"]).items()] if summary.get("best") else []
+    sets = retrain_overrides(ppo_overrides(summary["best"])) if summary.get("best") else []
     out = StageOutcome("bo", {"overrides": sets, "summary": summary}, False, time.perf_counter() - start)
     out.metrics = {"trials": summary["trials"], "best_observed": round(summary.get("best_observed", float("nan")), 3)}
     return out
@@ -150,17 +150,14 @@ def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
 
 
 def _register(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
-    import time
-
     from tasks.train import export_task
 
     if not cfg.transfer.register_policy:
         return StageOutcome("register", None, True, 0.0, {"skipped": "transfer.register_policy=false"})
     ppo, train, env, clips = _train_sections(cfg, ctx)
-    start = time.perf_counter()
-    result = export_task(ctx["train"]["checkpoint"], ppo, train, env, clips, _experiment=ctx["experiment"],
-                         _parent_run_id=ctx["parent_run_id"])
-    out = StageOutcome("register", result, False, time.perf_counter() - start)
+    out = run_stage("register", export_task, checkpoint=ctx["train"]["checkpoint"], ppo=ppo, train=train, env=env,
+                    clip_paths=clips, _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"], **mode)
+    result = out.result
     out.metrics = {k: result[k] for k in ("registered_name", "version", "alias") if k in result}
     return out
 

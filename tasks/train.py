@@ -82,7 +82,7 @@ def evaluate_task(checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths
         return {**metrics, "mlflow_run_id": run.run_id}
 
 
-@task(name="export-policy")
+@task(name="export-policy", cache_key_fn=stage_cache_key_fn, persist_result=True)
 def export_task(checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths: list[str],
                 _experiment: str = "tiangou-train", _parent_run_id: str | None = None) -> dict[str, Any]:
     """TorchScript + ONNX (normaliser inside), checked in onnxruntime; MLflow model, registered with an alias."""

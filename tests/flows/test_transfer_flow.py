@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from tasks.tracking import client
+from tests.flows.conftest import TINY_TRANSFER, tiny_cli_args
 
 
 def _stages(result):
@@ -19,13 +20,17 @@ def _stages(result):
 def test_second_run_is_all_cache_hits_and_refresh_reruns():
     from flows.transfer import transfer_flow
 
-    transfer_flow("quick", [])
-    again = transfer_flow("quick", [])
+    first = transfer_flow("quick", TINY_TRANSFER)
+    assert [r["stage"] for r in first["stages"]] == ["robots", "source", "retarget", "ablation", "bo", "train",
+                                                     "evaluate", "register"]
+    assert first["registered"]["alias"] == "candidate"
+    again = transfer_flow("quick", TINY_TRANSFER)
     assert all(r["cached"] for r in again["stages"]), again["stages"]
+    assert again["registered"]["version"] == first["registered"]["version"]  # no new registry version
     children = client().search_runs([client().get_run(again["parent_run_id"]).info.experiment_id],
                                     f"tags.mlflow.parentRunId = '{again['parent_run_id']}'")
     assert {r.data.tags["cached"] for r in children} == {"true"}  # cached stages still show under the parent
-    refreshed = transfer_flow("quick", [], refresh=["robots"])
+    refreshed = transfer_flow("quick", [*TINY_TRANSFER, "transfer.register_policy=false"], refresh=["robots"])
     assert not _stages(refreshed)["robots"]["cached"]
 
 
@@ -34,7 +39,7 @@ def test_unknown_stage_is_a_clear_error():
     from tiangou.errors import ConfigError
 
     with pytest.raises(ConfigError, match="unknown stage 'retarge'"):
-        transfer_flow("quick", [], refresh=["retarge"])
+        transfer_flow("quick", TINY_TRANSFER, refresh=["retarge"])
 
 
 def test_two_flows_at_once_on_one_state_folder(tmp_path):
@@ -43,7 +48,7 @@ def test_two_flows_at_once_on_one_state_folder(tmp_path):
                MLFLOW_TRACKING_URI=f"sqlite:///{tmp_path / 'state' / 'mlflow.db'}")
     env.pop("PREFECT_LOCAL_STORAGE_PATH", None)
     tiangou = str(Path(sys.executable).parent / "tiangou")
-    procs = [subprocess.Popen([tiangou, "run", "transfer", "--set", f"run.seed={i}"], env=env, stdout=subprocess.PIPE,
+    procs = [subprocess.Popen([tiangou, "run", "transfer", "--set", f"run.seed={i}", *tiny_cli_args()], env=env, stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True) for i in (1, 2)]
     outs = [p.communicate(timeout=600)[0] for p in procs]
     for p, out in zip(procs, outs, strict=True):

@@ -5,11 +5,11 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from tests.flows.conftest import TINY_TRANSFER
 from tiangou.paths import PROJECT_ROOT
 
 SAMPLE = str(PROJECT_ROOT / "data" / "sample_go1_log.parquet")
-SMALL = ["transfer.train_gaits=[Trot]", "retarget.ablation.gaits=[Trot]",
-         "retarget.ablation.variants=[ik, car]"]
+SMALL = [*TINY_TRANSFER, "retarget.ablation.variants=[ik, car]"]
 
 
 def _stages(result):

@@ -1,0 +1,25 @@
+"""Tiny overrides that keep the whole transfer flow to seconds per stage in tests."""
+
+from __future__ import annotations
+
+#: the quick preset shrunk further: one gait of MPC source, 2 ablation cells, a 2-iteration training
+TINY_TRANSFER = [
+    "transfer.train_gaits=[Trot]",
+    "retarget.ablation.gaits=[Trot]",
+    "retarget.ablation.variants=[ik, car-jl]",
+    "ppo.actor_hidden_dims=[32, 32]",
+    "ppo.critic_hidden_dims=[32, 32]",
+    "ppo.batch_size=8",
+    "ppo.num_learning_epochs=1",
+    "train.num_envs=2",
+    "train.num_steps_per_env=8",
+    "train.total_env_steps=32",
+    "train.save_interval=1",
+    "train.eval_episodes=2",
+    "train.eval_max_steps=10",
+]
+
+
+def tiny_cli_args() -> list[str]:
+    """TINY_TRANSFER as repeated ``--set`` options."""
+    return [a for s in TINY_TRANSFER for a in ("--set", s)]
