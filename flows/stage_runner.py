@@ -31,6 +31,7 @@ class StageOutcome:
     cached: bool
     seconds: float
     metrics: dict[str, Any] = field(default_factory=dict)
+    skipped: bool = False
 
 
 def storage_path() -> Path:

@@ -78,7 +78,8 @@ def _retarget(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
     if failed:
         raise ConfigError(f"retargeted clip(s) of {', '.join(failed)} fail the physical checks; see their MLflow runs")
     out = _combine("retarget", outs, {"clips": [r["clip"] for r in rows], "rows": rows})
-    out.metrics = {r["gait"]: f"EE {r.get('ee_pos_l2', float('nan')):.3f} m" for r in rows}
+    out.metrics = {r["gait"]: f"{tr.variant}, EE vs Eq. 3 {r['ee_pos_l2_raw']:.3f} m, slip {r['foot_slip']:.2f} m, "
+                              f"joint vel {r['joint_vel_l2']:.1f} rad/s" for r in rows}
     return out
 
 
@@ -86,7 +87,7 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
     from tasks.retarget import ablation_report
 
     if not cfg.transfer.ablation:
-        return StageOutcome("ablation", None, True, 0.0, {"skipped": "transfer.ablation=false"})
+        return StageOutcome("ablation", None, False, 0.0, {"skipped": "transfer.ablation=false"}, skipped=True)
     ab = cfg.retarget.ablation
     outs = _cells(cfg, ctx, mode, "ablation", [(g, v) for g in ab.gaits for v in ab.variants])
     from tiangou.paths import state_dir
@@ -100,7 +101,8 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
 
 def _bo(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
     if not cfg.transfer.optimise:
-        return StageOutcome("bo", {"overrides": []}, True, 0.0, {"skipped": "transfer.optimise=false (baseline ppo)"})
+        return StageOutcome("bo", {"overrides": []}, False, 0.0, {"skipped": "transfer.optimise=false (baseline ppo)"},
+                            skipped=True)
     import time
 
     from flows.bo import retrain_overrides, run_bo
@@ -153,7 +155,7 @@ def _register(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
     from tasks.train import export_task
 
     if not cfg.transfer.register_policy:
-        return StageOutcome("register", None, True, 0.0, {"skipped": "transfer.register_policy=false"})
+        return StageOutcome("register", None, False, 0.0, {"skipped": "transfer.register_policy=false"}, skipped=True)
     ppo, train, env, clips = _train_sections(cfg, ctx)
     out = run_stage("register", export_task, checkpoint=ctx["train"]["checkpoint"], ppo=ppo, train=train, env=env,
                     clip_paths=clips, _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"], **mode)
@@ -208,12 +210,13 @@ def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = No
             if outcome.cached and ids:
                 record_cached(outcome, experiment, parent.run_id, ids)
             ctx[name] = outcome.result
-            rows.append({"stage": name, "cached": outcome.cached, "seconds": round(outcome.seconds, 3),
-                         "metrics": outcome.metrics})
+            rows.append({"stage": name, "cached": outcome.cached, "skipped": outcome.skipped,
+                         "seconds": round(outcome.seconds, 3), "metrics": outcome.metrics})
             parent.log_metrics({f"stage.{name}.seconds": outcome.seconds})
             if progress:
                 progress(name, rows[-1])
         parent.log_dict(rows, "summary.json")
-        parent.set_tags({"stages.cached": ",".join(r["stage"] for r in rows if r["cached"]) or "-"})
+        parent.set_tags({"stages.cached": ",".join(r["stage"] for r in rows if r["cached"]) or "-",
+                         "stages.skipped": ",".join(r["stage"] for r in rows if r["skipped"]) or "-"})
     return {"parent_run_id": parent.run_id, "experiment": experiment, "stages": rows,
             "registered": ctx.get("register")}

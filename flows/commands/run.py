@@ -19,7 +19,8 @@ def print_summary(result: dict[str, Any], title: str) -> None:
     table = Table("stage", "cache", "time [s]", "key figures", title=title)
     for row in result["stages"]:
         figures = "; ".join(f"{k}: {v}" for k, v in row["metrics"].items())
-        table.add_row(row["stage"], "cached" if row["cached"] else "run", f"{row['seconds']:.1f}", figures)
+        state = "skipped" if row.get("skipped") else "cached" if row["cached"] else "run"
+        table.add_row(row["stage"], state, f"{row['seconds']:.1f}", figures)
     console.print(table)
     info = client().get_run(result["parent_run_id"]).info
     console.print(f"MLflow: experiment {result['experiment']}, parent run {info.run_id} — `make ui`, then "
@@ -41,7 +42,7 @@ class StageProgress:
         if row is None:
             self.tasks[stage] = self.progress.add_task(f"  {stage}", total=1)
             return
-        note = "cached" if row["cached"] else f"{row['seconds']:.1f} s"
+        note = "skipped" if row.get("skipped") else "cached" if row["cached"] else f"{row['seconds']:.1f} s"
         self.progress.update(self.tasks[stage], completed=1, description=f"  {stage} [dim]({note})[/]")
         self.progress.advance(self.overall)
 

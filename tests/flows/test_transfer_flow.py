@@ -25,7 +25,8 @@ def test_second_run_is_all_cache_hits_and_refresh_reruns():
                                                      "evaluate", "register"]
     assert first["registered"]["alias"] == "candidate"
     again = transfer_flow("quick", TINY_TRANSFER)
-    assert all(r["cached"] for r in again["stages"]), again["stages"]
+    assert all(r["cached"] for r in again["stages"] if not r["skipped"]), again["stages"]
+    assert [r["stage"] for r in again["stages"] if r["skipped"]] == ["bo"]  # transfer.optimise is off in quick
     assert again["registered"]["version"] == first["registered"]["version"]  # no new registry version
     children = client().search_runs([client().get_run(again["parent_run_id"]).info.experiment_id],
                                     f"tags.mlflow.parentRunId = '{again['parent_run_id']}'")

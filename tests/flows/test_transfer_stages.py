@@ -20,7 +20,7 @@ def test_retarget_change_reruns_retarget_not_source():
     from flows.transfer import transfer_flow
 
     first = _stages(transfer_flow("quick", SMALL, until="ablation"))
-    assert first["retarget"]["metrics"]["Trot"].startswith("EE ")
+    assert "EE vs Eq. 3" in first["retarget"]["metrics"]["Trot"]
     again = _stages(transfer_flow("quick", SMALL, until="ablation"))
     assert all(r["cached"] for r in again.values())
     changed = _stages(transfer_flow("quick", [*SMALL, "retarget.eta=0.2"], until="ablation"))
