@@ -29,10 +29,10 @@ def source_stage(cfg: Config, gaits: list[str], experiment: str, parent_run_id: 
 
 
 @flow(name="ablation", log_prints=False)
-def ablation_flow(preset: str | None = None, overrides: Sequence[str] = (), gaits: Sequence[str] | None = None,
-                  variants: Sequence[str] | None = None, out_dir: str | None = None) -> dict[str, Any]:
+def ablation_flow(preset: str | None = None, overrides: list[str] | None = None, gaits: list[str] | None = None,
+                  variants: list[str] | None = None, out_dir: str | None = None, parallel: bool = False) -> dict[str, Any]:
     """Run the ablation; returns the rows, the report's files and the parent run id."""
-    cfg = load_config(preset, overrides)
+    cfg = load_config(preset, list(overrides or []))
     rc = cfg.retarget
     gaits = list(gaits or rc.ablation.gaits)
     variants = list(variants or rc.ablation.variants)
@@ -43,7 +43,24 @@ def ablation_flow(preset: str | None = None, overrides: Sequence[str] = (), gait
     with tracked_run(experiment, "ablation", config=cfg.to_dict(["run", "retarget"]),
                      tags={"gaits": ",".join(gaits), "variants": ",".join(variants)}) as parent:
         source = source_stage(cfg, gaits, experiment, parent.run_id)
-        rows = [retarget_cell(source, g, v, rc_dict, experiment, parent.run_id) for g in gaits for v in variants]
+        if parallel:  # one task per cell on the flow's task runner (Dask workers, see run_ablation)
+            futures = [retarget_cell.submit(source, g, v, rc_dict, experiment, parent.run_id) for g in gaits for v in variants]
+            rows = [f.result() for f in futures]
+        else:
+            rows = [retarget_cell(source, g, v, rc_dict, experiment, parent.run_id) for g in gaits for v in variants]
         out = out_dir or str(state_dir() / "ablation" / parent.run_id)
         report = ablation_report(rows, out, experiment, parent.run_id)
     return {"rows": rows, "report": report, "parent_run_id": parent.run_id, "experiment": experiment, "source": source}
+
+
+def run_ablation(preset: str | None = None, overrides: Sequence[str] = (), gaits: Sequence[str] | None = None,
+                 variants: Sequence[str] | None = None, out_dir: str | None = None, workers: int = 1,
+                 dask_address: str | None = None) -> dict[str, Any]:
+    """``ablation_flow`` with its cells on Dask when ``workers > 1`` or ``dask_address`` is given."""
+    from flows.runners import make_task_runner
+
+    runner = make_task_runner(workers, dask_address)
+    if runner is None:
+        return ablation_flow(preset, list(overrides), list(gaits or []) or None, list(variants or []) or None, out_dir)
+    return ablation_flow.with_options(task_runner=runner)(preset, list(overrides), list(gaits or []) or None,
+                                                          list(variants or []) or None, out_dir, True)

@@ -11,6 +11,7 @@ MLflow default unless told otherwise, so the environment they need (``PREFECT_AP
 
 from __future__ import annotations
 
+import logging
 import os
 from typing import Any
 
@@ -35,5 +36,6 @@ def make_task_runner(workers: int = 1, dask_address: str | None = None) -> Any:
     return DaskTaskRunner(
         cluster_class="distributed.LocalCluster",
         cluster_kwargs={"n_workers": workers, "threads_per_worker": 1, "processes": True,
-                        "dashboard_address": None, "host": "127.0.0.1", "env": env},
+                        "dashboard_address": None, "host": "127.0.0.1", "env": env,
+                        "silence_logs": logging.WARNING},
     )

@@ -59,16 +59,19 @@ def register(app: typer.Typer) -> None:
         gaits: Annotated[list[str] | None, typer.Option("--gaits", "-g", help="Gaits (repeatable; default: retarget.ablation.gaits).")] = None,
         variants: Annotated[list[str] | None, typer.Option("--variants", "-v", help="Variants (repeatable; default: all seven).")] = None,
         out: Annotated[Path | None, typer.Option("--out", "-o", help="Folder for the table and figures.")] = None,
+        workers: Annotated[int, typer.Option(help="Dask workers for the cells (>1: a local Dask cluster).")] = 1,
+        dask_address: Annotated[str | None, typer.Option(help="An existing Dask scheduler, tcp://host:port.")] = None,
         preset: Preset = None,
         set_: Overrides = None,
     ) -> None:
         """Ablation of CAR: gaits × {IK, CAR, CAR−WS, CAR−CC, CAR−HZ, CAR−RS, CAR−JL}; table and Fig. 3–6 analogues."""
-        from flows.ablation import ablation_flow
+        from flows.ablation import run_ablation
 
         def split(values: list[str] | None) -> list[str] | None:
             return [s.strip() for v in values for s in v.split(",") if s.strip()] if values else None
 
-        result = ablation_flow(preset, overrides_of(set_), split(gaits), split(variants), str(out) if out else None)
+        result = run_ablation(preset, overrides_of(set_), split(gaits), split(variants), str(out) if out else None,
+                              workers=workers, dask_address=dask_address)
         print_rows(result["rows"])
         rep = result["report"]
         console.print(f"table: {rep['table']}\nsummary: {rep['summary']}\nfigures: {', '.join(rep['figures'])}\n"

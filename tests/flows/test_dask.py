@@ -18,3 +18,18 @@ def test_two_dask_workers_share_the_work():
         run = c.get_run(card["mlflow_run_id"])
         assert run.info.status == "FINISHED"
         assert run.data.tags["mlflow.runName"] == f"robot:{card['name']}"
+
+
+def test_ablation_cells_on_two_dask_workers(tmp_path):
+    from flows.ablation import run_ablation
+    from tiangou.paths import PROJECT_ROOT
+
+    sample = PROJECT_ROOT / "data" / "sample_go1_log.parquet"
+    result = run_ablation("quick", [f"retarget.ablation.source={sample}"], ["Trot", "Pace"], ["ik", "car"],
+                          str(tmp_path / "ablation"), workers=2)
+    assert sorted((r["gait"], r["variant"]) for r in result["rows"]) == [("Pace", "car"), ("Pace", "ik"),
+                                                                          ("Trot", "car"), ("Trot", "ik")]
+    c = client()
+    for row in result["rows"]:
+        assert c.get_run(row["mlflow_run_id"]).data.tags["mlflow.parentRunId"] == result["parent_run_id"]
+    assert (tmp_path / "ablation" / "ablation.csv").exists()

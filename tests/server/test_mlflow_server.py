@@ -9,6 +9,7 @@ import urllib.request
 
 import pytest
 
+from tests.flows.conftest import tiny_cli_args
 from tests.server.conftest import BIN
 
 pytestmark = pytest.mark.server
@@ -24,7 +25,7 @@ def _rest(url: str, path: str, body: dict | None = None) -> dict:
 def test_quick_flow_into_mlflow_server(mlflow_server, tmp_path):
     env = dict(os.environ, MLFLOW_TRACKING_URI=mlflow_server, TIANGOU_HOME=str(tmp_path / "state"),
                PREFECT_HOME=str(tmp_path / "state" / "prefect"))
-    out = subprocess.run([str(BIN / "tiangou"), "run", "transfer", "--preset", "quick"], env=env, capture_output=True,
+    out = subprocess.run([str(BIN / "tiangou"), "run", "transfer", "--preset", "quick", *tiny_cli_args()], env=env, capture_output=True,
                          text=True, timeout=900)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     exp = _rest(mlflow_server, "/api/2.0/mlflow/experiments/get-by-name?experiment_name=tiangou-transfer")["experiment"]

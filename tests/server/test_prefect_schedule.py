@@ -10,6 +10,7 @@ import textwrap
 import pytest
 
 from tests.server.conftest import BIN, stop
+from tiangou.paths import PROJECT_ROOT
 
 pytestmark = pytest.mark.server
 
@@ -22,7 +23,7 @@ CHECK = textwrap.dedent('''
         async with get_client() as c:
             for _ in range(240):
                 try:
-                    d = await c.read_deployment_by_name("robots/robots-nightly")
+                    d = await c.read_deployment_by_name("ablation/ablation-nightly")
                     return d
                 except Exception:
                     await asyncio.sleep(0.5)
@@ -31,15 +32,17 @@ CHECK = textwrap.dedent('''
     d = asyncio.run(wait_deployment())
     crons = [s.schedule.cron for s in d.schedules]
     print("CRON", crons)
-    run = run_deployment("robots/robots-nightly", timeout=240)
+    run = run_deployment("ablation/ablation-nightly", timeout=240)
     print("STATE", run.state.type.value)
 ''')
 
 
 def test_cron_deployment_served_and_run(prefect_server, tmp_path):
     env = dict(os.environ, PREFECT_API_URL=prefect_server)
-    serve = subprocess.Popen([str(BIN / "tiangou"), "serve", "robots", "--cron", "0 4 * * *", "--name", "robots-nightly",
-                              "--set", "robots.cards=[go1]"], env=env, stdout=open(tmp_path / "serve.log", "w"),
+    sample = PROJECT_ROOT / "data" / "sample_go1_log.parquet"
+    serve = subprocess.Popen([str(BIN / "tiangou"), "serve", "ablation", "--cron", "0 4 * * *", "--name", "ablation-nightly",
+                              "--set", f"retarget.ablation.source={sample}", "--set", "retarget.ablation.gaits=[Trot]",
+                              "--set", "retarget.ablation.variants=[ik, car]"], env=env, stdout=open(tmp_path / "serve.log", "w"),
                              stderr=subprocess.STDOUT)
     try:
         out = subprocess.run([sys.executable, "-c", CHECK], env=env, capture_output=True, text=True, timeout=400)
