@@ -53,7 +53,8 @@ def main() -> None:
         cached = ",".join(r["stage"] for r in rows if r["cached"]) or "-"
         print(f"{label:<8}{wall:>10.1f}{stages:>12.1f}{wall - stages:>14.1f}  {cached}")
         for r in rows:
-            print(f"          {r['stage']:<10}{r['seconds']:>8.1f} s  {'cached' if r['cached'] else 'run'}")
+            state = "skipped" if r.get("skipped") else "cached" if r["cached"] else "run"
+            print(f"          {r['stage']:<10}{r['seconds']:>8.1f} s  {state}")
 
 
 if __name__ == "__main__":
