@@ -61,9 +61,7 @@ def register(app: typer.Typer) -> None:
 
         if flow not in FLOWS:
             raise ConfigError(f"unknown flow {flow!r} (known: {', '.join(FLOWS)})")
-        from flows.transfer import transfer_flow
-
-        from flows.transfer import STAGES
+        from flows.transfer import STAGES, transfer_flow
 
         bar = StageProgress(STAGES)
         with bar.progress:
@@ -78,9 +76,7 @@ def register(app: typer.Typer) -> None:
         refresh: Annotated[bool, typer.Option("--refresh/--cached", help="Rerun the stage even if it is cached.")] = True,
     ) -> None:
         """Run one stage alone on the cached results of the stages upstream of it."""
-        from flows.transfer import transfer_flow
-
-        from flows.transfer import STAGES
+        from flows.transfer import STAGES, transfer_flow
 
         bar = StageProgress(STAGES[: STAGES.index(name) + 1] if name in STAGES else STAGES)
         with bar.progress:
