@@ -13,7 +13,8 @@ from typing import Any
 
 from prefect import flow
 
-from tasks.retarget import ablation_report, go1_source, retarget_cell
+from tasks.go1 import go1_source
+from tasks.retarget import ablation_report, retarget_cell
 from tasks.tracking import flow_experiment, tracked_run
 from tiangou.config import Config, load_config
 from tiangou.paths import state_dir

@@ -43,20 +43,21 @@ _register_all()
 
 
 class _QuietUserErrors(logging.Filter):
-    """Drop Prefect's traceback logs for errors the user can fix; the CLI prints those in one line."""
+    """Drop Prefect's logs of errors the user can fix (the CLI prints those in one line, no traceback)."""
 
     def filter(self, record: logging.LogRecord) -> bool:
         exc = record.exc_info[1] if record.exc_info else None
         if isinstance(exc, TiangouError):
             return False
-        return not (record.exc_info is None and "TiangouError" not in record.getMessage()
-                    and any(name in record.getMessage() for name in _USER_ERRORS))
+        message = record.getMessage()
+        return not any(f"{cls.__name__}(" in message for cls in _USER_ERRORS)
 
+
+_USER_ERRORS = (TiangouError, *TiangouError.__subclasses__(), *(c for sub in TiangouError.__subclasses__()
+                                                                for c in sub.__subclasses__()))
 
 #: commands that run flows (and so touch the embedded stores)
-_FLOW_COMMANDS = {"run", "stage", "robots", "go1", "ingest", "retarget", "ablation", "sweep", "train", "bo", "deploy", "evaluate"}
-
-_USER_ERRORS = ("ConfigError(", "RobotSpecError(", "DataError(", "TrainingDiverged(")
+_FLOW_COMMANDS = {"run", "stage", "robots", "go1", "ingest", "retarget", "ablation", "sweep", "train", "bo"}
 
 
 def _quiet_prefect() -> None:

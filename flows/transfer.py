@@ -42,7 +42,7 @@ def _robots(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOut
 
 
 def _source(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
-    from tasks.retarget import go1_source
+    from tasks.go1 import go1_source
 
     tr, ab = cfg.transfer, cfg.retarget.ablation
     gaits = list(dict.fromkeys([*ab.gaits, *tr.train_gaits]))
@@ -118,9 +118,12 @@ def _bo(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome
 
 
 def _train_sections(cfg: Config, ctx: dict[str, Any]) -> tuple[dict, dict, dict, list[str]]:
-    tuned = load_config(ctx["preset"], [*ctx["overrides"], *ctx["bo"]["overrides"]]) if ctx["bo"]["overrides"] else cfg
-    ppo, train, env = (tuned.section(n).model_dump(mode="json") for n in ("ppo", "train", "env"))
-    return ppo, train, env, list(ctx["retarget"]["clips"])
+    """(ppo, train, env, clips) of the final training: h* of the bo stage when it ran; resolved once."""
+    if "train_sections" not in ctx:
+        tuned = load_config(ctx["preset"], [*ctx["overrides"], *ctx["bo"]["overrides"]]) if ctx["bo"]["overrides"] else cfg
+        ppo, train, env = (tuned.section(n).model_dump(mode="json") for n in ("ppo", "train", "env"))
+        ctx["train_sections"] = (ppo, train, env, list(ctx["retarget"]["clips"]))
+    return ctx["train_sections"]
 
 
 def _train(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:

@@ -1,34 +1,39 @@
-"""The go1 stage: simulate the Go1 under convex MPC, write the log, log it and its figures to MLflow."""
+"""The source stage: simulate the Go1 under convex MPC; log its raw log, its clip and its figures."""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 from prefect import task
 
 from tasks.caching import stage_cache_key_fn
 from tasks.tracking import tracked_run
+from tiangou.config import stable_hash
 from tiangou.go1 import simulate_go1
 from tiangou.go1.config import GaitsConfig
 from tiangou.go1.log_file import run_summary, write_go1_log
+from tiangou.motion import log_to_clip
 from tiangou.paths import state_dir
 
 
-@task(name="go1-simulate", cache_key_fn=stage_cache_key_fn, persist_result=True)
-def go1_simulate(gaits_cfg: dict[str, Any], gaits: list[str] | None, seconds: float | None, _experiment: str,
-                 _parent_run_id: str | None = None) -> str:
-    """Path of the simulated Go1 log (parquet) for the resolved ``gaits`` section."""
-    cfg = GaitsConfig.model_validate(gaits_cfg)
-    with tracked_run(_experiment, "go1-simulate", config={"gaits": gaits_cfg}, parent_run_id=_parent_run_id,
-                     tags={"stage": "go1"}) as run:
-        df = simulate_go1(gaits, seconds, cfg)
-        from tasks.caching import stage_key
+@task(name="go1-source", cache_key_fn=stage_cache_key_fn, persist_result=True)
+def go1_source(gaits: list[str], seconds: float, gaits_config: dict[str, Any], _experiment: str,
+               _parent_run_id: str | None = None) -> str:
+    """Simulate the Go1 under MPC through ``gaits`` (``seconds`` each); the clip's parquet path.
 
-        path = state_dir() / "go1_logs" / f"{stage_key('go1-simulate', {'c': gaits_cfg, 'g': gaits, 's': seconds})}.parquet"
-        write_go1_log(df, path)
+    The raw Go1 log (the documented schema) is kept beside the clip and logged with it.
+    """
+    with tracked_run(_experiment, "source:go1-mpc", config={"gaits": gaits_config}, parent_run_id=_parent_run_id,
+                     tags={"stage": "source"}) as run:
+        df = simulate_go1(list(gaits), seconds, GaitsConfig.model_validate(gaits_config))
+        name = f"go1_mpc_{stable_hash([gaits, seconds, gaits_config])}"
+        log_path = write_go1_log(df, state_dir() / "source" / f"{name}_log.parquet")
+        clip = log_to_clip(df)
+        path = clip.save(state_dir() / "source" / f"{name}.parquet")
         summary = run_summary(df)
-        run.log_metrics({k: v for k, v in summary.items() if isinstance(v, int | float) and v is not None})
+        run.log_metrics({"frames": len(clip), "seconds": clip.duration,
+                         **{k: v for k, v in summary.items() if isinstance(v, int | float) and not isinstance(v, bool)}})
         run.log_dict(summary, "go1_summary.json")
-        run.log_artifact(path, "go1_log")
-        return str(Path(path))
+        run.log_artifact(log_path, "go1_log")
+        run.log_artifact(path, "clips")
+        return str(path)

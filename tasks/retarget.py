@@ -18,24 +18,6 @@ from tiangou.retarget.sources import load_source
 from tiangou.robots import load_robot
 
 
-@task(name="go1-source", cache_key_fn=stage_cache_key_fn, persist_result=True)
-def go1_source(gaits: list[str], seconds: float, gaits_config: dict[str, Any], _experiment: str,
-               _parent_run_id: str | None = None) -> str:
-    """Simulate the Go1 under MPC through ``gaits`` (``seconds`` each); the clip's parquet path."""
-    from tiangou.go1.config import GaitsConfig
-    from tiangou.go1.simulate import simulate_go1
-    from tiangou.motion import log_to_clip  # type: ignore[attr-defined]
-
-    with tracked_run(_experiment, "source:go1-mpc", parent_run_id=_parent_run_id, tags={"stage": "source"}) as run:
-        df = simulate_go1(list(gaits), seconds, GaitsConfig.model_validate(gaits_config))
-        clip = log_to_clip(df)
-        path = state_dir() / "source" / f"go1_mpc_{stable_hash([gaits, seconds, gaits_config])}.parquet"
-        clip.save(path)
-        run.log_artifact(path, "clips")
-        run.log_metrics({"frames": len(clip), "seconds": clip.duration})
-        return str(path)
-
-
 @task(name="retarget-cell", cache_key_fn=stage_cache_key_fn, persist_result=True)
 def retarget_cell(source_clip: str, gait: str, variant: str, retarget_config: dict[str, Any], _experiment: str,
                   _parent_run_id: str | None = None) -> dict[str, Any]:
