@@ -1,20 +1,41 @@
 # The two commands of README.md: `make run` and `make test`.
+#
+# Installs go through the committed lock (requirements.lock, a pip constraints file written by pip-compile
+# from pyproject.toml), so a fresh machine gets exactly the versions the suite passed with. `make lock`
+# regenerates it; `make test-latest` runs the suite against the newest releases the ranges allow and lists
+# what differs from the lock.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+LOCK := requirements.lock
 PRESET ?= quick
+# torch is installed first, so the project's range (torch>=2.6,<2.15) is already met and pip never pulls a
+# multi-GB CUDA build through another package. Its version is pinned here; TORCH_INDEX is where it comes from
+# when no local wheel of that version is configured for pip (pip's find-links): PyTorch's CPU-only index by
+# default. A GPU machine sets e.g. TORCH_INDEX=https://download.pytorch.org/whl/cu128.
+TORCH_VERSION ?= 2.13.0
+TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
+LATEST_VENV ?= .tiangou/venv-latest
+LOCK_TOOLS := .tiangou/venv-lock
 
-.PHONY: setup run test bench ui lint clean
+.PHONY: setup run test test-latest lock bench ui lint clean
 
 setup: $(STAMP)
 
-# torch first, pinned to the CPU wheel, so the project's range is already satisfied and no CUDA build is pulled.
-$(STAMP): pyproject.toml
+# $(1): a venv's bin folder. A local wheel first (no index is asked), else TORCH_INDEX.
+define install_torch
+	$(1)/python -c "import torch, sys; sys.exit(torch.__version__.split('+')[0] != '$(TORCH_VERSION)')" 2>/dev/null \
+	|| $(1)/python -m pip install -q --no-index torch==$(TORCH_VERSION) 2>/dev/null \
+	|| $(1)/python -m pip install -q --index-url $(TORCH_INDEX) torch==$(TORCH_VERSION)
+endef
+
+$(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q torch==2.13.0
-	$(BIN)/python -m pip install -q -e '.[dev]'
+	$(BIN)/python tools/check_lock_python.py $(LOCK)
+	$(BIN)/python -m pip install -q -c $(LOCK) pip setuptools
+	$(call install_torch,$(BIN))
+	$(BIN)/python -m pip install -q -c $(LOCK) --no-build-isolation -e '.[dev]'
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -23,6 +44,28 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# The lock, for the Python of $(PY) (the one the venv is made with). pip-compile runs in a venv of its own so
+# the project's venv holds only what the lock lists; torch is held at TORCH_VERSION and written without its
+# local build label (+cpu, +cu128), so whichever build TORCH_INDEX gives satisfies the lock.
+lock:
+	test -x $(LOCK_TOOLS)/bin/pip-compile || ($(PY) -m venv $(LOCK_TOOLS) && $(LOCK_TOOLS)/bin/python -m pip install -q pip-tools)
+	echo "torch==$(TORCH_VERSION)" > $(LOCK_TOOLS)/torch.txt
+	CUSTOM_COMPILE_COMMAND="make lock" $(LOCK_TOOLS)/bin/pip-compile -q --extra dev --strip-extras --allow-unsafe \
+		--no-emit-index-url --no-emit-find-links --newline lf -c $(LOCK_TOOLS)/torch.txt -o $(LOCK) pyproject.toml tools/setup.in
+	sed -i -E 's/^(torch==[^+ ]+)\+[A-Za-z0-9.]+/\1/' $(LOCK)
+	@echo "$(LOCK): $$(grep -c '==' $(LOCK)) pinned packages"
+
+# A throw-away venv with the newest releases the ranges allow (torch stays at TORCH_VERSION), the differences
+# from the lock, then the whole suite in it.
+test-latest:
+	rm -rf $(LATEST_VENV)
+	$(PY) -m venv $(LATEST_VENV)
+	$(LATEST_VENV)/bin/python -m pip install -q --upgrade pip
+	$(call install_torch,$(LATEST_VENV)/bin)
+	$(LATEST_VENV)/bin/python -m pip install -q --upgrade --upgrade-strategy eager -e '.[dev]'
+	$(LATEST_VENV)/bin/python tools/lock_drift.py $(LOCK)
+	TIANGOU_LATEST=1 $(LATEST_VENV)/bin/python -m pytest -q
+
 bench: $(STAMP)
 	@for f in bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done
 
@@ -30,7 +73,7 @@ ui: $(STAMP)
 	$(BIN)/tiangou ui
 
 lint: $(STAMP)
-	$(BIN)/ruff check tiangou tasks flows tests bench
+	$(BIN)/ruff check tiangou tasks flows tests bench tools
 
 clean:
 	rm -rf .tiangou

@@ -1,3 +1,3 @@
-seed: 0
+seed: null            # set: the seed of every stage that has one (train.seed, bo.seed)
 experiment_prefix: tiangou
 log_artifacts: true

@@ -11,7 +11,7 @@ from tiangou.errors import ConfigError
 def test_override_changes_value_and_hash():
     base = load_config()
     other = load_config(overrides=["run.seed=7"])
-    assert other.run.seed == 7 and base.run.seed == 0
+    assert other.run.seed == 7 and base.run.seed is None
     assert base.hash("run") != other.hash("run")
     assert base.hash("robots") == other.hash("robots")
 
@@ -56,3 +56,13 @@ def test_every_section_file_validates():
     cfg = load_config()
     data = cfg.to_dict()
     assert "run" in data and "robots" in data
+
+
+def test_run_seed_seeds_every_stage_unless_a_stage_sets_its_own():
+    base = load_config()
+    assert (base.train.seed, base.bo.seed) == (0, 0)
+    seeded = load_config(overrides=["run.seed=3"])
+    assert (seeded.train.seed, seeded.bo.seed) == (3, 3)
+    assert seeded.hash("train") != base.hash("train")  # so the seed is part of every stage's cache key
+    own = load_config(overrides=["run.seed=3", "train.seed=5"])
+    assert (own.train.seed, own.bo.seed) == (5, 3)

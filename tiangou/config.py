@@ -187,11 +187,27 @@ class Config:
         if name in self._override_data:
             data = deep_merge(data, self._override_data[name])
             source += " + --set"
+        run_seed = self._run_seed(name, model)
+        if run_seed is not None:
+            data = deep_merge(data, {"seed": run_seed})
+            source += " + run.seed"
         try:
             self._sections[name] = model.model_validate(data)
         except ValidationError as exc:
             raise ConfigError(describe_validation_error(exc, name, source)) from None
         return self._sections[name]
+
+    def _run_seed(self, name: str, model: type[Section]) -> int | None:
+        """``run.seed`` when set: the seed of every section with a top-level ``seed`` (train, bo).
+
+        A section's own ``--set <section>.seed=…`` wins over it; ``run.seed: null`` leaves every
+        section's seed as its file says.
+        """
+        if name == "run" or "run" not in SECTIONS or "seed" not in model.model_fields:
+            return None
+        if "seed" in self._override_data.get(name, {}):
+            return None
+        return getattr(self.section("run"), "seed", None)
 
     def __getattr__(self, name: str) -> Any:
         if name.startswith("_") or name not in SECTIONS:

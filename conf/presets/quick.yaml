@@ -1,5 +1,4 @@
 # Quick preset: tiny sizes so the end-to-end flow finishes in minutes on 2 cores.
-run: {seed: 0}
 ppo: {actor_hidden_dims: [256, 256], critic_hidden_dims: [256, 256], learning_rate: 3.0e-4, num_learning_epochs: 4, batch_size: 128}
 train: {num_envs: 16, num_steps_per_env: 24, total_env_steps: 150000, save_interval: 100, eval_episodes: 8}
 retarget: {ablation: {seconds: 1.5}}

@@ -2,7 +2,7 @@
 # Numbers from that URDF: limits, efforts; default pose and gains as motion_imitation uses them.
 name: a1
 description: Unitree A1 quadruped (pybullet_data a1/a1.urdf)
-urdf: ../../.venv/lib/python3.11/site-packages/pybullet_data/a1/a1.urdf
+urdf: pybullet_data:a1/a1.urdf   # package:path, found through the installed pybullet_data package
 base_link: trunk
 legs:
   FR: {joints: [FR_hip_joint, FR_upper_joint, FR_lower_joint], foot: FR_toe, hip_link: FR_hip}

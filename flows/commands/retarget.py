@@ -27,7 +27,9 @@ def print_rows(rows: list[dict]) -> None:
 def register(app: typer.Typer) -> None:
     @app.command("retarget")
     def retarget_cmd(
-        source: Annotated[Path, typer.Argument(help="Source motion: a MotionClip .parquet or a motion_imitation .json.")],
+        source: Annotated[Path, typer.Argument(
+            help="Source motion: a MotionClip .parquet; a Go1 log in the platform's schema (.parquet, .csv) or an "
+                 "lcm-logger file (.lcm/.log, see data/README.md); or a motion_imitation .json.")],
         out: Annotated[Path, typer.Option("--out", "-o", help="Where to write the retargeted clip (.parquet).")],
         variant: Annotated[str, typer.Option("--variant", "-v", help="ik, car, or car-ws/cc/hz/rs/jl.")] = "car",
         gait: Annotated[str | None, typer.Option("--gait", "-g", help="Only the frames with this gait label.")] = None,

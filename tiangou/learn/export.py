@@ -13,6 +13,7 @@ onnxruntime must agree with PyTorch within ``atol`` (1e-5 by default), or :class
 from __future__ import annotations
 
 import copy
+import inspect
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -52,6 +53,13 @@ def _probe_observations(actor: nn.Module, obs_dim: int, samples: int, seed: int)
     return x
 
 
+def _onnx_module(actor: nn.Module) -> nn.Module:
+    """``actor.as_onnx()`` across rsl-rl-lib releases: 5.5.0/5.5.1 take ``verbose``, 5.5.2 takes nothing."""
+    if "verbose" in inspect.signature(actor.as_onnx).parameters:
+        return actor.as_onnx(verbose=False)
+    return actor.as_onnx()
+
+
 def export_policy(actor: nn.Module, out_dir: str | Path, samples: int = 256, atol: float = 1e-5,
                   seed: int = 0, stem: str = "policy") -> ExportResult:
     """Write ``<stem>.pt`` (TorchScript) and ``<stem>.onnx`` of ``actor`` into ``out_dir`` and check them.
@@ -72,7 +80,7 @@ def export_policy(actor: nn.Module, out_dir: str | Path, samples: int = 256, ato
     scripted.save(str(jit_path))
 
     onnx_path = out / f"{stem}.onnx"
-    onnx_module = actor.as_onnx(verbose=False).cpu().eval()
+    onnx_module = _onnx_module(actor).cpu().eval()
     # the TorchScript-based exporter: no extra graph rewrites, and a named dynamic batch axis
     torch.onnx.export(onnx_module, (torch.zeros(1, obs_dim),), str(onnx_path), dynamo=False,
                       export_params=True, opset_version=18, input_names=["obs"], output_names=["actions"],

@@ -1,7 +1,8 @@
 """RobotSpec: everything the platform needs to know about a quadruped, from a YAML file.
 
 A robot is a URDF plus ``conf/robots/<name>.yaml``. The YAML either points at a URDF file
-(``urdf: path``, relative to the YAML) or carries a parametric ``build:`` block from which
+(``urdf: path``, relative to the YAML, or ``urdf: package:path`` for a file shipped in an installed
+Python package, e.g. ``pybullet_data:a1/a1.urdf``) or carries a parametric ``build:`` block from which
 :mod:`tiangou.robots.urdf_builder` writes one. Either way it names, per leg in the platform's
 canonical order FR, FL, RR, RL (Unitree's), the three joints (abduction/"extension", thigh, calf),
 the foot link and the hip link, plus the default pose, joint and torque limits, PD gains and the
@@ -13,7 +14,9 @@ Joint vectors everywhere in the platform are shape (12,) in that order: leg-majo
 
 from __future__ import annotations
 
+import re
 from functools import cached_property
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -73,7 +76,7 @@ class RobotSpecFile(Section):
 
     name: str
     description: str = ""
-    urdf: str | None = Field(None, description="URDF path relative to the YAML file (or use build:).")
+    urdf: str | None = Field(None, description="URDF path relative to the YAML file, or package:path for a file shipped in an installed Python package (or use build:).")
     build: QuadrupedGeometry | None = Field(None, description="Parametric model written into a URDF.")
     base_link: str
     legs: dict[str, LegSpec]
@@ -177,10 +180,7 @@ class RobotSpec:
     def urdf_path(self) -> Path:
         """The URDF on disk; a parametric robot is written under the state folder on first use."""
         if self.model.urdf is not None:
-            path = (self.source.parent / self.model.urdf).resolve()
-            if not path.exists():
-                raise RobotSpecError(f"{self.source}: urdf: file {path} does not exist")
-            return path
+            return resolve_urdf(self.model.urdf, self.source)
         from tiangou.robots.urdf_builder import build_urdf
 
         assert self.model.build is not None
@@ -195,6 +195,35 @@ class RobotSpec:
 
     def __repr__(self) -> str:
         return f"RobotSpec({self.name!r}, source={str(self.source)!r})"
+
+
+_PACKAGE_PATH = re.compile(r"^(?P<package>[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)*):(?P<rest>[^/\\].*)$")
+
+
+def resolve_urdf(text: str, source: Path) -> Path:
+    """The file named by a spec's ``urdf:`` field.
+
+    ``package:relative/path`` is a file shipped inside an importable Python package (for example
+    ``pybullet_data:a1/a1.urdf``), found through the package wherever it is installed (any venv,
+    a Docker image, a wheel); anything else is a path relative to the YAML file ``source``.
+    """
+    match = _PACKAGE_PATH.match(text)
+    if match and len(match["package"]) > 1:  # one letter before ':' is a Windows drive, not a package
+        package = match["package"]
+        try:
+            root = Path(str(resources.files(package)))
+        except (ModuleNotFoundError, TypeError) as exc:
+            raise RobotSpecError(f"{source}: urdf: {text!r} names package {package!r}, which is not "
+                                 f"installed ({exc})") from None
+        path = (root / match["rest"]).resolve()
+        if not path.exists():
+            raise RobotSpecError(f"{source}: urdf: {text!r}: package {package!r} (at {root}) has no file "
+                                 f"{match['rest']!r}")
+        return path
+    path = (source.parent / text).resolve()
+    if not path.exists():
+        raise RobotSpecError(f"{source}: urdf: file {path} does not exist")
+    return path
 
 
 def robot_yaml(name_or_path: str | Path) -> Path:
