@@ -46,6 +46,7 @@ SECTIONS: dict[str, str] = {
     "gaits": "tiangou.go1.config:GaitsConfig",
     "ppo": "tiangou.learn.config:PPOConfig",
     "train": "tiangou.learn.config:TrainConfig",
+    "deploy": "tiangou.deploy.config:DeployConfig",
 }
 
 #: section name -> its YAML file under conf/ (default: "<name>.yaml").

@@ -23,3 +23,7 @@ class DataError(TiangouError):
 
 class TrainingDiverged(TiangouError):
     """A training run produced NaN or inf in its losses or actions."""
+
+
+class DeployError(TiangouError):
+    """A policy push failed or was rejected, or a deploy input (key, bundle, registry entry) is wrong."""

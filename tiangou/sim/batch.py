@@ -21,6 +21,7 @@ import numpy as np
 from tiangou.motion.clip import MotionClip
 from tiangou.robots.spec import RobotSpec, load_robot
 from tiangou.robots.stand import static_stand_torque
+from tiangou.sim.actions import action_targets
 from tiangou.sim.config import EnvConfig
 from tiangou.sim.motion_table import MotionTable
 from tiangou.sim.observations import critic_size, fill_observations, policy_size, reference_rows
@@ -135,14 +136,13 @@ class ImitationBatch:
         limit ``cfg.max_episode_length``. Rewards and terms land in :attr:`reward` / :attr:`terms`.
         """
         cfg, t, w = self.cfg, self.table, self.worlds
-        a = np.minimum(np.maximum(actions, -cfg.action_clip), cfg.action_clip)
         self.row += 1
         self.steps += 1
         rows = np.minimum(self.row, self.last_row)
         ref = t.state[rows]
-        base = ref[:, :12] + cfg.action_scale * a if cfg.action_mode == "offset" else a
         previous = self.target
-        self.target = np.minimum(np.maximum(base, self._q_lower), self._q_upper) + self.offset
+        a, self.target = action_targets(actions, ref[:, :12], cfg.action_mode, cfg.action_scale, cfg.action_clip,
+                                        self._q_lower, self._q_upper, self.offset)
         w.step(self.target, cfg.substeps, previous, self.latency if cfg.randomization.enabled else None)
         w.read_state()
         self.action = a

@@ -33,6 +33,14 @@ PER_FRAME = 15
 PRIVILEGED = 3 + 4 + 1
 
 
+def policy_layout(horizon: list[int] | tuple[int, ...]) -> list[tuple[str, int]]:
+    """The policy group's blocks in order, (name, size): what a deployment checks against the robot."""
+    h = len(horizon)
+    return [("joint_angles", 12), ("joint_velocities_x0.1", 12), ("projected_gravity", 3), ("base_angular_velocity", 3),
+            ("previous_action", 12), ("phase", 2), ("command", 3), (f"future_joint_angles@{list(horizon)}", 12 * h),
+            (f"future_root@{list(horizon)}", 3 * h)]
+
+
 def policy_size(horizon: int) -> int:
     """Length of the policy group for ``horizon`` future reference frames."""
     return POLICY_BASE + PER_FRAME * horizon

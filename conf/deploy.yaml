@@ -1,0 +1,32 @@
+# Deployment over LCM (section `deploy`, paper §IV-C): the push, the robot-side agent, the joint map.
+lcm_url: "udpm://239.255.76.67:7667?ttl=0"   # ttl=0: multicast that never leaves this host
+alias: candidate                # what `tiangou deploy` pushes by default
+registry_name: tiangou-policy
+deployed_alias: deployed        # moved to the version an agent accepted
+chunk_size: 32768               # bytes per chunk
+chunks_per_ms: 2.0
+ack_timeout_s: 5.0
+retries: 3
+include_onnx: true
+runtime: torchscript            # what the agent runs: torchscript or onnx
+agent:
+  robot: tiangou
+  control_hz: 50.0
+  watchdog_s: 0.09              # + one 2 ms wake: damping within 100 ms of the state stopping
+  wake_s: 0.002
+  damping_kd: 2.0
+  ramp_s: 2.0
+  max_target_rate: 8.0          # rad/s
+  torque_limit: 57.5            # N·m
+  kp: null                      # null: the policy's training gains (300 / 10)
+  kd: null
+  payload_kg: 0.0
+  command_source: joystick
+  yaw_weight: 0.5
+  state_dir: null
+  key_env: TIANGOU_DEPLOY_KEY
+  key_file: null
+  joystick: {max_forward: 0.9, max_backward: 0.8, max_yaw_rate: 1.0, deadband: 0.05, stop_switch: left_upper_switch, timeout_s: 0.5}
+wire:                           # wire[i] = sign[i] * platform[order[i]]; identity for the lcm_position bridge
+  order: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
+  sign: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1]

@@ -1,0 +1,319 @@
+"""The robot-side agent (``tiangou robot-agent``): policy pushes in, 50 Hz PD targets out, safely.
+
+One thread runs everything (:meth:`RobotAgent.run`): it handles LCM for ``wake_s``, then checks the
+watchdog and, when a control period has passed, runs :meth:`RobotAgent.tick`. A push is verified
+and loaded inside that loop (:class:`~tiangou.deploy.push.PushReceiver`) and swapped in at the start
+of the next tick, so a tick never sees half a policy.
+
+Modes, in order of precedence:
+
+- ``waiting``: no complete state yet (nothing is sent);
+- ``damping``: the watchdog (no state for ``watchdog_s``), the stop switch, or the safety layer;
+- ``ramp``: from the measured pose to the default pose (+ gravity offset) over ``ramp_s``, after
+  start-up and after every damping spell;
+- ``policy``: latest state → the training env's observation (:func:`tiangou.sim.observations.fill_observations`,
+  the same function) → policy → :func:`tiangou.sim.actions.action_targets` (the same function) →
+  safety layer → ``pd_tau_targets_lcmt`` with the training PD gains;
+- ``hold``: the default pose, when no policy has been pushed yet.
+
+The velocity command comes from the joystick (``rc_command``; zero after ``joystick.timeout_s``
+without a message); it selects the reference clip (:mod:`tiangou.deploy.reference`) and, with
+``command_source: joystick``, is the observation's command.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tiangou.deploy import signing
+from tiangou.deploy.bundle import Bundle, read_bundle
+from tiangou.deploy.config import DeployConfig
+from tiangou.deploy.lcm_types import (
+    leg_control_data_lcmt,
+    policy_chunk_lcmt,
+    policy_commit_lcmt,
+    policy_manifest_lcmt,
+    rc_command_lcmt,
+    state_estimator_lcmt,
+)
+from tiangou.deploy.push import ACK, CHUNK, COMMIT, MANIFEST, PushReceiver
+from tiangou.deploy.reference import ReferencePlayer
+from tiangou.deploy.safety import Command, SafetyLayer
+from tiangou.deploy.wire import (
+    LEG_CONTROL,
+    PD_TARGETS,
+    RC_COMMAND,
+    STATE_ESTIMATOR,
+    JointMap,
+    RobotState,
+    apply_leg_control,
+    apply_state_estimator,
+    pd_message,
+)
+from tiangou.errors import DeployError
+from tiangou.robots.spec import RobotSpec, load_robot
+from tiangou.sim.actions import action_targets
+from tiangou.sim.observations import critic_size, fill_observations, policy_layout, policy_size
+from tiangou.transforms import quat_to_matrix, yaw_of
+
+
+class RobotAgent:
+    """See the module docstring. ``lc``: an ``lcm.LCM``; ``key``: the shared HMAC key;
+    ``clock``: seconds, monotonic (a test may pass simulated time)."""
+
+    def __init__(self, lc: Any, cfg: DeployConfig, key: bytes, spec: RobotSpec | None = None,
+                 clock: Callable[[], float] = time.monotonic, state_dir: str | Path | None = None):
+        self.lc, self.cfg, self.acfg, self.clock = lc, cfg, cfg.agent, clock
+        self.spec = spec or load_robot(cfg.agent.robot)
+        self.joints = JointMap.from_config(cfg.wire)
+        self.state = RobotState()
+        self.dt = 1.0 / self.acfg.control_hz
+        self.kp = self.acfg.kp or self.spec.kp
+        self.kd = self.acfg.kd if self.acfg.kd is not None else self.spec.kd
+        self.safety = self._safety(self.kp, self.kd)
+        self.bundle: Bundle | None = None
+        self.manifest: policy_manifest_lcmt | None = None
+        self._next: tuple[Bundle, policy_manifest_lcmt] | None = None
+        self.player: ReferencePlayer | None = None
+        self.mode = "waiting"
+        self.reason = ""
+        self.command_vel = np.zeros(3)
+        self.stopped = False
+        self._t_rc: float | None = None
+        self._ramp: tuple[float, np.ndarray] | None = None
+        self._next_tick: float | None = None
+        self._prev_action = np.zeros(12)
+        self._obs = np.zeros((1, 1), dtype=np.float32)
+        self._msg_id = 0
+        self.last_command: Command | None = None
+        self.sent = 0
+        self.on_command: Callable[[Command, float], None] | None = None  # a hook for tests and the bench
+        self.receiver = PushReceiver(key, self.check_layout, self.running, self._load,
+                                     lambda ack: lc.publish(ACK, ack.encode()))
+        self.state_dir = Path(state_dir) if state_dir else None
+        self._subs = [
+            lc.subscribe(LEG_CONTROL, self._on_leg), lc.subscribe(STATE_ESTIMATOR, self._on_base),
+            lc.subscribe(RC_COMMAND, self._on_rc),
+            lc.subscribe(MANIFEST, lambda _c, d: self.receiver.on_manifest(policy_manifest_lcmt.decode(d))),
+            lc.subscribe(CHUNK, lambda _c, d: self.receiver.on_chunk(policy_chunk_lcmt.decode(d))),
+            lc.subscribe(COMMIT, lambda _c, d: self.receiver.on_commit(policy_commit_lcmt.decode(d))),
+        ]
+        if self.state_dir is not None:
+            self._restore()
+
+    # -- configuration -----------------------------------------------------------------------------
+    def _safety(self, kp: float, kd: float) -> SafetyLayer:
+        a = self.acfg
+        return SafetyLayer(self.spec.q_lower, self.spec.q_upper, kp, kd, a.torque_limit, a.max_target_rate,
+                           self.dt, a.damping_kd)
+
+    def check_layout(self, layout: dict) -> str | None:
+        """Why a policy's layout does not fit this robot (None when it does)."""
+        try:
+            if layout.get("robot") != self.spec.name:
+                return f"robot {layout.get('robot')!r}, this agent drives {self.spec.name!r}"
+            if list(layout["joints"]) != list(self.spec.joint_names):
+                return f"joints {layout['joints']} differ from this robot's {self.spec.joint_names}"
+            if int(layout["num_actions"]) != 12:
+                return f"{layout['num_actions']} actions, this robot has 12 joints"
+            horizon = [int(h) for h in layout["ref_horizon"]]
+            expected = [list(b) for b in policy_layout(horizon)]
+            if [list(b) for b in layout["obs_layout"]] != expected or int(layout["obs_dim"]) != policy_size(len(horizon)):
+                return f"observation layout {layout['obs_layout']} (dim {layout['obs_dim']}), this agent builds {expected}"
+            if abs(float(layout["control_dt"]) - self.dt) > 1e-9:
+                return f"control_dt {layout['control_dt']} s, this agent runs at {self.acfg.control_hz:g} Hz"
+            if layout["action_mode"] not in ("offset", "absolute"):
+                return f"unknown action_mode {layout['action_mode']!r}"
+        except (KeyError, TypeError, ValueError) as exc:
+            return f"incomplete layout ({exc!r})"
+        return None
+
+    def running(self) -> tuple[str, int]:
+        pending = self._next[1] if self._next else self.manifest
+        return (pending.policy_id, int(pending.version)) if pending is not None else ("", 0)
+
+    def _load(self, m: policy_manifest_lcmt, data: bytes) -> str | None:
+        try:
+            bundle = read_bundle(data, self.cfg.runtime, where=f"push {m.policy_id}")
+        except DeployError as exc:
+            return str(exc)
+        if json.loads(m.layout_json) != bundle.layout:
+            return "the bundle's deploy.json layout differs from the manifest's"
+        self._next = (bundle, m)
+        if self.state_dir is not None:
+            self._persist(m, data)
+        return None
+
+    # -- last good policy on disk --------------------------------------------------------------------
+    def _persist(self, m: policy_manifest_lcmt, data: bytes) -> None:
+        self.state_dir.mkdir(parents=True, exist_ok=True)
+        for name, payload in (("current.zip", data), ("current.lcm", m.encode())):
+            tmp = self.state_dir / f".{name}.partial"
+            tmp.write_bytes(payload)
+            tmp.replace(self.state_dir / name)
+
+    def _restore(self) -> None:
+        zpath, mpath = self.state_dir / "current.zip", self.state_dir / "current.lcm"
+        if not (zpath.exists() and mpath.exists()):
+            return
+        m = policy_manifest_lcmt.decode(mpath.read_bytes())
+        data = zpath.read_bytes()
+        import hashlib
+
+        if not signing.verify(m, self.receiver.key) or hashlib.sha256(data).hexdigest() != m.sha256:
+            self.reason = f"{zpath}: the stored policy does not verify with this key; starting without a policy"
+            return
+        if self.check_layout(json.loads(m.layout_json)) is None and self._load(m, data) is None:
+            self._swap()
+
+    # -- LCM handlers ------------------------------------------------------------------------------
+    def _on_leg(self, _channel: str, data: bytes) -> None:
+        apply_leg_control(self.state, leg_control_data_lcmt.decode(data), self.joints, self.clock())
+
+    def _on_base(self, _channel: str, data: bytes) -> None:
+        apply_state_estimator(self.state, state_estimator_lcmt.decode(data), self.clock())
+
+    def _on_rc(self, _channel: str, data: bytes) -> None:
+        msg = rc_command_lcmt.decode(data)
+        j = self.acfg.joystick
+        dead = lambda v: 0.0 if abs(v) < j.deadband else float(v)  # noqa: E731
+        fwd = dead(msg.left_stick[1])
+        vx = fwd * (j.max_forward if fwd >= 0 else j.max_backward)
+        yaw = -dead(msg.right_stick[0]) * j.max_yaw_rate
+        vec = np.array([vx, 0.0, yaw])
+        self.command_vel = vec if np.all(np.isfinite(vec)) else np.zeros(3)
+        self.stopped = bool(getattr(msg, j.stop_switch, 0))
+        self._t_rc = self.clock()
+
+    # -- control -----------------------------------------------------------------------------------
+    def _swap(self) -> None:
+        if self._next is None:
+            return
+        self.bundle, self.manifest = self._next
+        self._next = None
+        lay = self.bundle.layout
+        self.safety = self._safety(self.acfg.kp or lay["kp"], self.acfg.kd if self.acfg.kd is not None else lay["kd"])
+        self.player = ReferencePlayer(self.bundle.clips, lay["ref_horizon"], self.acfg.yaw_weight)
+        self._obs = np.zeros((1, critic_size(len(lay["ref_horizon"]))), dtype=np.float32)
+        self._prev_action = np.zeros(12)
+        if self.mode == "policy":
+            self.player.set_command(self.command_vel)
+
+    def _offset(self) -> np.ndarray:
+        if self.bundle is None:
+            from tiangou.robots.stand import static_stand_torque
+            from tiangou.robots.urdf_model import parse_urdf
+
+            mass = parse_urdf(self.spec.urdf_path).total_mass + self.acfg.payload_kg
+            return static_stand_torque(self.spec, mass) / self.safety.kp
+        info = self.bundle.info
+        if not info["layout"]["gravity_offset"]:
+            return np.zeros(12)
+        return np.asarray(info["unit_offset"]) * (info["mass_kg"] + self.acfg.payload_kg)
+
+    def stale(self, now: float) -> bool:
+        last = self.state.last_arrival()
+        return last is not None and now - last > self.acfg.watchdog_s
+
+    def _send(self, cmd: Command, now: float) -> Command:
+        self._msg_id += 1
+        self.lc.publish(PD_TARGETS, pd_message(cmd.q_des, cmd.kp, cmd.kd, self.joints, self._msg_id).encode())
+        self.last_command = cmd
+        self.sent += 1
+        if self.on_command is not None:
+            self.on_command(cmd, now)
+        return cmd
+
+    def _damp(self, now: float, reason: str) -> Command:
+        self.mode, self.reason = "damping", reason
+        self._ramp = None
+        q = self.state.q if self.state.complete else None
+        return self._send(self.safety.damping(q, reason), now)
+
+    def tick(self, now: float | None = None) -> Command | None:
+        """One control step (call at ``control_hz``); returns what was sent (None while waiting)."""
+        now = self.clock() if now is None else now
+        self._swap()
+        st = self.state
+        if not st.complete:
+            self.mode = "waiting"
+            return None
+        if self.stale(now):
+            return self._damp(now, f"no state for {now - st.last_arrival():.3f} s")
+        if self._t_rc is not None and now - self._t_rc > self.acfg.joystick.timeout_s:
+            self.command_vel, self.stopped = np.zeros(3), False
+        if self.stopped:
+            return self._damp(now, "stop switch")
+        if not (np.all(np.isfinite(st.q)) and np.all(np.isfinite(st.dq)) and np.all(np.isfinite(st.quat))):
+            return self._damp(now, "non-finite state")
+        hold = self.spec.default_q + self._offset()
+        if self.mode in ("waiting", "damping"):
+            self._ramp = (now, st.q.copy())
+            self.mode = "ramp"
+        if self.mode == "ramp":
+            t0, q0 = self._ramp
+            s = 1.0 if self.acfg.ramp_s <= 0 else min(1.0, (now - t0) / self.acfg.ramp_s)
+            cmd = self.safety.command(q0 + (hold - q0) * s, st.q, st.dq)
+            if cmd.mode == "damping":
+                return self._damp(now, cmd.reason)
+            if s >= 1.0:
+                self.mode = "policy" if self.bundle is not None else "hold"
+                if self.player is not None:
+                    self.player.set_command(self.command_vel)
+            return self._send(cmd, now)
+        if self.mode == "hold" and self.bundle is not None:
+            self.mode = "policy"
+            self.player.set_command(self.command_vel)
+        if self.mode == "hold":
+            cmd = self.safety.command(hold, st.q, st.dq)
+        else:
+            cmd = self._policy_command(st)
+        if cmd.mode == "damping":
+            return self._damp(now, cmd.reason)
+        return self._send(cmd, now)
+
+    def _policy_command(self, st: RobotState) -> Command:
+        lay, player = self.bundle.layout, self.player
+        player.set_command(self.command_vel)
+        cmd_obs = self.command_vel if self.acfg.command_source == "joystick" else None
+        fixed, future = player.rows(st.pos, float(yaw_of(st.quat)), cmd_obs)
+        fill_observations(self._obs, st.as_row()[None], quat_to_matrix(st.quat)[None],
+                          (st.contact > 0.5)[None].astype(float), self._prev_action[None], fixed[None], future[None])
+        action = self.bundle.policy(self._obs[0, :int(lay["obs_dim"])])
+        player.advance()
+        a, target = action_targets(action, player.q_target(), lay["action_mode"], lay["action_scale"],
+                                   lay["action_clip"], self.spec.q_lower, self.spec.q_upper, self._offset())
+        self._prev_action = a if np.all(np.isfinite(a)) else np.zeros(12)
+        return self.safety.command(target, st.q, st.dq)
+
+    def poll(self, now: float | None = None) -> Command | None:
+        """The loop's work after each LCM wake: the watchdog at once, the control tick when due."""
+        now = self.clock() if now is None else now
+        if self._next_tick is None:
+            self._next_tick = now
+        if self.stale(now) and self.mode != "damping":
+            return self.tick(now)  # damping goes out now, not at the next control period
+        if now >= self._next_tick:
+            self._next_tick += self.dt
+            if self._next_tick < now:  # fell behind (a long load): do not burst
+                self._next_tick = now + self.dt
+            return self.tick(now)
+        return None
+
+    def run(self, seconds: float | None = None, should_stop: Callable[[], bool] | None = None) -> None:
+        """The agent's loop (real time) for ``seconds`` (None: until ``should_stop()`` or Ctrl-C)."""
+        end = None if seconds is None else self.clock() + seconds
+        wake_ms = max(1, int(round(self.acfg.wake_s * 1000)))
+        while (end is None or self.clock() < end) and not (should_stop and should_stop()):
+            self.lc.handle_timeout(wake_ms)
+            self.poll()
+
+    def close(self) -> None:
+        for s in self._subs:
+            self.lc.unsubscribe(s)

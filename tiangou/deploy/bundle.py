@@ -1,0 +1,173 @@
+"""The deploy bundle: one zip with everything the robot-side agent needs to run a policy.
+
+Members (read into memory, never extracted to disk by name, so a crafted zip cannot write files):
+
+- ``policy.pt`` — TorchScript, ``actions = policy(obs)`` (normaliser inside; :mod:`tiangou.learn.export`);
+- ``policy.onnx`` — the same in ONNX (optional);
+- ``reference.npz`` — per clip ``i``: ``q_i`` (K, 12), ``root_pos_i`` (K, 3), ``root_quat_i`` (K, 4),
+  ``phase_command_i`` (K, 5), at the control rate (the training env's :class:`~tiangou.sim.motion_table.MotionTable`);
+- ``deploy.json`` — ``layout`` (:func:`policy_layout_of`: robot, joints, observation blocks, action
+  parametrisation, control rate, PD gains), ``clips`` (name, frames, loop frame), ``unit_offset``
+  (12,) [rad per kg] and ``mass_kg`` (the gravity offset τ_static/Kp = unit_offset · mass).
+
+The zip is written with fixed timestamps, so the same policy and clips give the same SHA-256.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tiangou.deploy.reference import ReferenceClip, loop_frame
+from tiangou.errors import DeployError
+
+MAX_MEMBER_BYTES = 512 * 2**20
+_FIXED_TIME = (2020, 1, 1, 0, 0, 0)
+
+
+def policy_layout_of(env_cfg: Any, spec: Any) -> dict[str, Any]:
+    """The observation/action contract of a policy trained in env ``env_cfg`` on robot ``spec``."""
+    from tiangou.sim.observations import policy_layout, policy_size
+
+    horizon = [int(h) for h in env_cfg.ref_horizon]
+    return {
+        "robot": spec.name,
+        "joints": list(spec.joint_names),
+        "obs_dim": policy_size(len(horizon)),
+        "obs_layout": [list(b) for b in policy_layout(horizon)],
+        "ref_horizon": horizon,
+        "num_actions": 12,
+        "action_mode": env_cfg.action_mode,
+        "action_scale": float(env_cfg.action_scale),
+        "action_clip": float(env_cfg.action_clip),
+        "gravity_offset": bool(env_cfg.gravity_offset),
+        "control_dt": float(env_cfg.control_dt),
+        "kp": float(env_cfg.kp or spec.kp),
+        "kd": float(env_cfg.kd if env_cfg.kd is not None else spec.kd),
+        "torque_limit": float(env_cfg.torque_limit if env_cfg.torque_limit is not None else max(spec.torque_limits)),
+    }
+
+
+def canonical_json(data: Any) -> str:
+    return json.dumps(data, sort_keys=True, separators=(",", ":"))
+
+
+def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg: Any, spec: Any,
+                 onnx: str | Path | None = None) -> dict[str, Any]:
+    """Write the bundle to ``out``; returns ``{"path", "sha256", "size", "layout"}``.
+
+    ``clips``: the MotionClips the policy was trained on; ``env_cfg``: its env section.
+    """
+    from tiangou.robots.stand import static_stand_torque
+    from tiangou.robots.urdf_model import parse_urdf
+    from tiangou.sim.motion_table import MotionTable
+
+    layout = policy_layout_of(env_cfg, spec)
+    table = MotionTable(clips, env_cfg.control_dt, robot=spec.name)
+    arrays: dict[str, np.ndarray] = {}
+    meta = []
+    for i, (start, n) in enumerate(zip(table.offsets.tolist(), table.lengths.tolist(), strict=True)):
+        sl = slice(start, start + n)
+        arrays[f"q_{i}"], arrays[f"root_pos_{i}"] = table.q[sl], table.root_pos[sl]
+        arrays[f"root_quat_{i}"], arrays[f"phase_command_{i}"] = table.root_quat[sl], table.phase_command[sl]
+        gaits = clips[i].gaits
+        meta.append({"name": gaits[0] if len(gaits) == 1 else ",".join(gaits) or f"clip{i}", "frames": n,
+                     "loop": loop_frame(table.q[sl])})
+    npz = io.BytesIO()
+    np.savez(npz, **arrays)
+    info = {"layout": layout, "clips": meta, "mass_kg": float(parse_urdf(spec.urdf_path).total_mass),
+            "unit_offset": (static_stand_torque(spec, 1.0) / layout["kp"]).tolist()}
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.partial")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
+        def add(name: str, data: bytes) -> None:
+            z.writestr(zipfile.ZipInfo(name, _FIXED_TIME), data, zipfile.ZIP_DEFLATED)
+        add("deploy.json", canonical_json(info).encode())
+        add("reference.npz", npz.getvalue())
+        add("policy.pt", Path(torchscript).read_bytes())
+        if onnx is not None:
+            add("policy.onnx", Path(onnx).read_bytes())
+    tmp.replace(out)
+    data = out.read_bytes()
+    return {"path": str(out), "sha256": hashlib.sha256(data).hexdigest(), "size": len(data), "layout": layout}
+
+
+class Policy:
+    """A loaded policy: ``policy(obs)`` with obs (obs_dim,) float → action (12,) float64."""
+
+    def __init__(self, runtime: str, model: Any):
+        self.runtime = runtime
+        self._model = model
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        x = np.asarray(obs, dtype=np.float32).reshape(1, -1)
+        if self.runtime == "onnx":
+            return np.asarray(self._model.run(["actions"], {"obs": x})[0][0], dtype=float)
+        import torch
+
+        with torch.no_grad():
+            return self._model(torch.from_numpy(x))[0].numpy().astype(float)
+
+
+@dataclass
+class Bundle:
+    """A verified bundle in memory: its info (``deploy.json``), clips and policy."""
+
+    info: dict[str, Any]
+    clips: list[ReferenceClip]
+    policy: Policy
+
+    @property
+    def layout(self) -> dict[str, Any]:
+        return self.info["layout"]
+
+
+def read_bundle(data: bytes, runtime: str = "torchscript", where: str = "bundle") -> Bundle:
+    """Parse and load a bundle from bytes; a malformed one raises :class:`DeployError` naming the member."""
+    try:
+        z = zipfile.ZipFile(io.BytesIO(data))
+    except zipfile.BadZipFile as exc:
+        raise DeployError(f"{where}: not a zip ({exc})") from None
+
+    def member(name: str) -> bytes:
+        try:
+            zi = z.getinfo(name)
+        except KeyError:
+            raise DeployError(f"{where}: no member {name!r}") from None
+        if zi.file_size > MAX_MEMBER_BYTES:
+            raise DeployError(f"{where}: {name} is {zi.file_size} bytes (limit {MAX_MEMBER_BYTES})")
+        return z.read(zi)
+
+    try:
+        info = json.loads(member("deploy.json"))
+        layout, metas = info["layout"], info["clips"]
+        npz = np.load(io.BytesIO(member("reference.npz")), allow_pickle=False)
+        clips = [ReferenceClip(m["name"], npz[f"q_{i}"], npz[f"root_pos_{i}"], npz[f"root_quat_{i}"],
+                               npz[f"phase_command_{i}"], int(m["loop"])) for i, m in enumerate(metas)]
+    except (KeyError, ValueError, TypeError) as exc:
+        raise DeployError(f"{where}: deploy.json or reference.npz malformed ({exc!r})") from None
+    if runtime == "onnx":
+        import onnxruntime as ort
+
+        model: Any = ort.InferenceSession(member("policy.onnx"), providers=["CPUExecutionProvider"])
+    else:
+        import torch
+
+        try:
+            model = torch.jit.load(io.BytesIO(member("policy.pt")), map_location="cpu").eval()
+        except RuntimeError as exc:
+            raise DeployError(f"{where}: policy.pt is not a TorchScript module ({exc})") from None
+    policy = Policy(runtime, model)
+    probe = policy(np.zeros(int(layout["obs_dim"])))
+    if probe.shape != (int(layout["num_actions"]),):
+        raise DeployError(f"{where}: the policy maps {layout['obs_dim']} observations to shape {probe.shape}, "
+                          f"the layout says {layout['num_actions']} actions")
+    return Bundle(info, clips, policy)
