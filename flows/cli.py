@@ -57,7 +57,7 @@ _USER_ERRORS = (TiangouError, *TiangouError.__subclasses__(), *(c for sub in Tia
                                                                 for c in sub.__subclasses__()))
 
 #: commands that run flows (and so touch the embedded stores)
-_FLOW_COMMANDS = {"run", "stage", "robots", "go1", "ingest", "retarget", "ablation", "sweep", "train", "bo"}
+_FLOW_COMMANDS = {"run", "stage", "robots", "go1", "ingest", "retarget", "ablation", "sweep", "train", "bo", "deploy"}
 
 
 def _quiet_prefect() -> None:

@@ -1,8 +1,8 @@
 """Log an exported policy as an MLflow model and register it (``tiangou-policy``) with an alias.
 
 The ONNX file is the model (MLflow's onnx flavour, with a signature: float32 ``obs`` (B, obs_dim)
-→ ``actions`` (B, num_actions)); the TorchScript file and the export report ride along as extra
-files. Deployment selects a policy by ``models:/tiangou-policy@<alias>``.
+→ ``actions`` (B, num_actions)); the TorchScript file and the deploy bundle (policy, reference clips
+and layout, :mod:`tiangou.deploy.bundle`) ride along as extra files. Deployment selects a policy by ``models:/tiangou-policy@<alias>``.
 """
 
 from __future__ import annotations
@@ -15,7 +15,8 @@ import numpy as np
 from tasks.tracking import client, tracking_uri
 
 
-def log_and_register(run_id: str, export: Any, name: str, alias: str) -> dict[str, Any]:
+def log_and_register(run_id: str, export: Any, name: str, alias: str, extra_files: list[str] | None = None,
+                     tags: dict[str, str] | None = None) -> dict[str, Any]:
     """Log ``export`` (a :class:`tiangou.learn.export.ExportResult`) to run ``run_id``; register it.
 
     Returns ``{"model_uri", "registered_name", "version", "alias"}``.
@@ -31,11 +32,13 @@ def log_and_register(run_id: str, export: Any, name: str, alias: str) -> dict[st
     with mlflow.start_run(run_id=run_id):
         info = mlflow.onnx.log_model(onnx.load(export.onnx), name="policy", signature=signature,
                                      input_example=example, save_as_external_data=False,
-                                     extra_files=[export.torchscript])
+                                     extra_files=[export.torchscript, *(extra_files or [])])
     c = client()
     c.update_run(run_id, status="RUNNING")  # start_run's exit marked it FINISHED; the task decides
     version = mlflow.register_model(info.model_uri, name)
     c.set_registered_model_alias(name, alias, version.version)
     c.set_model_version_tag(name, version.version, "source_run", run_id)
+    for k, v in (tags or {}).items():
+        c.set_model_version_tag(name, version.version, k, v)
     return {"model_uri": info.model_uri, "registered_name": name, "version": int(version.version),
             "alias": alias, "registered_uri": f"models:/{name}@{alias}"}

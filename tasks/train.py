@@ -30,6 +30,10 @@ from tiangou.paths import state_dir
 WRITER = f"{MlflowLogWriter.__module__}:{MlflowLogWriter.__name__}"
 
 
+#: the deploy bundle's file name, in the export folder and among the registered model's extra files
+BUNDLE_NAME = "deploy_bundle.zip"
+
+
 def _configs(ppo: dict, train: dict, env: dict) -> tuple[PPOConfig, TrainConfig, EnvConfig]:
     return PPOConfig.model_validate(ppo), TrainConfig.model_validate(train), EnvConfig.model_validate(env)
 
@@ -87,18 +91,26 @@ def export_task(checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths: 
                 _experiment: str = "tiangou-train", _parent_run_id: str | None = None) -> dict[str, Any]:
     """TorchScript + ONNX (normaliser inside), checked in onnxruntime; MLflow model, registered with an alias."""
     from tasks.policy_registry import log_and_register
+    from tiangou.deploy.bundle import build_bundle
     from tiangou.learn import export_checkpoint
+    from tiangou.robots import load_robot
 
-    p, t, _ = _configs(ppo, train, env)
+    p, t, e = _configs(ppo, train, env)
     with tracked_run(_experiment, "export", parent_run_id=_parent_run_id,
                      tags={"stage": "export", "checkpoint": checkpoint}) as run:
         out_dir = state_dir() / "exports" / run.run_id
         result = export_checkpoint(checkpoint, p, out_dir)
+        # what a robot needs beside the weights: the reference clips and the observation/action layout
+        bundle = build_bundle(out_dir / BUNDLE_NAME, result.torchscript, reference_clips(clip_paths, e.robot), e,
+                              load_robot(e.robot), onnx=result.onnx)
         run.log_artifact(out_dir, "policy_files")
         run.log_metrics({"export.max_abs_diff_onnx": result.max_abs_diff_onnx,
-                         "export.max_abs_diff_torchscript": result.max_abs_diff_torchscript})
-        registered = log_and_register(run.run_id, result, t.register_name, t.register_alias)
-        return {**result.to_dict(), **registered, "mlflow_run_id": run.run_id}
+                         "export.max_abs_diff_torchscript": result.max_abs_diff_torchscript,
+                         "export.bundle_bytes": bundle["size"]})
+        registered = log_and_register(run.run_id, result, t.register_name, t.register_alias,
+                                      extra_files=[bundle["path"]], tags={"bundle_sha256": bundle["sha256"]})
+        return {**result.to_dict(), **registered, "bundle": bundle["path"], "bundle_sha256": bundle["sha256"],
+                "mlflow_run_id": run.run_id}
 
 
 def train_and_evaluate(ppo: dict, train: dict, env: dict, clip_paths: list[str], _experiment: str,

@@ -2,7 +2,7 @@
 
 The key is 32 random bytes written as hex, held by the deploying machine and the robot: in the
 environment variable named by ``deploy.agent.key_env`` (``TIANGOU_DEPLOY_KEY``) or in a key file
-(``deploy.agent.key_file``). ``tiangou deploy keygen --out FILE`` makes one. The signature covers
+(``deploy.agent.key_file``). ``tiangou keygen --out FILE`` makes one. The signature covers
 every manifest field except itself, as canonical JSON (:func:`manifest_payload`); the manifest
 carries the bundle's SHA-256, so a valid signature vouches for every byte of the policy.
 """
@@ -19,7 +19,7 @@ from pathlib import Path
 from tiangou.errors import DeployError
 
 KEY_BYTES = 32
-HOW_TO_MAKE_A_KEY = ("make one with `tiangou deploy keygen --out deploy.key`, then set {env}=$(cat deploy.key) "
+HOW_TO_MAKE_A_KEY = ("make one with `tiangou keygen --out deploy.key`, then set {env}=$(cat deploy.key) "
                      "or pass --key-file deploy.key, on the robot and on the deploying machine")
 
 #: manifest fields covered by the signature, in the .lcm order
@@ -49,7 +49,7 @@ def parse_key(text: str, where: str) -> bytes:
     try:
         key = bytes.fromhex(text)
     except ValueError:
-        raise DeployError(f"{where}: the key must be hex (64 hex digits from `tiangou deploy keygen`)") from None
+        raise DeployError(f"{where}: the key must be hex (64 hex digits from `tiangou keygen`)") from None
     if len(key) < 16:
         raise DeployError(f"{where}: the key is {len(key)} bytes; at least 16 are needed (keygen writes 32)")
     return key

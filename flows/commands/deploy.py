@@ -1,0 +1,169 @@
+"""``tiangou deploy``, ``robot-agent``, ``sim-robot``, ``joystick`` and ``keygen``: the robot link over LCM."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from flows.commands._common import Overrides, Preset, console, overrides_of
+
+LcmUrl = Annotated[str | None, typer.Option("--lcm-url", help="LCM URL (default: deploy.lcm_url, UDP multicast with ttl=0).")]
+KeyFile = Annotated[Path | None, typer.Option("--key-file", help="Shared key file (default: $TIANGOU_DEPLOY_KEY, "
+                                                                  "else deploy.agent.key_file).")]
+
+
+def _lcm(url: str):
+    import lcm
+
+    try:
+        return lcm.LCM(url)
+    except RuntimeError as exc:
+        from tiangou.errors import DeployError
+
+        raise DeployError(f"cannot open LCM at {url!r} ({exc}); for UDP multicast the host needs a multicast "
+                          "route (e.g. `ip route add 224.0.0.0/4 dev lo`)") from None
+
+
+def _write_report(path: Path | None, data: dict) -> None:
+    if path is not None:
+        tmp = path.with_name(f".{path.name}.partial")
+        tmp.write_text(json.dumps(data, indent=1))
+        tmp.replace(path)
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("deploy")
+    def deploy_cmd(
+        alias: Annotated[str | None, typer.Option("--alias", help="Registry alias (default: deploy.alias, 'candidate').")] = None,
+        version: Annotated[int | None, typer.Option("--version", help="Registry version number.")] = None,
+        run: Annotated[str | None, typer.Option("--run", help="The MLflow run that registered the policy.")] = None,
+        lcm_url: LcmUrl = None,
+        rollback: Annotated[bool, typer.Option("--rollback", help="Allow a version older than the running one.")] = False,
+        key_file: KeyFile = None,
+        preset: Preset = None,
+        set_: Overrides = None,
+    ) -> None:
+        """Push a registered policy to the robot agent over LCM, wait for its acknowledgement, record the
+        deployment in MLflow and move the alias 'deployed' to it."""
+        from flows.deploy import deploy_flow
+
+        overrides = overrides_of(set_) + ([f"deploy.agent.key_file={key_file}"] if key_file else [])
+        out = deploy_flow(preset, overrides, alias, version, run, lcm_url, rollback)
+        t = Table("policy", "target", "acknowledgement", "attempts", "resent", "bytes", "seconds")
+        t.add_row(out["policy_id"], out["target"], out["status"], str(out["attempts"]), str(out["resent_chunks"]),
+                  str(out["bytes"]), f"{out['seconds']:.2f}")
+        console.print(t)
+        console.print(f"alias '{out['alias_moved']}' → {out['policy_id']}; MLflow run {out['mlflow_run_id']}")
+
+    @app.command("robot-agent")
+    def robot_agent_cmd(
+        lcm_url: LcmUrl = None,
+        key_file: KeyFile = None,
+        seconds: Annotated[float | None, typer.Option("--seconds", help="Stop after this long (default: until Ctrl-C).")] = None,
+        state_dir: Annotated[Path | None, typer.Option("--state-dir", help="Where the last good policy is kept "
+                                                       "(default: deploy.agent.state_dir, else <state>/agent).")] = None,
+        payload: Annotated[float | None, typer.Option("--payload", help="Load carried [kg] (gravity offset).")] = None,
+        report: Annotated[Path | None, typer.Option("--report", help="Write a JSON summary here on exit.")] = None,
+        preset: Preset = None,
+        set_: Overrides = None,
+    ) -> None:
+        """The program on the robot's computer: accepts verified policy pushes and runs the 50 Hz control
+        loop with its safety layer against the robot's LCM bridge."""
+        from tiangou.config import load_config
+        from tiangou.deploy.agent import RobotAgent
+        from tiangou.deploy.signing import load_key
+        from tiangou.paths import state_dir as home
+
+        cfg = load_config(preset, overrides_of(set_)).deploy
+        key = load_key(cfg.agent.key_env, key_file or cfg.agent.key_file)
+        if payload is not None:
+            cfg.agent.payload_kg = payload
+        url = lcm_url or cfg.lcm_url
+        folder = state_dir or Path(cfg.agent.state_dir or home() / "agent")
+        agent = RobotAgent(_lcm(url), cfg, key, state_dir=folder)
+        running = agent.running()
+        console.print(f"robot agent on {url}; policy: {running[0] or 'none yet'}; state in {folder}")
+        modes: dict[str, int] = {}
+        last = {"mode": None}
+
+        def watch(cmd, _now) -> None:
+            modes[agent.mode] = modes.get(agent.mode, 0) + 1
+            if agent.mode != last["mode"]:
+                console.print(f"mode {agent.mode}" + (f" ({agent.reason})" if agent.mode == "damping" else ""))
+                last["mode"] = agent.mode
+
+        agent.on_command = watch
+        try:
+            agent.run(seconds)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            _write_report(report, {"commands": agent.sent, "modes": modes, "policy": agent.running()[0],
+                                   "version": agent.running()[1], "final_mode": agent.mode, "reason": agent.reason})
+
+    @app.command("sim-robot")
+    def sim_robot_cmd(
+        lcm_url: LcmUrl = None,
+        payload: Annotated[float, typer.Option("--payload", help="Extra trunk mass [kg] (paper's load test: 0-40).")] = 0.0,
+        seconds: Annotated[float, typer.Option("--seconds", help="Simulated (= wall-clock) seconds to run.")] = 3600.0,
+        report: Annotated[Path | None, typer.Option("--report", help="Write the base trajectory (JSON) here on exit.")] = None,
+        preset: Preset = None,
+        set_: Overrides = None,
+    ) -> None:
+        """PyBullet Tiangou at 500 Hz behind the bridge's wire: publishes leg_control_data and
+        state_estimator_data, applies pd_plustau_targets (clamped at 57.5 N·m)."""
+        from tiangou.config import load_config
+        from tiangou.deploy.sim_robot import SimRobot, SimRobotConfig
+        from tiangou.deploy.wire import JointMap
+        from tiangou.robots import load_robot
+
+        cfg = load_config(preset, overrides_of(set_))
+        url = lcm_url or cfg.deploy.lcm_url
+        env = cfg.env
+        sim = SimRobot(_lcm(url), load_robot(cfg.deploy.agent.robot),
+                       SimRobotConfig(sim_dt=env.sim_dt, torque_limit=env.torque_limit or 57.5, friction=env.friction,
+                                      payload_kg=payload), JointMap.from_config(cfg.deploy.wire))
+        console.print(f"simulated {sim.spec.name} on {url}, payload {payload:g} kg, {seconds:g} s")
+        try:
+            sim.run(seconds)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            out = sim.report()
+            _write_report(report, out)
+            console.print(f"moved {out.get('displacement')} m in {out['seconds']:.1f} s; commands {out['commands']}; "
+                          f"fallen: {out['fallen']}")
+            sim.close()
+
+    @app.command("joystick")
+    def joystick_cmd(
+        script: Annotated[str | None, typer.Option("--script", help="Timed commands, e.g. "
+                                                   "'3:forward,3:backward,2:left,2:right,2:stand' (default: the keyboard).")] = None,
+        lcm_url: LcmUrl = None,
+        rate: Annotated[float, typer.Option("--rate", help="Messages per second.")] = 20.0,
+        preset: Preset = None,
+        set_: Overrides = None,
+    ) -> None:
+        """Send rc_command from a script of timed commands or from the keyboard (w/s/a/d, space, x stop, q quit)."""
+        from tiangou.config import load_config
+        from tiangou.deploy import joystick
+
+        cfg = load_config(preset, overrides_of(set_)).deploy
+        lc = _lcm(lcm_url or cfg.lcm_url)
+        switch = cfg.agent.joystick.stop_switch
+        if script:
+            joystick.play(lc, joystick.parse_script(script), rate, stop_switch=switch)
+        else:
+            joystick.keyboard(lc, rate, stop_switch=switch)
+
+    @app.command("keygen")
+    def keygen_cmd(out: Annotated[Path, typer.Option("--out", "-o", help="Key file to write (mode 0600).")]) -> None:
+        """Make the shared deploy key (32 random bytes, hex) for the robot agent and the deploying machine."""
+        from tiangou.deploy.signing import write_key
+
+        path = write_key(out)
+        console.print(f"wrote {path}; use it as --key-file {path} or TIANGOU_DEPLOY_KEY=$(cat {path})")
