@@ -19,7 +19,7 @@ TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
 LATEST_VENV ?= .tiangou/venv-latest
 LOCK_TOOLS := .tiangou/venv-lock
 
-.PHONY: setup run test test-latest lock bench ui lint clean
+.PHONY: setup run test test-latest lock lcm-types bench ui lint clean
 
 setup: $(STAMP)
 
@@ -77,3 +77,7 @@ lint: $(STAMP)
 
 clean:
 	rm -rf .tiangou
+
+# Regenerate tiangou/deploy/lcm_types/*.py from the .lcm files with lcm-gen (from the lcm wheel).
+lcm-types: $(STAMP)
+	$(BIN)/python tools/gen_lcm_types.py

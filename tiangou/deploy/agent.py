@@ -8,7 +8,9 @@ of the next tick, so a tick never sees half a policy.
 Modes, in order of precedence:
 
 - ``waiting``: no complete state yet (nothing is sent);
-- ``damping``: the watchdog (no state for ``watchdog_s``), the stop switch, or the safety layer;
+- ``damping``: the watchdog (no state for ``watchdog_s``), the stop switch, a non-finite state, or the
+  safety layer; a non-finite policy output is a *fault* that latches damping until a new policy is
+  pushed or the stop switch is pressed;
 - ``ramp``: from the measured pose to the default pose (+ gravity offset) over ``ramp_s``, after
   start-up and after every damping spell;
 - ``policy``: latest state → the training env's observation (:func:`tiangou.sim.observations.fill_observations`,
@@ -85,6 +87,7 @@ class RobotAgent:
         self.reason = ""
         self.command_vel = np.zeros(3)
         self.stopped = False
+        self.fault = ""  # a policy fault latches damping until a new policy or the stop switch
         self._t_rc: float | None = None
         self._ramp: tuple[float, np.ndarray] | None = None
         self._next_tick: float | None = None
@@ -197,6 +200,7 @@ class RobotAgent:
             return
         self.bundle, self.manifest = self._next
         self._next = None
+        self.fault = ""
         lay = self.bundle.layout
         self.safety = self._safety(self.acfg.kp or lay["kp"], self.acfg.kd if self.acfg.kd is not None else lay["kd"])
         self.player = ReferencePlayer(self.bundle.clips, lay["ref_horizon"], self.acfg.yaw_weight)
@@ -249,7 +253,10 @@ class RobotAgent:
         if self._t_rc is not None and now - self._t_rc > self.acfg.joystick.timeout_s:
             self.command_vel, self.stopped = np.zeros(3), False
         if self.stopped:
+            self.fault = ""
             return self._damp(now, "stop switch")
+        if self.fault:
+            return self._damp(now, self.fault)
         if not (np.all(np.isfinite(st.q)) and np.all(np.isfinite(st.dq)) and np.all(np.isfinite(st.quat))):
             return self._damp(now, "non-finite state")
         hold = self.spec.default_q + self._offset()
@@ -274,6 +281,9 @@ class RobotAgent:
             cmd = self.safety.command(hold, st.q, st.dq)
         else:
             cmd = self._policy_command(st)
+            if cmd.mode == "damping" and cmd.reason == "non-finite target":
+                self.fault = "policy fault: non-finite output (latched until a new policy or the stop switch)"
+                return self._damp(now, self.fault)
         if cmd.mode == "damping":
             return self._damp(now, cmd.reason)
         return self._send(cmd, now)

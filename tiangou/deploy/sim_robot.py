@@ -75,6 +75,7 @@ class SimRobot:
         self.target: dict[str, np.ndarray] | None = None
         self._t_cmd: float | None = None
         self.commands = 0
+        self.publishing = True  # False: a dead link (the agent's watchdog must trip)
         self.samples: list[Sample] = []
         self._prev_vel = np.zeros(3)
         self._sub = self.lc.subscribe(PD_TARGETS, self._on_pd)
@@ -113,7 +114,7 @@ class SimRobot:
             pb.stepSimulation(physicsClientId=client)
             self.t += c.sim_dt
             self.steps += 1
-            if self.steps % c.publish_every == 0:
+            if self.publishing and self.steps % c.publish_every == 0:
                 self.publish()
             if self.steps % c.record_every == 0:
                 self._record()

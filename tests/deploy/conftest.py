@@ -1,0 +1,55 @@
+"""Deploy fixtures: a tiny (untrained) policy bundle, a key, agents over memq://."""
+
+from __future__ import annotations
+
+import pytest
+
+KEY = bytes(range(32))
+
+
+@pytest.fixture(scope="session")
+def deploy_cfg():
+    from tiangou.config import load_config
+
+    return load_config().deploy
+
+
+@pytest.fixture(scope="session")
+def tiny_bundle(tmp_path_factory, tiangou_spec):
+    """(bytes, layout) of a bundle with an untrained [32, 32] actor and the synthetic trot clip."""
+    from tiangou.config import load_config
+    from tiangou.deploy.bundle import build_bundle
+    from tiangou.learn.checkpoint import build_actor
+    from tiangou.learn.export import export_policy
+    from tiangou.learn.setup import reference_clips
+    from tiangou.sim.observations import policy_size
+
+    cfg = load_config(overrides=["ppo.actor_hidden_dims=[32,32]", "ppo.critic_hidden_dims=[32,32]"])
+    out = tmp_path_factory.mktemp("bundle")
+    ex = export_policy(build_actor(cfg.ppo, policy_size(len(cfg.env.ref_horizon)), 12), out)
+    b = build_bundle(out / "bundle.zip", ex.torchscript, reference_clips([], "tiangou"), cfg.env, tiangou_spec,
+                     onnx=ex.onnx)
+    return (out / "bundle.zip").read_bytes(), b["layout"]
+
+
+@pytest.fixture
+def memq_agent(deploy_cfg, tiangou_spec, tmp_path):
+    """(lc, agent, pusher) on one memq:// instance; the pusher's pump runs the agent."""
+    import lcm
+
+    from tiangou.deploy.agent import RobotAgent
+    from tiangou.deploy.push import Pusher
+
+    lc = lcm.LCM("memq://")
+    t = {"now": 0.0}
+    agent = RobotAgent(lc, deploy_cfg, KEY, tiangou_spec, clock=lambda: t["now"], state_dir=tmp_path / "agent")
+
+    def pump(_timeout: float) -> None:
+        while lc.handle_timeout(0) > 0:
+            pass
+        agent.poll()
+
+    pusher = Pusher(lc, chunks_per_ms=1000.0, ack_timeout_s=0.3, retries=2, pump=pump)
+    yield lc, agent, pusher
+    pusher.close()
+    agent.close()

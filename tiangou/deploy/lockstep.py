@@ -1,0 +1,62 @@
+"""Agent and simulated robot in one process over ``memq://``, stepped in lockstep (faster than real time).
+
+The same programs as on the wire (:class:`~tiangou.deploy.agent.RobotAgent`,
+:class:`~tiangou.deploy.sim_robot.SimRobot`), on one LCM instance, with the agent's clock set to the
+simulation's: each physics step publishes the robot's state, LCM delivers it, the agent polls (ticks
+at 50 Hz), its command is delivered before the next step. Results do not depend on the machine's
+load, so tests and evaluations are repeatable. A push runs over the same instance (:meth:`pump`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import lcm
+
+from tiangou.deploy.agent import RobotAgent
+from tiangou.deploy.config import DeployConfig
+from tiangou.deploy.joystick import Segment, segment_at
+from tiangou.deploy.sim_robot import SimRobot, SimRobotConfig
+from tiangou.deploy.wire import RC_COMMAND, JointMap
+from tiangou.robots.spec import RobotSpec
+
+
+class Lockstep:
+    """``sim`` and ``agent`` on one ``memq://`` LCM (module docstring)."""
+
+    def __init__(self, cfg: DeployConfig, key: bytes, spec: RobotSpec | None = None,
+                 sim_cfg: SimRobotConfig | None = None, state_dir: Any = None):
+        self.lc = lcm.LCM("memq://")
+        joints = JointMap.from_config(cfg.wire)
+        self.sim = SimRobot(self.lc, spec, sim_cfg or SimRobotConfig(), joints)
+        self.agent = RobotAgent(self.lc, cfg, key, self.sim.spec, clock=lambda: self.sim.t, state_dir=state_dir)
+        self.stop_switch = cfg.agent.joystick.stop_switch
+
+    def drain(self) -> None:
+        while self.lc.handle_timeout(0) > 0:
+            pass
+
+    def pump(self, _timeout: float = 0.0) -> None:
+        """Deliver what is queued and let the agent poll (a :class:`~tiangou.deploy.push.Pusher`'s pump)."""
+        self.drain()
+        self.agent.poll()
+
+    def run(self, seconds: float, script: list[Segment] | None = None, rc_every: int = 25,
+            state: bool = True) -> None:
+        """``seconds`` of simulation; ``script`` plays from now (a joystick message every ``rc_every`` steps);
+        ``state=False`` keeps the robot from publishing (a dead link, for the watchdog)."""
+        steps = int(round(seconds / self.sim.cfg.sim_dt))
+        t0 = self.sim.t
+        self.sim.publishing = state
+        for n in range(steps):
+            if script is not None and n % rc_every == 0:
+                seg = segment_at(script, self.sim.t - t0) or Segment(1.0, "stand")
+                self.lc.publish(RC_COMMAND, seg.message(self.stop_switch).encode())
+            self.sim.step(1)
+            self.drain()
+            self.agent.poll()
+        self.sim.publishing = True
+
+    def close(self) -> None:
+        self.agent.close()
+        self.sim.close()
