@@ -111,6 +111,8 @@ def register(app: typer.Typer) -> None:
         payload: Annotated[float, typer.Option("--payload", help="Extra trunk mass [kg] (paper's load test: 0-40).")] = 0.0,
         seconds: Annotated[float, typer.Option("--seconds", help="Simulated (= wall-clock) seconds to run.")] = 3600.0,
         report: Annotated[Path | None, typer.Option("--report", help="Write the base trajectory (JSON) here on exit.")] = None,
+        log: Annotated[Path | None, typer.Option("--log", help="Also record the published state as an lcm-logger "
+                                                 "file (a source for `tiangou ingest`).")] = None,
         preset: Preset = None,
         set_: Overrides = None,
     ) -> None:
@@ -127,6 +129,8 @@ def register(app: typer.Typer) -> None:
         sim = SimRobot(_lcm(url), load_robot(cfg.deploy.agent.robot),
                        SimRobotConfig(sim_dt=env.sim_dt, torque_limit=env.torque_limit or 57.5, friction=env.friction,
                                       payload_kg=payload), JointMap.from_config(cfg.deploy.wire))
+        if log is not None:
+            sim.record(str(log))
         console.print(f"simulated {sim.spec.name} on {url}, payload {payload:g} kg, {seconds:g} s")
         try:
             sim.run(seconds)

@@ -99,6 +99,14 @@ class RobotAgent:
         self.on_command: Callable[[Command, float], None] | None = None  # a hook for tests and the bench
         self.receiver = PushReceiver(key, self.check_layout, self.running, self._load,
                                      lambda ack: lc.publish(ACK, ack.encode()))
+        # the runtime is imported now, not inside the first push: a first `import torch` takes seconds,
+        # and the loop would miss the robot's state (the watchdog would trip) while it ran
+        if cfg.runtime == "onnx":
+            import onnxruntime  # noqa: F401
+        else:
+            import torch
+
+            torch.set_num_threads(1)  # a 50 Hz MLP gains nothing from threads that compete with the loop
         self.state_dir = Path(state_dir) if state_dir else None
         self._subs = [
             lc.subscribe(LEG_CONTROL, self._on_leg), lc.subscribe(STATE_ESTIMATOR, self._on_base),

@@ -79,6 +79,14 @@ class SimRobot:
         self.samples: list[Sample] = []
         self._prev_vel = np.zeros(3)
         self._sub = self.lc.subscribe(PD_TARGETS, self._on_pd)
+        self._log: Any = None
+
+    def record(self, path: str) -> None:
+        """Write every state message this robot publishes to an ``lcm-logger`` file at ``path`` (what
+        ``lcm-logger`` on the robot would record; ``tiangou ingest`` reads it back as a source)."""
+        import lcm
+
+        self._log = lcm.EventLog(str(path), "w", overwrite=True)
 
     def _on_pd(self, _channel: str, data: bytes) -> None:
         cmd = decode_pd(pd_tau_targets_lcmt.decode(data), self.joints)
@@ -141,8 +149,10 @@ class SimRobot:
         se.aWorld = (acc + np.array([0.0, 0.0, 9.81])).tolist()
         se.aBody = (rot.T @ (acc + np.array([0.0, 0.0, 9.81]))).tolist()
         se.timestamp_us, se.id, se.robot_id = now_us(), self.steps, 0
-        self.lc.publish(LEG_CONTROL, leg.encode())
-        self.lc.publish(STATE_ESTIMATOR, se.encode())
+        for channel, payload in ((STATE_ESTIMATOR, se.encode()), (LEG_CONTROL, leg.encode())):
+            self.lc.publish(channel, payload)
+            if self._log is not None:
+                self._log.write_event(int(round(self.t * 1e6)), channel, payload)
 
     def _record(self) -> None:
         w = self.worlds
@@ -180,5 +190,8 @@ class SimRobot:
         return out
 
     def close(self) -> None:
+        if self._log is not None:
+            self._log.close()
+            self._log = None
         self.lc.unsubscribe(self._sub)
         self.worlds.close()

@@ -53,8 +53,11 @@ def read_log_frame(path: Path, fmt: str) -> pd.DataFrame:
         except (pd.errors.ParserError, UnicodeDecodeError) as exc:
             raise DataError(f"{path}: not a readable CSV file ({exc})") from None
     if fmt == "lcm":
+        from tiangou.motion.bridge_log import LEG_CONTROL, log_channels, read_bridge_log
         from tiangou.motion.lcm_log import read_lcm_log
 
+        if LEG_CONTROL in log_channels(path):  # a robot bridge's leg_control_data + state_estimator_data
+            return read_bridge_log(path)
         return read_lcm_log(path)
     raise DataError(f"{path}: {fmt!r} is not a Go1 log format")
 

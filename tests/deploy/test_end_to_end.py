@@ -1,0 +1,164 @@
+"""End to end: `tiangou deploy` from the registry → robot agent → simulated Tiangou, under joystick commands.
+
+The policy is the command-following one committed under data/policies/command/ (see its README:
+trained by the platform on retargeted Stand, Trot, Backward Trot, Turn Left and Turn Right clips).
+Once over memq:// in this process (lockstep, faster than real time), once over real UDP multicast
+between separate processes inside a network namespace this test makes (root only).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import uuid
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.deploy.conftest import KEY
+from tiangou.paths import data_dir
+
+BUNDLE = data_dir() / "policies" / "command" / "deploy_bundle.zip"
+BIN = Path(sys.executable).parent
+
+
+@pytest.fixture(scope="module")
+def registered(tmp_path_factory):
+    """The committed policy registered as a new version of tiangou-policy (alias candidate), as `train` does."""
+    from tasks.policy_registry import log_and_register
+    from tasks.tracking import tracked_run
+    from tiangou.learn.export import ExportResult
+
+    out = tmp_path_factory.mktemp("committed")
+    z = zipfile.ZipFile(BUNDLE)
+    layout = json.loads(z.read("deploy.json"))["layout"]
+    for name in ("policy.pt", "policy.onnx"):
+        (out / name).write_bytes(z.read(name))
+    shutil.copyfile(BUNDLE, out / "deploy_bundle.zip")
+    export = ExportResult(str(out / "policy.pt"), str(out / "policy.onnx"), layout["obs_dim"], 12, 0.0, 0.0, 0)
+    with tracked_run("tiangou-test-deploy", "export", tags={"stage": "export"}) as run:
+        reg = log_and_register(run.run_id, export, "tiangou-policy", "candidate", extra_files=[str(out / "deploy_bundle.zip")])
+    return reg
+
+
+def _xy(sim) -> np.ndarray:
+    sim.worlds.read_state()
+    return sim.worlds.pos[0, :2].copy()
+
+
+def test_deploy_over_memq_walks_forward_and_backward(registered, monkeypatch):
+    from flows.deploy import deploy_in_process
+    from tasks.tracking import client
+    from tiangou.config import load_config
+    from tiangou.deploy.joystick import parse_script
+    from tiangou.deploy.lockstep import Lockstep
+
+    monkeypatch.setenv("TIANGOU_DEPLOY_KEY", KEY.hex())
+    ls = Lockstep(load_config().deploy, KEY)
+    try:
+        out = deploy_in_process(ls.lc, ls.pump, alias="candidate")
+        assert out["status"] == "accepted" and out["policy_id"] == f"tiangou-policy/{registered['version']}"
+        mv = client().get_model_version_by_alias("tiangou-policy", "deployed")
+        assert mv.version == str(registered["version"]) and mv.tags["deployed_to"] == "memq://"
+        ls.run(2.5)  # start-up ramp, then the policy on the Stand clip
+        assert ls.agent.mode == "policy" and not ls.sim.fallen()
+        p0 = _xy(ls.sim)
+        ls.run(4.0, parse_script("4:forward"))
+        p1 = _xy(ls.sim)
+        ls.run(4.0, parse_script("4:backward"))
+        p2 = _xy(ls.sim)
+        assert not ls.sim.fallen(), ls.sim.report()["final_height"]
+        assert p1[0] - p0[0] > 0.3, f"forward command moved the base {p1 - p0} m"
+        assert p2[0] - p1[0] < -0.3, f"backward command moved the base {p2 - p1} m"
+    finally:
+        ls.close()
+
+
+def test_rejected_deploy_fails_and_keeps_the_alias(registered, monkeypatch):
+    """A push to an agent with another key is rejected; the CLI says why and exits 2; nothing moves."""
+    from flows.deploy import deploy_in_process
+    from tasks.tracking import client
+    from tiangou.config import load_config
+    from tiangou.deploy.lockstep import Lockstep
+    from tiangou.errors import DeployError
+
+    monkeypatch.setenv("TIANGOU_DEPLOY_KEY", bytes(32).hex())
+    before = {a for v in client().search_model_versions("name='tiangou-policy'") for a in v.aliases}
+    ls = Lockstep(load_config().deploy, KEY)
+    try:
+        with pytest.raises(DeployError, match="signature does not verify"):
+            deploy_in_process(ls.lc, ls.pump, version=registered["version"])
+    finally:
+        ls.close()
+    runs = client().search_runs([client().get_experiment_by_name("tiangou-deploy").experiment_id],
+                                order_by=["attributes.start_time DESC"], max_results=1)
+    assert runs[0].info.status == "FAILED" and runs[0].data.tags["ack"] == "rejected"
+    after = {a for v in client().search_model_versions("name='tiangou-policy'") for a in v.aliases}
+    assert before == after
+
+
+def _netns_or_skip() -> str:
+    if os.geteuid() != 0 or shutil.which("ip") is None:
+        pytest.skip("network namespaces need root and iproute2 (`ip`); run as root to test UDP multicast")
+    ns = f"tiangou-test-{uuid.uuid4().hex[:8]}"
+    made = subprocess.run(["ip", "netns", "add", ns], capture_output=True, text=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot make a network namespace here: {made.stderr.strip()}")
+    for cmd in (["ip", "link", "set", "lo", "up"], ["ip", "link", "set", "lo", "multicast", "on"],
+                ["ip", "route", "add", "224.0.0.0/4", "dev", "lo"]):
+        subprocess.run(["ip", "netns", "exec", ns, *cmd], check=True)
+    return ns
+
+
+@pytest.fixture
+def netns():
+    ns = _netns_or_skip()
+    yield ns
+    subprocess.run(["ip", "netns", "delete", ns], capture_output=True)
+
+
+@pytest.mark.slow
+def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path):
+    url = "udpm://239.255.76.67:7667?ttl=0"
+    env = {**os.environ, "TIANGOU_DEPLOY_KEY": KEY.hex()}
+
+    def start(*args: str) -> subprocess.Popen:
+        return subprocess.Popen(["ip", "netns", "exec", netns, str(BIN / "tiangou"), *args, "--lcm-url", url],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+    sim = start("sim-robot", "--seconds", "300", "--report", str(tmp_path / "sim.json"))
+    agent = start("robot-agent", "--seconds", "300", "--state-dir", str(tmp_path / "agent"),
+                  "--report", str(tmp_path / "agent.json"))
+    try:
+        deploy = subprocess.run(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "deploy", "--version",
+                                 str(registered["version"]), "--lcm-url", url], env=env, capture_output=True,
+                                text=True, timeout=120)
+        assert deploy.returncode == 0, deploy.stdout + deploy.stderr
+        assert "accepted" in deploy.stdout
+        joy = subprocess.run(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "joystick", "--script",
+                              "2.5:stand,4:forward,4:backward", "--lcm-url", url], env=env, capture_output=True,
+                             text=True, timeout=60)
+        assert joy.returncode == 0, joy.stdout + joy.stderr
+        for p in (sim, agent):  # `ip netns exec` execs the program: the signal reaches it, it writes its report
+            p.send_signal(signal.SIGINT)
+        sim_out, _ = sim.communicate(timeout=60)
+        agent_out, _ = agent.communicate(timeout=60)
+    finally:
+        for p in (sim, agent):
+            if p.poll() is None:
+                p.kill()
+    report = json.loads((tmp_path / "sim.json").read_text())
+    assert report["commands"] > 100 and not report["fallen"], sim_out + agent_out
+    x = np.array([s["pos"][0] for s in report["samples"]])
+    top = int(np.argmax(x))
+    forward, backward = x[top] - x[:top + 1].min(), x[top:].min() - x[top]
+    assert forward > 0.3 and backward < -0.3, (forward, backward, sim_out, agent_out)
+    agent_report = json.loads((tmp_path / "agent.json").read_text())
+    assert agent_report["policy"] == f"tiangou-policy/{registered['version']}", agent_out

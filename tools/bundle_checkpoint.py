@@ -1,0 +1,38 @@
+"""Export a training checkpoint and write its deploy bundle (what `tiangou train` registers), without MLflow.
+
+Usage::
+
+    python tools/bundle_checkpoint.py CHECKPOINT --clip a.parquet --clip b.parquet --out DIR [--set k=v ...]
+
+Writes ``DIR/policy.pt``, ``DIR/policy.onnx``, ``DIR/policy.json`` and ``DIR/deploy_bundle.zip``, for the
+``ppo`` and ``env`` sections the checkpoint was trained with (pass the same ``--set`` overrides).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from tiangou.config import load_config
+from tiangou.deploy.bundle import build_bundle
+from tiangou.learn import export_checkpoint
+from tiangou.learn.setup import reference_clips
+from tiangou.robots import load_robot
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("checkpoint")
+    ap.add_argument("--clip", action="append", default=[])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--set", action="append", default=[], dest="overrides")
+    args = ap.parse_args()
+    cfg = load_config(overrides=args.overrides)
+    result = export_checkpoint(args.checkpoint, cfg.ppo, args.out)
+    bundle = build_bundle(f"{args.out}/deploy_bundle.zip", result.torchscript, reference_clips(args.clip, cfg.env.robot),
+                          cfg.env, load_robot(cfg.env.robot), onnx=result.onnx)
+    print(json.dumps({k: v for k, v in bundle.items() if k != "layout"}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
