@@ -8,7 +8,6 @@ between separate processes inside a network namespace this test makes (root only
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import shutil

@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 
 from tiangou.deploy import lcm_types as T
-from tiangou.deploy.wire import JointMap, RobotState, apply_leg_control, apply_state_estimator, decode_pd, pd_message
+from tiangou.deploy.wire import (
+    JointMap,
+    RobotState,
+    apply_leg_control,
+    apply_state_estimator,
+    decode_pd,
+    pd_message,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 
