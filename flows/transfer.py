@@ -2,8 +2,9 @@
 
 robots → source (Go1 under MPC, or an ingested log) → retarget (CAR clips of ``transfer.train_gaits``)
 → ablation (gaits × variants, table and Fig. 3–6) → bo (when ``transfer.optimise``) → train → evaluate
-→ register (export, MLflow model ``train.register_name`` with ``train.register_alias``) → [deploy: the
-seam for the deployment stage, which selects the policy by that alias].
+→ register (export, MLflow model ``train.register_name`` with ``train.register_alias``, with the deploy
+bundle) → deploy (when ``transfer.deploy``: push the registered version to the robot agent at
+``deploy.lcm_url`` and move the alias ``deployed`` to it; never cached, it acts on a robot).
 
 Each stage is one or more cached tasks with their own child runs under this flow's parent run; a
 cached stage gets a "(cached)" child run pointing at the run that made it. ``refresh`` names
@@ -25,8 +26,8 @@ from tiangou.config import Config, load_config
 from tiangou.errors import ConfigError
 from tiangou.robots.spec import robot_yaml
 
-#: stage names in pipeline order (a deploy stage joins at the end)
-STAGES: tuple[str, ...] = ("robots", "source", "retarget", "ablation", "bo", "train", "evaluate", "register")
+#: stage names in pipeline order
+STAGES: tuple[str, ...] = ("robots", "source", "retarget", "ablation", "bo", "train", "evaluate", "register", "deploy")
 
 
 def _combine(name: str, outcomes: list[StageOutcome], result: Any) -> StageOutcome:
@@ -167,8 +168,28 @@ def _register(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
     return out
 
 
+def _deploy(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+    import time
+
+    from tasks.deploy import deploy_task
+
+    if not cfg.transfer.deploy:
+        return StageOutcome("deploy", None, False, 0.0, {"skipped": "transfer.deploy=false (no robot agent asked for)"},
+                            skipped=True)
+    registered = ctx.get("register")
+    if not registered:
+        raise ConfigError("transfer.deploy=true needs the register stage (transfer.register_policy=true)")
+    start = time.perf_counter()
+    result = deploy_task(cfg.deploy.model_dump(mode="json"), version=int(registered["version"]),
+                         _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"])
+    out = StageOutcome("deploy", result, False, time.perf_counter() - start)
+    out.metrics = {"policy": result["policy_id"], "target": result["target"], "ack": result["status"],
+                   "push_s": round(result["seconds"], 2)}
+    return out
+
+
 STAGE_FUNCS = {"robots": _robots, "source": _source, "retarget": _retarget, "ablation": _ablation, "bo": _bo,
-               "train": _train, "evaluate": _evaluate, "register": _register}
+               "train": _train, "evaluate": _evaluate, "register": _register, "deploy": _deploy}
 
 
 def _run_ids(result: Any) -> list[str]:

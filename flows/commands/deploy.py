@@ -28,6 +28,21 @@ def _lcm(url: str):
                           "route (e.g. `ip route add 224.0.0.0/4 dev lo`)") from None
 
 
+def _stop_on_signals() -> dict[str, bool]:
+    """A flag that SIGINT and SIGTERM set, so a program ends its loop and writes its report (a supervisor
+    or a test stops it with either; a background job may have SIGINT ignored)."""
+    import signal
+
+    flag = {"stop": False}
+
+    def handler(_sig, _frame) -> None:
+        flag["stop"] = True
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, handler)
+    return flag
+
+
 def _write_report(path: Path | None, data: dict) -> None:
     if path is not None:
         tmp = path.with_name(f".{path.name}.partial")
@@ -97,10 +112,9 @@ def register(app: typer.Typer) -> None:
                 last["mode"] = agent.mode
 
         agent.on_command = watch
+        flag = _stop_on_signals()
         try:
-            agent.run(seconds)
-        except KeyboardInterrupt:
-            pass
+            agent.run(seconds, should_stop=lambda: flag["stop"])
         finally:
             _write_report(report, {"commands": agent.sent, "modes": modes, "policy": agent.running()[0],
                                    "version": agent.running()[1], "final_mode": agent.mode, "reason": agent.reason})
@@ -132,10 +146,9 @@ def register(app: typer.Typer) -> None:
         if log is not None:
             sim.record(str(log))
         console.print(f"simulated {sim.spec.name} on {url}, payload {payload:g} kg, {seconds:g} s")
+        flag = _stop_on_signals()
         try:
-            sim.run(seconds)
-        except KeyboardInterrupt:
-            pass
+            sim.run(seconds, should_stop=lambda: flag["stop"])
         finally:
             out = sim.report()
             _write_report(report, out)

@@ -145,8 +145,8 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
                               "2.5:stand,4:forward,4:backward", "--lcm-url", url], env=env, capture_output=True,
                              text=True, timeout=60)
         assert joy.returncode == 0, joy.stdout + joy.stderr
-        for p in (sim, agent):  # `ip netns exec` execs the program: the signal reaches it, it writes its report
-            p.send_signal(signal.SIGINT)
+        for p in (sim, agent):  # `ip netns exec` execs the program: it ends its loop and writes its report
+            p.send_signal(signal.SIGTERM)
         sim_out, _ = sim.communicate(timeout=60)
         agent_out, _ = agent.communicate(timeout=60)
     finally:
@@ -161,3 +161,30 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
     assert forward > 0.3 and backward < -0.3, (forward, backward, sim_out, agent_out)
     agent_report = json.loads((tmp_path / "agent.json").read_text())
     assert agent_report["policy"] == f"tiangou-policy/{registered['version']}", agent_out
+
+
+@pytest.mark.slow
+def test_transfer_flow_deploy_stage_in_a_namespace(netns, tmp_path):
+    """`tiangou run transfer` with transfer.deploy=true ends by pushing its registered policy to an agent."""
+    from tests.flows.conftest import tiny_cli_args
+
+    url = "udpm://239.255.76.67:7667?ttl=0"
+    env = {**os.environ, "TIANGOU_DEPLOY_KEY": KEY.hex(), "TIANGOU_HOME": str(tmp_path / "state"),
+           "PREFECT_HOME": str(tmp_path / "state" / "prefect"),
+           "MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'state' / 'mlflow.db'}"}
+    agent = subprocess.Popen(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "robot-agent", "--seconds", "300",
+                              "--lcm-url", url, "--state-dir", str(tmp_path / "agent"), "--report",
+                              str(tmp_path / "agent.json")], env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
+    try:
+        run = subprocess.run(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "run", "transfer", "--preset", "quick",
+                              *tiny_cli_args(), "--set", "transfer.deploy=true", "--set", f"deploy.lcm_url={url}"],
+                             env=env, capture_output=True, text=True, timeout=600)
+        agent.send_signal(signal.SIGTERM)
+        agent_out, _ = agent.communicate(timeout=60)
+    finally:
+        if agent.poll() is None:
+            agent.kill()
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    assert "deploy" in run.stdout and "accepted" in run.stdout, run.stdout[-3000:]
+    assert json.loads((tmp_path / "agent.json").read_text())["policy"].startswith("tiangou-policy/"), agent_out

@@ -22,11 +22,12 @@ def test_second_run_is_all_cache_hits_and_refresh_reruns():
 
     first = transfer_flow("quick", TINY_TRANSFER)
     assert [r["stage"] for r in first["stages"]] == ["robots", "source", "retarget", "ablation", "bo", "train",
-                                                     "evaluate", "register"]
+                                                     "evaluate", "register", "deploy"]
     assert first["registered"]["alias"] == "candidate"
     again = transfer_flow("quick", TINY_TRANSFER)
     assert all(r["cached"] for r in again["stages"] if not r["skipped"]), again["stages"]
-    assert [r["stage"] for r in again["stages"] if r["skipped"]] == ["bo"]  # transfer.optimise is off in quick
+    # transfer.optimise is off in quick, and no robot agent is asked for
+    assert [r["stage"] for r in again["stages"] if r["skipped"]] == ["bo", "deploy"]
     assert again["registered"]["version"] == first["registered"]["version"]  # no new registry version
     children = client().search_runs([client().get_run(again["parent_run_id"]).info.experiment_id],
                                     f"tags.mlflow.parentRunId = '{again['parent_run_id']}'")

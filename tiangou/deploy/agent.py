@@ -329,7 +329,10 @@ class RobotAgent:
         end = None if seconds is None else self.clock() + seconds
         wake_ms = max(1, int(round(self.acfg.wake_s * 1000)))
         while (end is None or self.clock() < end) and not (should_stop and should_stop()):
-            self.lc.handle_timeout(wake_ms)
+            try:
+                self.lc.handle_timeout(wake_ms)
+            except OSError:  # a signal interrupted the wait (EINTR): check the stop flag, go on
+                continue
             self.poll()
 
     def close(self) -> None:

@@ -167,12 +167,15 @@ class SimRobot:
         tilt = np.arccos(np.clip(w.rot[0, 2, 2], -1, 1))
         return bool(w.pos[0, 2] < 0.25 or tilt > np.pi / 3)
 
-    def run(self, seconds: float, handle: bool = True) -> None:
+    def run(self, seconds: float, handle: bool = True, should_stop=None) -> None:
         """Real time: one physics step per ``sim_dt`` of wall clock, handling LCM between steps."""
         t_wall0, t_sim0 = time.monotonic(), self.t
-        while self.t - t_sim0 < seconds:
+        while self.t - t_sim0 < seconds and not (should_stop and should_stop()):
             if handle:
-                while self.lc.handle_timeout(0) > 0:
+                try:
+                    while self.lc.handle_timeout(0) > 0:
+                        pass
+                except OSError:  # a signal interrupted the wait (EINTR)
                     pass
             self.step(1)
             ahead = (self.t - t_sim0) - (time.monotonic() - t_wall0)
