@@ -188,3 +188,17 @@ def test_transfer_flow_deploy_stage_in_a_namespace(netns, tmp_path):
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     assert "deploy" in run.stdout and "accepted" in run.stdout, run.stdout[-3000:]
     assert json.loads((tmp_path / "agent.json").read_text())["policy"].startswith("tiangou-policy/"), agent_out
+
+
+def test_policy_chosen_by_version_alias_or_run(registered):
+    from tasks.deploy import resolve_version
+    from tiangou.errors import DeployError
+
+    by_alias = resolve_version("tiangou-policy", alias="candidate")
+    by_version = resolve_version("tiangou-policy", version=registered["version"])
+    run_id = by_version.run_id
+    assert resolve_version("tiangou-policy", run_id=run_id).version == by_version.version == by_alias.version
+    with pytest.raises(DeployError, match="no version 999"):
+        resolve_version("tiangou-policy", version=999)
+    with pytest.raises(DeployError, match="exactly one"):
+        resolve_version("tiangou-policy", alias="candidate", version=1)

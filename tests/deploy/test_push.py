@@ -117,3 +117,14 @@ def test_no_key_refuses_with_how_to_make_one(monkeypatch, tmp_path):
     monkeypatch.setenv("TIANGOU_DEPLOY_KEY", "not hex")
     with pytest.raises(DeployError, match="must be hex"):
         load_key()
+
+
+def test_onnx_runtime_gives_the_torchscript_actions(tiny_bundle, tiangou_spec):
+    import numpy as np
+
+    from tiangou.deploy.bundle import read_bundle
+
+    data, layout = tiny_bundle
+    ts, ox = read_bundle(data, "torchscript"), read_bundle(data, "onnx")
+    obs = np.random.default_rng(0).normal(size=layout["obs_dim"])
+    assert np.allclose(ts.policy(obs), ox.policy(obs), atol=1e-5)
