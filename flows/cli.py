@@ -50,7 +50,7 @@ class _QuietUserErrors(logging.Filter):
         if isinstance(exc, TiangouError):
             return False
         message = record.getMessage()
-        return not any(f"{cls.__name__}(" in message for cls in _USER_ERRORS)
+        return not any(f"{cls.__name__}(" in message or f"exception {cls.__name__}:" in message for cls in _USER_ERRORS)
 
 
 _USER_ERRORS = (TiangouError, *TiangouError.__subclasses__(), *(c for sub in TiangouError.__subclasses__()
