@@ -51,44 +51,24 @@ def log_channels(path: str | Path, limit: int = 2000) -> set[str]:
 def read_bridge_log(path: str | Path, joints=None) -> pd.DataFrame:
     """The Go1 log frame of a bridge log (module docstring); errors name the file and the event."""
     from tiangou.deploy.lcm_types import leg_control_data_lcmt, state_estimator_lcmt
+    from tiangou.motion.lcm_log import iter_events
 
     path = Path(path)
-    if not path.exists():
-        raise DataError(f"{path}: file not found")
-    try:
-        log = lcm.EventLog(str(path), "r")
-    except OSError as exc:
-        raise DataError(f"{path}: not a readable LCM log ({exc})") from None
     rows, base = [], None
-    index = 0
-    try:
-        while True:
-            before = log.tell()
-            try:
-                ev = log.read_next_event()
-            except (OSError, ValueError, RuntimeError) as exc:
-                raise DataError(f"{path}: event {index}: corrupt or truncated LCM log ({exc})") from None
-            if ev is None:
-                if before < path.stat().st_size:
-                    raise DataError(f"{path}: event {index}: corrupt or truncated LCM log (reading stopped at byte "
-                                    f"{before} of {path.stat().st_size})")
-                break
-            try:
-                if ev.channel == STATE_ESTIMATOR:
-                    base = state_estimator_lcmt.decode(ev.data)
-                elif ev.channel == LEG_CONTROL and base is not None:
-                    leg = leg_control_data_lcmt.decode(ev.data)
-                    q, dq, tau = (np.asarray(v, float) for v in (leg.q, leg.qd, leg.tau_est))
-                    if joints is not None:
-                        q, dq, tau = joints.to_platform(q), joints.to_platform(dq), joints.to_platform(tau)
-                    rows.append([ev.timestamp * 1e-6, leg.id, *base.quat, *base.omegaBody, *base.aBody, *q, *dq, *tau,
-                                 *(np.asarray(base.contact_estimate) > 0.5), *base.p, *base.vWorld])
-            except ValueError as exc:
-                raise DataError(f"{path}: event {index} on channel {ev.channel!r}: does not decode as the bridge's "
-                                f"type ({exc})") from None
-            index += 1
-    finally:
-        log.close()
+    for index, ev in iter_events(path):
+        try:
+            if ev.channel == STATE_ESTIMATOR:
+                base = state_estimator_lcmt.decode(ev.data)
+            elif ev.channel == LEG_CONTROL and base is not None:
+                leg = leg_control_data_lcmt.decode(ev.data)
+                q, dq, tau = (np.asarray(v, float) for v in (leg.q, leg.qd, leg.tau_est))
+                if joints is not None:
+                    q, dq, tau = joints.to_platform(q), joints.to_platform(dq), joints.to_platform(tau)
+                rows.append([ev.timestamp * 1e-6, leg.id, *base.quat, *base.omegaBody, *base.aBody, *q, *dq, *tau,
+                             *(np.asarray(base.contact_estimate) > 0.5), *base.p, *base.vWorld])
+        except ValueError as exc:
+            raise DataError(f"{path}: event {index} on channel {ev.channel!r}: does not decode as the bridge's "
+                            f"type ({exc})") from None
     if not rows:
         raise DataError(f"{path}: no {LEG_CONTROL!r} events after a {STATE_ESTIMATOR!r} event: not a bridge log")
     cols = ["t", "tick", *S.IMU_QUAT, *S.GYRO, *S.ACC, *S.Q, *S.DQ, *S.TAU, *S.CONTACT, *S.BASE_POS, *S.BASE_VEL]

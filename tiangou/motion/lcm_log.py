@@ -26,14 +26,14 @@ from go1_log_lcm import go1_low_state_t  # noqa: E402
 CHANNEL = "GO1_LOW_STATE"
 
 
-def read_lcm_log(path: str | Path, channel: str = CHANNEL) -> pd.DataFrame:
-    """The Go1 log frame (sensor columns only: no ground truth) of the ``channel`` events in ``path``."""
+def iter_events(path: str | Path):
+    """``(index, event)`` of every event of an lcm-logger file; a corrupt or cut-off log is a DataError
+    naming the event (the reader itself stops quietly at a bad header, so reaching the end is checked)."""
     path = Path(path)
     if not path.exists():
         raise DataError(f"{path}: file not found")
     if path.stat().st_size == 0:
         raise DataError(f"{path}: empty file (no LCM events)")
-    rows = []
     try:
         log = lcm.EventLog(str(path), "r")
     except OSError as exc:
@@ -47,25 +47,31 @@ def read_lcm_log(path: str | Path, channel: str = CHANNEL) -> pd.DataFrame:
             except (OSError, ValueError, RuntimeError) as exc:
                 raise DataError(f"{path}: event {index}: corrupt or truncated LCM log ({exc})") from None
             if event is None:
-                # the reader stops quietly at a bad header or a cut-off event: check it reached the end
                 where, size = before, path.stat().st_size
                 if where < size:
                     raise DataError(f"{path}: event {index}: corrupt or truncated LCM log (reading stopped at byte "
                                     f"{where} of {size})")
-                break
-            if event.channel != channel:
-                index += 1
-                continue
-            try:
-                msg = go1_low_state_t.decode(event.data)
-            except (ValueError, Exception) as exc:  # lcm raises ValueError on a fingerprint mismatch, struct.error on short data
-                raise DataError(f"{path}: event {index} on channel {channel!r}: does not decode as go1_low_state_t ({exc})") from None
-            m = msg.motor_state
-            rows.append([msg.utime * 1e-6, msg.tick, *msg.imu.quaternion, *msg.imu.gyroscope, *msg.imu.accelerometer,
-                         *(s.q for s in m), *(s.dq for s in m), *(s.tau_est for s in m), *msg.foot_force_est])
+                return
+            yield index, event
             index += 1
     finally:
         log.close()
+
+
+def read_lcm_log(path: str | Path, channel: str = CHANNEL) -> pd.DataFrame:
+    """The Go1 log frame (sensor columns only: no ground truth) of the ``channel`` events in ``path``."""
+    path = Path(path)
+    rows = []
+    for index, event in iter_events(path):
+        if event.channel != channel:
+            continue
+        try:
+            msg = go1_low_state_t.decode(event.data)
+        except (ValueError, Exception) as exc:  # lcm raises ValueError on a fingerprint mismatch, struct.error on short data
+            raise DataError(f"{path}: event {index} on channel {channel!r}: does not decode as go1_low_state_t ({exc})") from None
+        m = msg.motor_state
+        rows.append([msg.utime * 1e-6, msg.tick, *msg.imu.quaternion, *msg.imu.gyroscope, *msg.imu.accelerometer,
+                     *(s.q for s in m), *(s.dq for s in m), *(s.tau_est for s in m), *msg.foot_force_est])
     if not rows:
         raise DataError(f"{path}: no events on channel {channel!r} (empty or truncated log)")
     cols = ["t", "tick", *S.IMU_QUAT, *S.GYRO, *S.ACC, *S.Q, *S.DQ, *S.TAU, *S.FOOT_FORCE]
