@@ -23,11 +23,12 @@ LOCK_TOOLS := .tiangou/venv-lock
 
 setup: $(STAMP)
 
-# $(1): a venv's bin folder. A local wheel first (no index is asked), else TORCH_INDEX.
+# $(1): a venv's bin folder. A local wheel first (pip's find-links, no index asked; its dependencies come with the
+# project's install, through the lock), else TORCH_INDEX as an extra index (its +cpu/+cuXXX build wins over PyPI's).
 define install_torch
 	$(1)/python -c "import torch, sys; sys.exit(torch.__version__.split('+')[0] != '$(TORCH_VERSION)')" 2>/dev/null \
-	|| $(1)/python -m pip install -q --no-index torch==$(TORCH_VERSION) 2>/dev/null \
-	|| $(1)/python -m pip install -q --index-url $(TORCH_INDEX) torch==$(TORCH_VERSION)
+	|| $(1)/python -m pip install -q --no-index --no-deps torch==$(TORCH_VERSION) 2>/dev/null \
+	|| $(1)/python -m pip install -q --extra-index-url $(TORCH_INDEX) torch==$(TORCH_VERSION)
 endef
 
 $(STAMP): pyproject.toml $(LOCK)
