@@ -63,7 +63,8 @@ test-latest:
 	$(PY) -m venv $(LATEST_VENV)
 	$(LATEST_VENV)/bin/python -m pip install -q --upgrade pip
 	$(call install_torch,$(LATEST_VENV)/bin)
-	$(LATEST_VENV)/bin/python -m pip install -q --upgrade --upgrade-strategy eager -e '.[dev]'
+	echo "torch==$(TORCH_VERSION)" > $(LATEST_VENV)/torch.txt
+	$(LATEST_VENV)/bin/python -m pip install -q --upgrade --upgrade-strategy eager -c $(LATEST_VENV)/torch.txt -e '.[dev]'
 	$(LATEST_VENV)/bin/python tools/lock_drift.py $(LOCK)
 	TIANGOU_LATEST=1 $(LATEST_VENV)/bin/python -m pytest -q
 

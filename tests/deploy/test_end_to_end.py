@@ -65,7 +65,7 @@ def test_deploy_over_memq_walks_forward_and_backward(registered, monkeypatch):
         out = deploy_in_process(ls.lc, ls.pump, alias="candidate")
         assert out["status"] == "accepted" and out["policy_id"] == f"tiangou-policy/{registered['version']}"
         mv = client().get_model_version_by_alias("tiangou-policy", "deployed")
-        assert mv.version == str(registered["version"]) and mv.tags["deployed_to"] == "memq://"
+        assert str(mv.version) == str(registered["version"]) and mv.tags["deployed_to"] == "memq://"
         ls.run(2.5)  # start-up ramp, then the policy on the Stand clip
         assert ls.agent.mode == "policy" and not ls.sim.fallen()
         p0 = _xy(ls.sim)
@@ -103,6 +103,14 @@ def test_rejected_deploy_fails_and_keeps_the_alias(registered, monkeypatch):
     assert before == after
 
 
+def _namespace_env(tmp_path: Path, **extra: str) -> dict[str, str]:
+    """The environment of programs run in the namespace: its 127.0.0.1 is its own, so no Prefect API of this
+    process (each program starts its own ephemeral one, in its own PREFECT_HOME); the MLflow store is a file."""
+    env = {k: v for k, v in os.environ.items() if k not in ("PREFECT_API_URL", "PREFECT_SERVER_ALLOW_EPHEMERAL_MODE")}
+    env.update({"TIANGOU_DEPLOY_KEY": KEY.hex(), "PREFECT_HOME": str(tmp_path / "prefect"), **extra})
+    return env
+
+
 def _netns_or_skip() -> str:
     if os.geteuid() != 0 or shutil.which("ip") is None:
         pytest.skip("network namespaces need root and iproute2 (`ip`); run as root to test UDP multicast")
@@ -126,7 +134,7 @@ def netns():
 @pytest.mark.slow
 def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path):
     url = "udpm://239.255.76.67:7667?ttl=0"
-    env = {**os.environ, "TIANGOU_DEPLOY_KEY": KEY.hex()}
+    env = _namespace_env(tmp_path)
 
     def start(*args: str) -> subprocess.Popen:
         return subprocess.Popen(["ip", "netns", "exec", netns, str(BIN / "tiangou"), *args, "--lcm-url", url],
@@ -169,9 +177,8 @@ def test_transfer_flow_deploy_stage_in_a_namespace(netns, tmp_path):
     from tests.flows.conftest import tiny_cli_args
 
     url = "udpm://239.255.76.67:7667?ttl=0"
-    env = {**os.environ, "TIANGOU_DEPLOY_KEY": KEY.hex(), "TIANGOU_HOME": str(tmp_path / "state"),
-           "PREFECT_HOME": str(tmp_path / "state" / "prefect"),
-           "MLFLOW_TRACKING_URI": f"sqlite:///{tmp_path / 'state' / 'mlflow.db'}"}
+    env = _namespace_env(tmp_path, TIANGOU_HOME=str(tmp_path / "state"),
+                         MLFLOW_TRACKING_URI=f"sqlite:///{tmp_path / 'state' / 'mlflow.db'}")
     agent = subprocess.Popen(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "robot-agent", "--seconds", "300",
                               "--lcm-url", url, "--state-dir", str(tmp_path / "agent"), "--report",
                               str(tmp_path / "agent.json")], env=env, stdout=subprocess.PIPE,
