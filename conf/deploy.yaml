@@ -21,7 +21,7 @@ agent:
   kp: null                      # null: the policy's training gains (300 / 10)
   kd: null
   payload_kg: 0.0
-  command_source: joystick
+  command_source: clip          # the observation's command: the selected clip's reference velocity, or the stick's
   yaw_weight: 0.5
   state_dir: null
   key_env: TIANGOU_DEPLOY_KEY

@@ -19,8 +19,9 @@ Modes, in order of precedence:
 - ``hold``: the default pose, when no policy has been pushed yet.
 
 The velocity command comes from the joystick (``rc_command``; zero after ``joystick.timeout_s``
-without a message); it selects the reference clip (:mod:`tiangou.deploy.reference`) and, with
-``command_source: joystick``, is the observation's command.
+without a message); it selects the reference clip (:mod:`tiangou.deploy.reference`). The observation's
+command is that clip's reference velocity (``command_source: clip``, the default: what the policy saw
+in training) or the stick's velocity itself (``command_source: joystick``).
 """
 
 from __future__ import annotations

@@ -43,8 +43,10 @@ class AgentConfig(Section):
     kp: float | None = Field(None, gt=0, description="PD Kp sent to the bridge (null: the policy's training Kp).")
     kd: float | None = Field(None, ge=0, description="PD Kd sent to the bridge (null: the policy's training Kd).")
     payload_kg: float = Field(0.0, ge=0, description="Load carried [kg]: added to the gravity offset's mass.")
-    command_source: Literal["joystick", "clip"] = Field(
-        "joystick", description="The observation's velocity command: the joystick's, or the selected clip's reference.")
+    command_source: Literal["clip", "joystick"] = Field(
+        "clip", description="The observation's velocity command. clip: the reference velocity of the clip the "
+                            "joystick selected (what the policy saw in training); joystick: the stick's velocity "
+                            "itself (for a policy trained on a continuum of commands).")
     yaw_weight: float = Field(0.5, gt=0, description="Clip selection distance: metres per second per rad/s of yaw rate.")
     state_dir: str | None = Field(None, description="Where the agent keeps the last good policy (null: <state>/agent).")
     key_env: str = Field("TIANGOU_DEPLOY_KEY", description="Environment variable holding the shared HMAC key (hex).")
