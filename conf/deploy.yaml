@@ -16,13 +16,15 @@ agent:
   wake_s: 0.002
   damping_kd: 2.0
   ramp_s: 2.0
-  max_target_rate: 8.0          # rad/s
+  max_target_rate: 30.0         # rad/s: 0.6 rad per tick (a trot's reference alone moves ~10 rad/s)
   torque_limit: 57.5            # N·m
   kp: null                      # null: the policy's training gains (300 / 10)
   kd: null
   payload_kg: 0.0
   command_source: clip          # the observation's command: the selected clip's reference velocity, or the stick's
   yaw_weight: 0.5
+  root_leash_m: 0.3             # the reference root runs ahead of the robot at most this far (0: re-anchor every tick)
+  yaw_leash_rad: 0.5
   state_dir: null
   key_env: TIANGOU_DEPLOY_KEY
   key_file: null

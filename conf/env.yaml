@@ -38,3 +38,7 @@ randomization:
   friction: [0.5, 1.25]
   mass_scale: [0.9, 1.1]
   latency: [0.0, 0.01]
+safety_clamp:          # the robot agent's target limits during training too (tiangou.sim.actions.safe_target_window)
+  enabled: false
+  torque_limit: 57.5   # Kp * |target - q| within this [N m]
+  max_target_rate: 30.0

@@ -157,3 +157,22 @@ def test_safety_layer_windows():
     assert np.allclose(cmd2.q_des, 57.5 / 300.0 - 8.0 * 0.02)  # then the rate limit
     far = s.command(np.zeros(12), np.full(12, 1.5), qd)  # measured 0.5 rad past the limit: nothing is safe
     assert far.mode == "damping" and np.all(far.kp == 0) and np.all(far.q_des <= 1.0)
+
+
+def test_env_can_train_under_the_agents_limits(tiangou_spec):
+    """env.safety_clamp applies the agent's window (one function) to every PD target in training."""
+    from tiangou.config import load_config
+    from tiangou.learn.setup import reference_clips
+    from tiangou.sim.batch import ImitationBatch
+
+    cfg = load_config(overrides=["env.safety_clamp.enabled=true"]).env
+    batch = ImitationBatch(reference_clips([], "tiangou"), 2, cfg, tiangou_spec, seed=0)
+    rng = np.random.default_rng(0)
+    try:
+        for _ in range(10):
+            q, prev = batch.worlds.q.copy(), batch.target.copy()
+            batch.step(rng.choice([-4.0, 4.0], size=(2, 12)))
+            assert np.all(np.abs(batch.target - q) <= 57.5 / 300.0 + 1e-9)
+            assert np.all(np.abs(batch.target - prev) <= 30.0 * 0.02 + 1e-9)
+    finally:
+        batch.close()

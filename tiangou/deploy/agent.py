@@ -212,11 +212,12 @@ class RobotAgent:
         self.fault = ""
         lay = self.bundle.layout
         self.safety = self._safety(self.acfg.kp or lay["kp"], self.acfg.kd if self.acfg.kd is not None else lay["kd"])
-        self.player = ReferencePlayer(self.bundle.clips, lay["ref_horizon"], self.acfg.yaw_weight)
+        self.player = ReferencePlayer(self.bundle.clips, lay["ref_horizon"], self.acfg.yaw_weight,
+                                      self.acfg.root_leash_m, self.acfg.yaw_leash_rad)
         self._obs = np.zeros((1, critic_size(len(lay["ref_horizon"]))), dtype=np.float32)
         self._prev_action = np.zeros(12)
         if self.mode == "policy":
-            self.player.set_command(self.command_vel)
+            self.player.set_command(self.command_vel, self.state.q)
 
     def _offset(self) -> np.ndarray:
         if self.bundle is None:
@@ -246,6 +247,8 @@ class RobotAgent:
     def _damp(self, now: float, reason: str) -> Command:
         self.mode, self.reason = "damping", reason
         self._ramp = None
+        if self.player is not None:
+            self.player.world = None  # the policy restarts from where the robot will be
         q = self.state.q if self.state.complete else None
         return self._send(self.safety.damping(q, reason), now)
 
@@ -271,7 +274,9 @@ class RobotAgent:
         hold = self.spec.default_q + self._offset()
         if self.mode in ("waiting", "damping"):
             self._ramp = (now, st.q.copy())
-            self.mode = "ramp"
+            self.mode = "ramp" if self.acfg.ramp_s > 0 else ("policy" if self.bundle is not None else "hold")
+            if self.mode == "policy":
+                self.player.set_command(self.command_vel, self.state.q)
         if self.mode == "ramp":
             t0, q0 = self._ramp
             s = 1.0 if self.acfg.ramp_s <= 0 else min(1.0, (now - t0) / self.acfg.ramp_s)
@@ -281,11 +286,11 @@ class RobotAgent:
             if s >= 1.0:
                 self.mode = "policy" if self.bundle is not None else "hold"
                 if self.player is not None:
-                    self.player.set_command(self.command_vel)
+                    self.player.set_command(self.command_vel, self.state.q)
             return self._send(cmd, now)
         if self.mode == "hold" and self.bundle is not None:
             self.mode = "policy"
-            self.player.set_command(self.command_vel)
+            self.player.set_command(self.command_vel, self.state.q)
         if self.mode == "hold":
             cmd = self.safety.command(hold, st.q, st.dq)
         else:
@@ -299,7 +304,9 @@ class RobotAgent:
 
     def _policy_command(self, st: RobotState) -> Command:
         lay, player = self.bundle.layout, self.player
-        player.set_command(self.command_vel)
+        player.set_command(self.command_vel, st.q)
+        if not np.any(st.pos):  # the bridge estimates no position: track from where the robot is
+            player.leash = 0.0
         cmd_obs = self.command_vel if self.acfg.command_source == "joystick" else None
         fixed, future = player.rows(st.pos, float(yaw_of(st.quat)), cmd_obs)
         fill_observations(self._obs, st.as_row()[None], quat_to_matrix(st.quat)[None],

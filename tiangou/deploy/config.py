@@ -38,8 +38,9 @@ class AgentConfig(Section):
     wake_s: float = Field(0.002, gt=0, description="Main loop wake period [s] (LCM handling, watchdog).")
     damping_kd: float = Field(2.0, ge=0, description="Damping command: kp 0 and this kd [N·m·s/rad].")
     ramp_s: float = Field(2.0, ge=0, description="Start-up ramp from the measured pose to the default pose [s].")
-    max_target_rate: float = Field(8.0, gt=0, description="Rate limit on joint target changes [rad/s].")
-    torque_limit: float = Field(57.5, gt=0, description="|kp (q_des - q) - kd qd| kept within this [N·m].")
+    max_target_rate: float = Field(30.0, gt=0, description="Rate limit on joint target changes [rad/s] (0.6 rad per "
+                                                           "50 Hz tick; a trot's reference alone moves ~10 rad/s).")
+    torque_limit: float = Field(57.5, gt=0, description="kp |q_des - q| kept within this [N·m].")
     kp: float | None = Field(None, gt=0, description="PD Kp sent to the bridge (null: the policy's training Kp).")
     kd: float | None = Field(None, ge=0, description="PD Kd sent to the bridge (null: the policy's training Kd).")
     payload_kg: float = Field(0.0, ge=0, description="Load carried [kg]: added to the gravity offset's mass.")
@@ -48,6 +49,10 @@ class AgentConfig(Section):
                             "joystick selected (what the policy saw in training); joystick: the stick's velocity "
                             "itself (for a policy trained on a continuum of commands).")
     yaw_weight: float = Field(0.5, gt=0, description="Clip selection distance: metres per second per rad/s of yaw rate.")
+    root_leash_m: float = Field(0.3, ge=0, description="How far the reference root may run from the robot [m] (the "
+                                "training env ends an episode at 0.6 m); 0: re-anchor at the robot every tick. "
+                                "A bridge whose state_estimator p is all zeros gets 0 automatically.")
+    yaw_leash_rad: float = Field(0.5, ge=0, description="How far the reference heading may turn from the robot's [rad].")
     state_dir: str | None = Field(None, description="Where the agent keeps the last good policy (null: <state>/agent).")
     key_env: str = Field("TIANGOU_DEPLOY_KEY", description="Environment variable holding the shared HMAC key (hex).")
     key_file: str | None = Field(None, description="A file holding the key (hex), used when the variable is unset.")

@@ -12,11 +12,11 @@ was trained on, at the control rate:
   (motion_imitation's ``LoopMode: Wrap``): frames past ``L`` continue from frame ``L``'s position
   and heading, so a clip plays for any length.
 - **Switching.** A new clip starts at the frame of its loop whose joint angles are nearest to the
-  current reference frame's (a phase-consistent point), not at frame 0.
-- **Root rows.** The future root the observation needs is the clip's displacement from the current
-  frame to frames k+h, turned into the robot's heading frame and added to the robot's position, with
-  the clip's own height: the robot tracks the motion from where it is (a real robot has no world
-  position to track against).
+  robot's measured ones (a phase-consistent point), not at frame 0.
+- **Root rows.** The reference root runs in the world from where it was anchored (the robot at the
+  start), moved each step by the clip's displacement, on a leash (:class:`ReferencePlayer`): the
+  policy sees the tracking error it learnt to correct, bounded to what it trained on. With no
+  position estimate (``leash 0``) it is re-anchored at the robot every step.
 """
 
 from __future__ import annotations
@@ -81,16 +81,27 @@ def _rot(yaw: float) -> np.ndarray:
 
 
 class ReferencePlayer:
-    """Plays ``clips`` frame by frame (see module docstring); ``horizon`` are the observed future frames."""
+    """Plays ``clips`` frame by frame (see module docstring); ``horizon`` are the observed future frames.
 
-    def __init__(self, clips: list[ReferenceClip], horizon: list[int], yaw_weight: float = 0.5):
+    The reference root lives in the world: its pose for the current frame is carried forward by the
+    clip's own displacement each step, from where it was anchored (the robot's pose at the start).
+    ``leash`` [m] and ``yaw_leash`` [rad] bound how far it may run from the robot: beyond them it is
+    pulled back onto the leash, so the policy still sees the lag it learnt to correct (its training
+    episodes ended at 0.6 m), but never an error it did not train on. ``leash=0`` re-anchors at the
+    robot every step (for a bridge that estimates no position).
+    """
+
+    def __init__(self, clips: list[ReferenceClip], horizon: list[int], yaw_weight: float = 0.5,
+                 leash: float = 0.3, yaw_leash: float = 0.5):
         if not clips:
             raise ValueError("a reference player needs at least one clip")
         self.clips = clips
         self.horizon = [int(h) for h in horizon]
         self.yaw_weight = float(yaw_weight)
+        self.leash, self.yaw_leash = float(leash), float(yaw_leash)
         self.clip = self.select(np.zeros(3))
         self.frame = 0
+        self.world: tuple[np.ndarray, float] | None = None  # reference root (x, y) and yaw of the current frame
 
     @property
     def current(self) -> ReferenceClip:
@@ -102,39 +113,66 @@ class ReferencePlayer:
         dist = [np.linalg.norm(c.command[:2] - cmd[:2]) + self.yaw_weight * abs(c.command[2] - cmd[2]) for c in self.clips]
         return int(np.argmin(dist))
 
-    def set_command(self, command: np.ndarray) -> bool:
-        """Switch to the clip ``command`` selects, at its nearest pose; True if the clip changed."""
+    def set_command(self, command: np.ndarray, q_measured: np.ndarray | None = None) -> bool:
+        """Switch to the clip ``command`` selects, at the frame nearest to the robot's measured joint angles
+        (or, without them, to the current reference frame's); True if the clip changed."""
         new = self.select(command)
         if new == self.clip:
             return False
-        q_now = self.current.q[self.frame]
+        q_now = self.current.q[self.frame] if q_measured is None else np.asarray(q_measured, float)
         target = self.clips[new]
         self.frame = int(np.argmin(np.sum((target.q[: target.loop] - q_now) ** 2, axis=1)))
         self.clip = new
         return True
 
+    def anchor(self, base_pos: np.ndarray, base_yaw: float) -> None:
+        """Put the reference root of the current frame at the robot."""
+        self.world = (np.asarray(base_pos[:2], float).copy(), float(base_yaw))
+
     def advance(self) -> None:
-        """One control step forward, wrapping at the loop frame."""
-        self.frame = (self.frame + 1) % self.current.loop
+        """One control step forward, wrapping at the loop frame; the world reference moves with the clip."""
+        c, k = self.current, self.frame
+        if self.world is not None:
+            p0, y0, _ = c.virtual(k)
+            p1, y1, _ = c.virtual(k + 1)
+            xy, yaw = self.world
+            self.world = (xy + (_rot(yaw - y0) @ (p1 - p0))[:2], yaw + (y1 - y0))
+        self.frame = (k + 1) % c.loop
 
     def q_target(self) -> np.ndarray:
         """Reference joint angles (12,) of the current frame (what an offset action is added to)."""
         return self.current.q[self.frame]
 
+    def _leash(self, base_pos: np.ndarray, base_yaw: float) -> None:
+        if self.world is None or self.leash <= 0:
+            self.anchor(base_pos, base_yaw)
+            return
+        xy, yaw = self.world
+        off = xy - base_pos[:2]
+        dist = float(np.linalg.norm(off))
+        if dist > self.leash:
+            xy = base_pos[:2] + off * (self.leash / dist)
+        dyaw = (yaw - base_yaw + np.pi) % (2 * np.pi) - np.pi
+        if abs(dyaw) > self.yaw_leash:
+            yaw = base_yaw + np.sign(dyaw) * self.yaw_leash
+        self.world = (xy, float(yaw))
+
     def rows(self, base_pos: np.ndarray, base_yaw: float, command: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The observation's reference part for the current frame.
 
         Returns ``fixed`` (5 + 12H,) = phase (2), command (3: the clip's, or ``command``), future joint
-        angles; and ``future_root`` (H, 3), world positions [m] anchored at the robot (module docstring).
+        angles; and ``future_root`` (H, 3), world positions [m] of the reference root at frames k+h.
         """
+        self._leash(np.asarray(base_pos, float), float(base_yaw))
         c, k = self.current, self.frame
         pos_k, yaw_k, _ = c.virtual(k)
+        xy, yaw = self.world
         fixed = [c.phase_command[k, :2], c.phase_command[k, 2:5] if command is None else np.asarray(command, float)]
         future = np.empty((len(self.horizon), 3))
-        turn = _rot(float(base_yaw) - yaw_k)
+        turn = _rot(yaw - yaw_k)
         for i, h in enumerate(self.horizon):
             pos_h, _, row = c.virtual(k + h)
             fixed.append(c.q[row])
             d = turn @ (pos_h - pos_k)
-            future[i] = [base_pos[0] + d[0], base_pos[1] + d[1], pos_h[2]]
+            future[i] = [xy[0] + d[0], xy[1] + d[1], pos_h[2]]
         return np.concatenate(fixed), future

@@ -5,8 +5,10 @@ A command is either **active** (PD gains kp, kd towards ``q_des``) or **damping*
 ``q``/``qd`` the latest measured state and ``prev`` the previous active target:
 
 1. joint limits: ``lower ≤ q_des ≤ upper``;
-2. torque: ``|kp (q_des − q) − kd qd| ≤ torque_limit`` (the torque the PD could command, kept within
-   57.5 N·m by limiting the target error, qd_des and tau_ff being zero);
+2. torque: ``kp |q_des − q| ≤ torque_limit`` — the torque the PD's position term could command, kept
+   within 57.5 N·m by limiting the target error to 57.5 / kp (0.19 rad at kp 300). The damping term
+   ``−kd qd`` only opposes motion, so it is not part of the bound (a bound on ``kp e − kd qd`` would
+   shift the allowed targets by ``kd qd / kp``, 0.3 rad at 10 rad/s, and fight every fast stride);
 3. rate: ``|q_des − prev| ≤ max_target_rate · dt``.
 
 The three are intervals per joint; the target is clipped into their intersection. Where they do not
@@ -20,6 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from tiangou.sim.actions import safe_target_window
 
 
 @dataclass
@@ -53,13 +57,8 @@ class SafetyLayer:
         return Command(q_des, np.zeros(12), np.full(12, self.damping_kd), "damping", reason)
 
     def window(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The per-joint interval an active target must lie in (before the rate limit)."""
-        lo_t = q + (self.kd * qd - self.torque_limit) / self.kp
-        hi_t = q + (self.kd * qd + self.torque_limit) / self.kp
-        lo, hi = np.maximum(self.lower, lo_t), np.minimum(self.upper, hi_t)
-        if self.prev is not None:
-            lo, hi = np.maximum(lo, self.prev - self.max_step), np.minimum(hi, self.prev + self.max_step)
-        return lo, hi
+        """The per-joint interval an active target must lie in (:func:`tiangou.sim.actions.safe_target_window`)."""
+        return safe_target_window(q, self.prev, self.lower, self.upper, self.torque_limit / self.kp, self.max_step)
 
     def command(self, target: np.ndarray, q: np.ndarray, qd: np.ndarray) -> Command:
         """The safe command for a desired ``target`` (12,) given the measured ``q``, ``qd``."""
@@ -84,7 +83,7 @@ class SafetyLayer:
         if np.any(cmd.q_des < self.lower - tol) or np.any(cmd.q_des > self.upper + tol):
             bad.append("outside joint limits")
         if cmd.mode == "active":
-            tau = cmd.kp * (cmd.q_des - q) - cmd.kd * qd
+            tau = cmd.kp * (cmd.q_des - q)
             if np.any(np.abs(tau) > self.torque_limit + 1e-6):
                 bad.append(f"torque {np.max(np.abs(tau)):.2f} N·m over the limit")
             if prev is not None and np.any(np.abs(cmd.q_des - prev) > self.max_step + tol):

@@ -21,7 +21,7 @@ import numpy as np
 from tiangou.motion.clip import MotionClip
 from tiangou.robots.spec import RobotSpec, load_robot
 from tiangou.robots.stand import static_stand_torque
-from tiangou.sim.actions import action_targets
+from tiangou.sim.actions import action_targets, safe_target_window
 from tiangou.sim.config import EnvConfig
 from tiangou.sim.motion_table import MotionTable
 from tiangou.sim.observations import critic_size, fill_observations, policy_size, reference_rows
@@ -143,6 +143,12 @@ class ImitationBatch:
         previous = self.target
         a, self.target = action_targets(actions, ref[:, :12], cfg.action_mode, cfg.action_scale, cfg.action_clip,
                                         self._q_lower, self._q_upper, self.offset)
+        sc = cfg.safety_clamp
+        if sc.enabled:  # the deployed agent's limits (tiangou.deploy.safety), measured q of this step
+            lo, hi = safe_target_window(w.q, previous, self._q_lower, self._q_upper, sc.torque_limit / self.kp,
+                                        sc.max_target_rate * cfg.control_dt)
+            hi = np.maximum(lo, hi)  # where the windows miss (the agent would damp), the lower bound wins
+            self.target = np.minimum(np.maximum(self.target, lo), hi)
         w.step(self.target, cfg.substeps, previous, self.latency if cfg.randomization.enabled else None)
         w.read_state()
         self.action = a

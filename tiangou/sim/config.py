@@ -62,6 +62,20 @@ class RandomizationConfig(Section):
         return self
 
 
+class SafetyClampConfig(Section):
+    """The robot-side agent's target limits, applied in training too (off by default).
+
+    A policy trained without them leans on torque saturation (PD targets far beyond 57.5 N·m / Kp
+    from the joint); the agent's safety layer then cuts those targets and the gait changes. With
+    this on, every PD target is clipped into :func:`tiangou.sim.actions.safe_target_window` at each
+    control step, as the agent does (use the agent's numbers: ``deploy.agent``).
+    """
+
+    enabled: bool = False
+    torque_limit: float = Field(57.5, gt=0, description="Kp · |target − q| within this [N·m].")
+    max_target_rate: float = Field(30.0, gt=0, description="Target change rate limit [rad/s].")
+
+
 class EnvConfig(Section):
     """The imitation environment (paper §III-A/§III-D); defaults in ``conf/env.yaml``."""
 
@@ -87,6 +101,7 @@ class EnvConfig(Section):
     reward: RewardConfig = Field(default_factory=RewardConfig)
     termination: TerminationConfig = Field(default_factory=TerminationConfig)
     randomization: RandomizationConfig = Field(default_factory=RandomizationConfig)
+    safety_clamp: SafetyClampConfig = Field(default_factory=SafetyClampConfig)
 
     @model_validator(mode="after")
     def _rates(self) -> EnvConfig:
