@@ -271,7 +271,8 @@ class RobotAgent:
             return self._damp(now, self.fault)
         if not (np.all(np.isfinite(st.q)) and np.all(np.isfinite(st.dq)) and np.all(np.isfinite(st.quat))):
             return self._damp(now, "non-finite state")
-        hold = self.spec.default_q + self._offset()
+        offset = self._offset()
+        hold = self.spec.default_q + offset
         if self.mode in ("waiting", "damping"):
             self._ramp = (now, st.q.copy())
             self.mode = "ramp" if self.acfg.ramp_s > 0 else ("policy" if self.bundle is not None else "hold")
@@ -280,7 +281,9 @@ class RobotAgent:
         if self.mode == "ramp":
             t0, q0 = self._ramp
             s = 1.0 if self.acfg.ramp_s <= 0 else min(1.0, (now - t0) / self.acfg.ramp_s)
-            cmd = self.safety.command(q0 + (hold - q0) * s, st.q, st.dq)
+            # the gravity offset from the first tick, as the env adds it to every target: a ramp that only
+            # reached it at the end would let 80 kg sag into a crouch the 57.5 N·m joints cannot lift
+            cmd = self.safety.command(q0 + (self.spec.default_q - q0) * s + offset, st.q, st.dq)
             if cmd.mode == "damping":
                 return self._damp(now, cmd.reason)
             if s >= 1.0:
