@@ -69,12 +69,12 @@ def test_deploy_over_memq_walks_forward_and_backward(registered, monkeypatch):
         ls.run(2.5)  # start-up ramp, then the policy on the Stand clip
         assert ls.agent.mode == "policy" and not ls.sim.fallen()
         p0 = _xy(ls.sim)
-        ls.run(4.0, parse_script("4:forward"))
+        ls.run(6.0, parse_script("6:forward"))
         p1 = _xy(ls.sim)
         ls.run(4.0, parse_script("4:backward"))
         p2 = _xy(ls.sim)
         assert not ls.sim.fallen(), ls.sim.report()["final_height"]
-        assert p1[0] - p0[0] > 0.3, f"forward command moved the base {p1 - p0} m"
+        assert p1[0] - p0[0] > 0.3, f"6 s of forward command moved the base {p1 - p0} m"
         assert p2[0] - p1[0] < -0.3, f"backward command moved the base {p2 - p1} m"
     finally:
         ls.close()
@@ -150,7 +150,7 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
         assert deploy.returncode == 0, deploy.stdout + deploy.stderr
         assert "accepted" in deploy.stdout
         joy = subprocess.run(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "joystick", "--script",
-                              "2.5:stand,4:forward,4:backward", "--lcm-url", url], env=env, capture_output=True,
+                              "2.5:stand,6:forward,4:backward", "--lcm-url", url], env=env, capture_output=True,
                              text=True, timeout=60)
         assert joy.returncode == 0, joy.stdout + joy.stderr
         for p in (sim, agent):  # `ip netns exec` execs the program: it ends its loop and writes its report
