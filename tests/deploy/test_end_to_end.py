@@ -14,6 +14,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 import uuid
 import zipfile
 from pathlib import Path
@@ -150,9 +151,10 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
         assert deploy.returncode == 0, deploy.stdout + deploy.stderr
         assert "accepted" in deploy.stdout
         joy = subprocess.run(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "joystick", "--script",
-                              "2.5:stand,6:forward,4:backward", "--lcm-url", url], env=env, capture_output=True,
+                              "2.5:stand,6:forward,5:backward", "--lcm-url", url], env=env, capture_output=True,
                              text=True, timeout=60)
         assert joy.returncode == 0, joy.stdout + joy.stderr
+        time.sleep(0.5)
         for p in (sim, agent):  # `ip netns exec` execs the program: it ends its loop and writes its report
             p.send_signal(signal.SIGTERM)
         sim_out, _ = sim.communicate(timeout=60)

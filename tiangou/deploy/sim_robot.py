@@ -8,8 +8,9 @@ bridge does on hardware,
 
 and every ``publish_every`` steps it publishes ``leg_control_data`` (q, qd, tau_est in the wire's joint
 order) and ``state_estimator_data`` (the simulator's base pose and velocities, contacts). Until the first
-command, and when commands stop for ``command_timeout_s``, it damps (kp 0, kd ``damping_kd``), as a
-bridge with no controller attached would. ``payload_kg`` is added to the trunk (the paper's load test).
+command it holds its standing pose under its own PD (``hold_until_command``: a robot stood up on its
+stand before a controller attaches; off, it damps and sinks to the ground); when commands stop for
+``command_timeout_s`` it damps (kp 0, kd ``damping_kd``), as a bridge whose controller went away. ``payload_kg`` is added to the trunk (the paper's load test).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ class SimRobotConfig:
     damping_kd: float = 2.0
     command_timeout_s: float = 0.25
     record_every: int = 10          # physics steps per recorded sample (50 Hz)
+    hold_until_command: bool = True  # stand under the robot's own PD until the first command arrives
 
 
 @dataclass
@@ -70,6 +72,9 @@ class SimRobot:
         self.worlds.reset(0, q0, np.zeros(12), np.array([0.0, 0.0, z]), np.array([0.0, 0.0, 0.0, 1.0]),
                           np.zeros(3), np.zeros(3))
         self.worlds.read_state()
+        from tiangou.robots.stand import hold_targets
+
+        self._hold = hold_targets(self.spec, self.worlds.total_mass(0))
         self.t = 0.0
         self.steps = 0
         self.target: dict[str, np.ndarray] | None = None
@@ -97,6 +102,8 @@ class SimRobot:
 
     @property
     def mode(self) -> str:
+        if self.target is None and self.cfg.hold_until_command:
+            return "hold"
         if self.target is None or self._t_cmd is None or self.t - self._t_cmd > self.cfg.command_timeout_s:
             return "damping"
         return "damping" if np.all(self.target["kp"] == 0) else "pd"
@@ -111,8 +118,11 @@ class SimRobot:
             st = pb.getJointStates(rid, joints, physicsClientId=client)
             q = np.array([s[0] for s in st])
             dq = np.array([s[1] for s in st])
-            if self.mode == "damping":
+            mode = self.mode
+            if mode == "damping":
                 tau = -c.damping_kd * dq
+            elif mode == "hold":
+                tau = self.spec.kp * (self._hold - q) - self.spec.kd * dq
             else:
                 g = self.target
                 tau = g["kp"] * (g["q_des"] - q) + g["kd"] * (g["qd_des"] - dq) + g["tau_ff"]
