@@ -7,7 +7,7 @@ from typing import Any
 
 from prefect import flow
 
-from tasks.deploy import _deploy, deploy_task
+from tasks.deploy import deploy_policy, deploy_task
 from tasks.tracking import flow_experiment
 from tiangou.config import load_config
 
@@ -25,5 +25,5 @@ def deploy_in_process(lc: Any, pump: Callable[[float], None], preset: str | None
                       alias: str | None = None, version: int | None = None, rollback: bool = False) -> dict[str, Any]:
     """The same deployment on an existing LCM instance (``memq://``: agent and robot in this process)."""
     cfg = load_config(preset, overrides)
-    return _deploy(cfg.deploy.model_dump(mode="json"), alias, version, None, "memq://", rollback,
+    return deploy_policy(cfg.deploy.model_dump(mode="json"), alias, version, None, "memq://", rollback,
                    flow_experiment("deploy", cfg.run.experiment_prefix), None, lc=lc, pump=pump)

@@ -59,17 +59,18 @@ def fetch_bundle(name: str, version: str) -> bytes:
         return found[0].read_bytes()
 
 
-def _deploy(deploy: dict, alias: str | None, version: int | None, run_id: str | None, lcm_url: str | None,
-            rollback: bool, experiment: str, parent_run_id: str | None, lc: Any = None,
-            pump: Callable[[float], None] | None = None) -> dict[str, Any]:
-    import json
+def deploy_policy(deploy: dict, alias: str | None, version: int | None, run_id: str | None, lcm_url: str | None,
+                  rollback: bool, experiment: str, parent_run_id: str | None, lc: Any = None,
+                  pump: Callable[[float], None] | None = None) -> dict[str, Any]:
+    """The deployment (module docstring); ``lc``/``pump``: an existing LCM instance and how to pump it
+    (``memq://`` with the agent in this process), else ``lcm_url`` is opened."""
     import time
 
-    import lcm
-
+    from tiangou.deploy.bundle import bundle_info
     from tiangou.deploy.config import DeployConfig
     from tiangou.deploy.push import Pusher, make_manifest
     from tiangou.deploy.signing import load_key
+    from tiangou.deploy.wire import open_lcm
 
     cfg = DeployConfig.model_validate(deploy)
     key = load_key(cfg.agent.key_env, cfg.agent.key_file)
@@ -79,16 +80,13 @@ def _deploy(deploy: dict, alias: str | None, version: int | None, run_id: str | 
     mv = resolve_version(name, alias, version, run_id)
     data = fetch_bundle(name, mv.version)
     url = lcm_url or cfg.lcm_url
-    import io
-    import zipfile
-
-    layout = json.loads(zipfile.ZipFile(io.BytesIO(data)).read("deploy.json"))["layout"]
+    layout = bundle_info(data, f"{name} version {mv.version}")["layout"]
     manifest = make_manifest(data, key, name, int(mv.version), alias or "", layout, cfg.chunk_size, rollback)
     tags = {"stage": "deploy", "policy": manifest.policy_id, "target": url, "push_id": manifest.push_id}
     with tracked_run(experiment, "deploy", parent_run_id=parent_run_id, tags=tags,
                      config={"deploy": deploy, "policy": {"name": name, "version": int(mv.version), "alias": alias,
                                                            "run_id": run_id, "rollback": rollback}}) as run:
-        link = lc if lc is not None else lcm.LCM(url)
+        link = lc if lc is not None else open_lcm(url)
         pusher = Pusher(link, cfg.chunks_per_ms, cfg.ack_timeout_s, cfg.retries, pump)
         try:
             result = pusher.push(manifest, data)
@@ -115,4 +113,4 @@ def deploy_task(deploy: dict, alias: str | None = None, version: int | None = No
                 lcm_url: str | None = None, rollback: bool = False, _experiment: str = "tiangou-deploy",
                 _parent_run_id: str | None = None) -> dict[str, Any]:
     """Push the chosen registered policy to the agent at ``lcm_url`` (default ``deploy.lcm_url``)."""
-    return _deploy(deploy, alias, version, run_id, lcm_url, rollback, _experiment, _parent_run_id)
+    return deploy_policy(deploy, alias, version, run_id, lcm_url, rollback, _experiment, _parent_run_id)

@@ -126,10 +126,14 @@ def _nested(keys: list[str], value: Any) -> dict[str, Any]:
     return out
 
 
+def canonical_json(data: Any) -> str:
+    """``data`` as JSON with sorted keys and no spaces: the same data always gives the same text."""
+    return json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
+
+
 def stable_hash(data: Any, length: int = 16) -> str:
     """SHA-256 (hex, ``length`` characters) of the canonical JSON of ``data``."""
-    text = json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:length]
+    return hashlib.sha256(canonical_json(data).encode()).hexdigest()[:length]
 
 
 @dataclass
@@ -204,7 +208,7 @@ class Config:
         A section's own ``--set <section>.seed=…`` wins over it; ``run.seed: null`` leaves every
         section's seed as its file says.
         """
-        if name == "run" or "run" not in SECTIONS or "seed" not in model.model_fields:
+        if name == "run" or "seed" not in model.model_fields:
             return None
         if "seed" in self._override_data.get(name, {}):
             return None

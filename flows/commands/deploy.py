@@ -10,22 +10,11 @@ import typer
 from rich.table import Table
 
 from flows.commands._common import Overrides, Preset, console, overrides_of
+from tiangou.deploy.wire import open_lcm
 
 LcmUrl = Annotated[str | None, typer.Option("--lcm-url", help="LCM URL (default: deploy.lcm_url, UDP multicast with ttl=0).")]
 KeyFile = Annotated[Path | None, typer.Option("--key-file", help="Shared key file (default: $TIANGOU_DEPLOY_KEY, "
                                                                   "else deploy.agent.key_file).")]
-
-
-def _lcm(url: str):
-    import lcm
-
-    try:
-        return lcm.LCM(url)
-    except RuntimeError as exc:
-        from tiangou.errors import DeployError
-
-        raise DeployError(f"cannot open LCM at {url!r} ({exc}); for UDP multicast the host needs a multicast "
-                          "route (e.g. `ip route add 224.0.0.0/4 dev lo`)") from None
 
 
 def _stop_on_signals() -> dict[str, bool]:
@@ -44,10 +33,11 @@ def _stop_on_signals() -> dict[str, bool]:
 
 
 def _write_report(path: Path | None, data: dict) -> None:
+    from tiangou.paths import atomic_write
+
     if path is not None:
-        tmp = path.with_name(f".{path.name}.partial")
-        tmp.write_text(json.dumps(data, indent=1))
-        tmp.replace(path)
+        with atomic_write(path) as tmp:
+            tmp.write_text(json.dumps(data, indent=1))
 
 
 def register(app: typer.Typer) -> None:
@@ -99,7 +89,7 @@ def register(app: typer.Typer) -> None:
             cfg.agent.payload_kg = payload
         url = lcm_url or cfg.lcm_url
         folder = state_dir or Path(cfg.agent.state_dir or home() / "agent")
-        agent = RobotAgent(_lcm(url), cfg, key, state_dir=folder)
+        agent = RobotAgent(open_lcm(url), cfg, key, state_dir=folder)
         running = agent.running()
         console.print(f"robot agent on {url}; policy: {running[0] or 'none yet'}; state in {folder}")
         modes: dict[str, int] = {}
@@ -140,7 +130,7 @@ def register(app: typer.Typer) -> None:
         cfg = load_config(preset, overrides_of(set_))
         url = lcm_url or cfg.deploy.lcm_url
         env = cfg.env
-        sim = SimRobot(_lcm(url), load_robot(cfg.deploy.agent.robot),
+        sim = SimRobot(open_lcm(url), load_robot(cfg.deploy.agent.robot),
                        SimRobotConfig(sim_dt=env.sim_dt, torque_limit=env.torque_limit or 57.5, friction=env.friction,
                                       payload_kg=payload), JointMap.from_config(cfg.deploy.wire))
         if log is not None:
@@ -170,7 +160,7 @@ def register(app: typer.Typer) -> None:
         from tiangou.deploy import joystick
 
         cfg = load_config(preset, overrides_of(set_)).deploy
-        lc = _lcm(lcm_url or cfg.lcm_url)
+        lc = open_lcm(lcm_url or cfg.lcm_url)
         switch = cfg.agent.joystick.stop_switch
         if script:
             joystick.play(lc, joystick.parse_script(script), rate, stop_switch=switch)

@@ -39,14 +39,14 @@ def memq_agent(deploy_cfg, tiangou_spec, tmp_path):
 
     from tiangou.deploy.agent import RobotAgent
     from tiangou.deploy.push import Pusher
+    from tiangou.deploy.wire import drain
 
     lc = lcm.LCM("memq://")
     t = {"now": 0.0}
     agent = RobotAgent(lc, deploy_cfg, KEY, tiangou_spec, clock=lambda: t["now"], state_dir=tmp_path / "agent")
 
     def pump(_timeout: float) -> None:
-        while lc.handle_timeout(0) > 0:
-            pass
+        drain(lc)
         agent.poll()
 
     pusher = Pusher(lc, chunks_per_ms=1000.0, ack_timeout_s=0.3, retries=2, pump=pump)

@@ -13,7 +13,7 @@ from tiangou.deploy.agent import RobotAgent
 from tiangou.deploy.lcm_types import leg_control_data_lcmt, state_estimator_lcmt
 from tiangou.deploy.push import Pusher, make_manifest
 from tiangou.deploy.safety import SafetyLayer
-from tiangou.deploy.wire import LEG_CONTROL, STATE_ESTIMATOR
+from tiangou.deploy.wire import LEG_CONTROL, STATE_ESTIMATOR, drain
 
 DT = 0.002  # the wire's 500 Hz
 
@@ -39,8 +39,7 @@ class Feed:
             (t, cmd, self.agent.state.q.copy(), self.agent.state.dq.copy(), self.agent.state.last_arrival()))
 
     def pump(self):
-        while self.lc.handle_timeout(0) > 0:
-            pass
+        drain(self.lc)
         self.agent.poll(self.now)
 
     def publish_state(self, q, dq, quat=(1.0, 0.0, 0.0, 0.0)):

@@ -34,7 +34,6 @@ from typing import Any
 
 import numpy as np
 
-from tiangou.deploy import signing
 from tiangou.deploy.bundle import Bundle, read_bundle
 from tiangou.deploy.config import DeployConfig
 from tiangou.deploy.lcm_types import (
@@ -77,9 +76,8 @@ class RobotAgent:
         self.joints = JointMap.from_config(cfg.wire)
         self.state = RobotState()
         self.dt = 1.0 / self.acfg.control_hz
-        self.kp = self.acfg.kp or self.spec.kp
-        self.kd = self.acfg.kd if self.acfg.kd is not None else self.spec.kd
-        self.safety = self._safety(self.kp, self.kd)
+        self.safety = self._safety(self.acfg.kp or self.spec.kp,
+                                   self.acfg.kd if self.acfg.kd is not None else self.spec.kd)
         self.bundle: Bundle | None = None
         self.manifest: policy_manifest_lcmt | None = None
         self._next: tuple[Bundle, policy_manifest_lcmt] | None = None
@@ -95,7 +93,6 @@ class RobotAgent:
         self._prev_action = np.zeros(12)
         self._obs = np.zeros((1, 1), dtype=np.float32)
         self._msg_id = 0
-        self.last_command: Command | None = None
         self.sent = 0
         self.on_command: Callable[[Command, float], None] | None = None  # a hook for tests and the bench
         self.receiver = PushReceiver(key, self.check_layout, self.running, self._load,
@@ -108,6 +105,7 @@ class RobotAgent:
             import torch
 
             torch.set_num_threads(1)  # a 50 Hz MLP gains nothing from threads that compete with the loop
+        self.gravity_offset = self._offset()  # τ_static / Kp (12,), recomputed when a policy swaps in
         self.state_dir = Path(state_dir) if state_dir else None
         self._subs = [
             lc.subscribe(LEG_CONTROL, self._on_leg), lc.subscribe(STATE_ESTIMATOR, self._on_base),
@@ -176,13 +174,12 @@ class RobotAgent:
             return
         m = policy_manifest_lcmt.decode(mpath.read_bytes())
         data = zpath.read_bytes()
-        import hashlib
-
-        if not signing.verify(m, self.receiver.key) or hashlib.sha256(data).hexdigest() != m.sha256:
-            self.reason = f"{zpath}: the stored policy does not verify with this key; starting without a policy"
+        # the same checks as a push: a stored policy is trusted no more than one arriving
+        bad = self.receiver.check_manifest(m) or self.receiver.check_data(m, data) or self._load(m, data)
+        if bad:
+            self.reason = f"{zpath}: the stored policy does not verify ({bad}); starting without a policy"
             return
-        if self.check_layout(json.loads(m.layout_json)) is None and self._load(m, data) is None:
-            self._swap()
+        self._swap()
 
     # -- LCM handlers ------------------------------------------------------------------------------
     def _on_leg(self, _channel: str, data: bytes) -> None:
@@ -216,10 +213,10 @@ class RobotAgent:
                                       self.acfg.root_leash_m, self.acfg.yaw_leash_rad)
         self._obs = np.zeros((1, critic_size(len(lay["ref_horizon"]))), dtype=np.float32)
         self._prev_action = np.zeros(12)
-        if self.mode == "policy":
-            self.player.set_command(self.command_vel, self.state.q)
+        self.gravity_offset = self._offset()
 
     def _offset(self) -> np.ndarray:
+        """τ_static / Kp for the robot's mass plus the payload: the bundle's, or from the URDF before one."""
         if self.bundle is None:
             from tiangou.robots.stand import static_stand_torque
             from tiangou.robots.urdf_model import parse_urdf
@@ -238,7 +235,6 @@ class RobotAgent:
     def _send(self, cmd: Command, now: float) -> Command:
         self._msg_id += 1
         self.lc.publish(PD_TARGETS, pd_message(cmd.q_des, cmd.kp, cmd.kd, self.joints, self._msg_id).encode())
-        self.last_command = cmd
         self.sent += 1
         if self.on_command is not None:
             self.on_command(cmd, now)
@@ -271,31 +267,25 @@ class RobotAgent:
             return self._damp(now, self.fault)
         if not (np.all(np.isfinite(st.q)) and np.all(np.isfinite(st.dq)) and np.all(np.isfinite(st.quat))):
             return self._damp(now, "non-finite state")
-        offset = self._offset()
-        hold = self.spec.default_q + offset
+        offset = self.gravity_offset
+        after_ramp = "policy" if self.bundle is not None else "hold"
         if self.mode in ("waiting", "damping"):
             self._ramp = (now, st.q.copy())
-            self.mode = "ramp" if self.acfg.ramp_s > 0 else ("policy" if self.bundle is not None else "hold")
-            if self.mode == "policy":
-                self.player.set_command(self.command_vel, self.state.q)
+            self.mode = "ramp" if self.acfg.ramp_s > 0 else after_ramp
         if self.mode == "ramp":
             t0, q0 = self._ramp
-            s = 1.0 if self.acfg.ramp_s <= 0 else min(1.0, (now - t0) / self.acfg.ramp_s)
+            s = min(1.0, (now - t0) / self.acfg.ramp_s)
             # the gravity offset from the first tick, as the env adds it to every target: a ramp that only
             # reached it at the end would let 80 kg sag into a crouch the 57.5 N·m joints cannot lift
             cmd = self.safety.command(q0 + (self.spec.default_q - q0) * s + offset, st.q, st.dq)
             if cmd.mode == "damping":
                 return self._damp(now, cmd.reason)
             if s >= 1.0:
-                self.mode = "policy" if self.bundle is not None else "hold"
-                if self.player is not None:
-                    self.player.set_command(self.command_vel, self.state.q)
+                self.mode = after_ramp
             return self._send(cmd, now)
-        if self.mode == "hold" and self.bundle is not None:
-            self.mode = "policy"
-            self.player.set_command(self.command_vel, self.state.q)
+        self.mode = after_ramp  # a policy pushed while holding takes over at once
         if self.mode == "hold":
-            cmd = self.safety.command(hold, st.q, st.dq)
+            cmd = self.safety.command(self.spec.default_q + offset, st.q, st.dq)
         else:
             cmd = self._policy_command(st)
             if cmd.mode == "damping" and cmd.reason == "non-finite target":
@@ -317,7 +307,7 @@ class RobotAgent:
         action = self.bundle.policy(self._obs[0, :int(lay["obs_dim"])])
         player.advance()
         a, target = action_targets(action, player.q_target(), lay["action_mode"], lay["action_scale"],
-                                   lay["action_clip"], self.spec.q_lower, self.spec.q_upper, self._offset())
+                                   lay["action_clip"], self.spec.q_lower, self.spec.q_upper, self.gravity_offset)
         self._prev_action = a if np.all(np.isfinite(a)) else np.zeros(12)
         return self.safety.command(target, st.q, st.dq)
 

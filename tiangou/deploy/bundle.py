@@ -25,8 +25,10 @@ from typing import Any
 
 import numpy as np
 
+from tiangou.config import canonical_json
 from tiangou.deploy.reference import ReferenceClip, loop_frame
 from tiangou.errors import DeployError
+from tiangou.paths import atomic_write
 
 MAX_MEMBER_BYTES = 512 * 2**20
 _FIXED_TIME = (2020, 1, 1, 0, 0, 0)
@@ -55,10 +57,6 @@ def policy_layout_of(env_cfg: Any, spec: Any) -> dict[str, Any]:
     }
 
 
-def canonical_json(data: Any) -> str:
-    return json.dumps(data, sort_keys=True, separators=(",", ":"))
-
-
 def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg: Any, spec: Any,
                  onnx: str | Path | None = None) -> dict[str, Any]:
     """Write the bundle to ``out``; returns ``{"path", "sha256", "size", "layout"}``.
@@ -84,19 +82,18 @@ def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg:
     np.savez(npz, **arrays)
     info = {"layout": layout, "clips": meta, "mass_kg": float(parse_urdf(spec.urdf_path).total_mass),
             "unit_offset": (static_stand_torque(spec, 1.0) / layout["kp"]).tolist()}
+    members = {"deploy.json": canonical_json(info).encode(), "reference.npz": npz.getvalue(),
+               "policy.pt": Path(torchscript).read_bytes()}
+    if onnx is not None:
+        members["policy.onnx"] = Path(onnx).read_bytes()
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, payload in members.items():
+            z.writestr(zipfile.ZipInfo(name, _FIXED_TIME), payload, zipfile.ZIP_DEFLATED)
+    data = buf.getvalue()
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.partial")
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-        def add(name: str, data: bytes) -> None:
-            z.writestr(zipfile.ZipInfo(name, _FIXED_TIME), data, zipfile.ZIP_DEFLATED)
-        add("deploy.json", canonical_json(info).encode())
-        add("reference.npz", npz.getvalue())
-        add("policy.pt", Path(torchscript).read_bytes())
-        if onnx is not None:
-            add("policy.onnx", Path(onnx).read_bytes())
-    tmp.replace(out)
-    data = out.read_bytes()
+    with atomic_write(out) as tmp:
+        tmp.write_bytes(data)
     return {"path": str(out), "sha256": hashlib.sha256(data).hexdigest(), "size": len(data), "layout": layout}
 
 
@@ -130,39 +127,60 @@ class Bundle:
         return self.info["layout"]
 
 
+class _Members:
+    """The members of a bundle's zip, read into memory with a size limit; errors name the member."""
+
+    def __init__(self, data: bytes, where: str):
+        self.where = where
+        try:
+            self.zip = zipfile.ZipFile(io.BytesIO(data))
+        except zipfile.BadZipFile as exc:
+            raise DeployError(f"{where}: not a zip ({exc})") from None
+
+    def __getitem__(self, name: str) -> bytes:
+        try:
+            zi = self.zip.getinfo(name)
+        except KeyError:
+            raise DeployError(f"{self.where}: no member {name!r}") from None
+        if zi.file_size > MAX_MEMBER_BYTES:
+            raise DeployError(f"{self.where}: {name} is {zi.file_size} bytes (limit {MAX_MEMBER_BYTES})")
+        return self.zip.read(zi)
+
+    def info(self) -> dict[str, Any]:
+        try:
+            info = json.loads(self["deploy.json"])
+        except ValueError as exc:
+            raise DeployError(f"{self.where}: deploy.json is not JSON ({exc})") from None
+        if not isinstance(info, dict) or not {"layout", "clips"} <= info.keys():
+            raise DeployError(f"{self.where}: deploy.json malformed (expected 'layout' and 'clips')")
+        return info
+
+
+def bundle_info(data: bytes, where: str = "bundle") -> dict[str, Any]:
+    """``deploy.json`` of a bundle (layout, clips, gravity offset) without loading the policy."""
+    return _Members(data, where).info()
+
+
 def read_bundle(data: bytes, runtime: str = "torchscript", where: str = "bundle") -> Bundle:
     """Parse and load a bundle from bytes; a malformed one raises :class:`DeployError` naming the member."""
+    member = _Members(data, where)
+    info = member.info()
+    layout, metas = info["layout"], info["clips"]
     try:
-        z = zipfile.ZipFile(io.BytesIO(data))
-    except zipfile.BadZipFile as exc:
-        raise DeployError(f"{where}: not a zip ({exc})") from None
-
-    def member(name: str) -> bytes:
-        try:
-            zi = z.getinfo(name)
-        except KeyError:
-            raise DeployError(f"{where}: no member {name!r}") from None
-        if zi.file_size > MAX_MEMBER_BYTES:
-            raise DeployError(f"{where}: {name} is {zi.file_size} bytes (limit {MAX_MEMBER_BYTES})")
-        return z.read(zi)
-
-    try:
-        info = json.loads(member("deploy.json"))
-        layout, metas = info["layout"], info["clips"]
-        npz = np.load(io.BytesIO(member("reference.npz")), allow_pickle=False)
+        npz = np.load(io.BytesIO(member["reference.npz"]), allow_pickle=False)
         clips = [ReferenceClip(m["name"], npz[f"q_{i}"], npz[f"root_pos_{i}"], npz[f"root_quat_{i}"],
                                npz[f"phase_command_{i}"], int(m["loop"])) for i, m in enumerate(metas)]
     except (KeyError, ValueError, TypeError) as exc:
-        raise DeployError(f"{where}: deploy.json or reference.npz malformed ({exc!r})") from None
+        raise DeployError(f"{where}: reference.npz malformed ({exc!r})") from None
     if runtime == "onnx":
         import onnxruntime as ort
 
-        model: Any = ort.InferenceSession(member("policy.onnx"), providers=["CPUExecutionProvider"])
+        model: Any = ort.InferenceSession(member["policy.onnx"], providers=["CPUExecutionProvider"])
     else:
         import torch
 
         try:
-            model = torch.jit.load(io.BytesIO(member("policy.pt")), map_location="cpu").eval()
+            model = torch.jit.load(io.BytesIO(member["policy.pt"]), map_location="cpu").eval()
         except RuntimeError as exc:
             raise DeployError(f"{where}: policy.pt is not a TorchScript module ({exc})") from None
     policy = Policy(runtime, model)

@@ -17,7 +17,7 @@ from tiangou.deploy.agent import RobotAgent
 from tiangou.deploy.config import DeployConfig
 from tiangou.deploy.joystick import Segment, segment_at
 from tiangou.deploy.sim_robot import SimRobot, SimRobotConfig
-from tiangou.deploy.wire import RC_COMMAND, JointMap
+from tiangou.deploy.wire import RC_COMMAND, JointMap, drain
 from tiangou.robots.spec import RobotSpec
 
 
@@ -32,13 +32,9 @@ class Lockstep:
         self.agent = RobotAgent(self.lc, cfg, key, self.sim.spec, clock=lambda: self.sim.t, state_dir=state_dir)
         self.stop_switch = cfg.agent.joystick.stop_switch
 
-    def drain(self) -> None:
-        while self.lc.handle_timeout(0) > 0:
-            pass
-
     def pump(self, _timeout: float = 0.0) -> None:
         """Deliver what is queued and let the agent poll (a :class:`~tiangou.deploy.push.Pusher`'s pump)."""
-        self.drain()
+        drain(self.lc)
         self.agent.poll()
 
     def run(self, seconds: float, script: list[Segment] | None = None, rc_every: int = 25,
@@ -53,8 +49,7 @@ class Lockstep:
                 seg = segment_at(script, self.sim.t - t0) or Segment(1.0, "stand")
                 self.lc.publish(RC_COMMAND, seg.message(self.stop_switch).encode())
             self.sim.step(1)
-            self.drain()
-            self.agent.poll()
+            self.pump()
         self.sim.publishing = True
 
     def close(self) -> None:

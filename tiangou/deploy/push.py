@@ -26,9 +26,10 @@ import math
 import time
 import uuid
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from tiangou.config import canonical_json
 from tiangou.deploy import signing
 from tiangou.deploy.lcm_types import (
     policy_ack_lcmt,
@@ -62,7 +63,7 @@ def make_manifest(data: bytes, key: bytes, registry_name: str, version: int, ali
     m.size = len(data)
     m.chunk_size = int(chunk_size)
     m.num_chunks = max(1, math.ceil(len(data) / chunk_size))
-    m.layout_json = json.dumps(layout, sort_keys=True, separators=(",", ":"))
+    m.layout_json = canonical_json(layout)
     m.rollback = bool(rollback)
     m.signature = signing.sign(m, key)
     return m
@@ -110,7 +111,7 @@ class PushResult:
     running_version: int = 0
 
     def to_dict(self) -> dict[str, Any]:
-        return dict(self.__dict__)
+        return asdict(self)
 
 
 class Pusher:
@@ -217,7 +218,8 @@ class PushReceiver:
         self.verdicts[m.push_id] = ack
         self.publish(ack)
 
-    def _precheck(self, m: policy_manifest_lcmt) -> str | None:
+    def check_manifest(self, m: policy_manifest_lcmt) -> str | None:
+        """Why a manifest is refused before any chunk (signature, layout, version, sizes), or None."""
         if not signing.verify(m, self.key):
             return "signature does not verify with this robot's key (wrong key, or the manifest was altered)"
         try:
@@ -235,10 +237,20 @@ class PushReceiver:
             return f"inconsistent sizes: {m.size} bytes in {m.num_chunks} chunks of {m.chunk_size}"
         return None
 
+    @staticmethod
+    def check_data(m: policy_manifest_lcmt, data: bytes) -> str | None:
+        """Why the bytes are not the bundle the (verified) manifest describes (size, SHA-256), or None."""
+        if len(data) != m.size:
+            return f"size mismatch: received {len(data)} bytes, the manifest says {m.size}"
+        digest = hashlib.sha256(data).hexdigest()
+        if digest != m.sha256:
+            return f"sha256 mismatch: received {digest[:16]}…, the manifest says {m.sha256[:16]}… (corrupted chunk)"
+        return None
+
     def on_manifest(self, m: policy_manifest_lcmt) -> None:
         if m.push_id in self.verdicts:
             return
-        reason = self._precheck(m)
+        reason = self.check_manifest(m)
         if reason:
             self._reject(m, reason)
             return
@@ -269,14 +281,7 @@ class PushReceiver:
                 self.publish(ack_message(m.push_id, m.policy_id, m.version, INCOMPLETE, "", missing, self.running()))
             return
         data = b"".join(inc.chunks[i] for i in range(m.num_chunks))
-        if len(data) != m.size:
-            self._reject(m, f"size mismatch: received {len(data)} bytes, the manifest says {m.size}")
-            return
-        digest = hashlib.sha256(data).hexdigest()
-        if digest != m.sha256:
-            self._reject(m, f"sha256 mismatch: received {digest[:16]}…, the manifest says {m.sha256[:16]}… (corrupted chunk)")
-            return
-        reason = self.load(m, data)
+        reason = self.check_data(m, data) or self.load(m, data)
         if reason:
             self._reject(m, reason)
             return

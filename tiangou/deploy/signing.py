@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import hashlib
 import hmac
-import json
 import os
 import secrets
 from pathlib import Path
 
+from tiangou.config import canonical_json
 from tiangou.errors import DeployError
 
 KEY_BYTES = 32
@@ -69,7 +69,7 @@ def load_key(env: str = "TIANGOU_DEPLOY_KEY", key_file: str | Path | None = None
 
 def manifest_payload(msg) -> bytes:
     """Canonical JSON of the signed manifest fields."""
-    return json.dumps({k: getattr(msg, k) for k in SIGNED_FIELDS}, sort_keys=True, separators=(",", ":")).encode()
+    return canonical_json({k: getattr(msg, k) for k in SIGNED_FIELDS}).encode()
 
 
 def sign(msg, key: bytes) -> str:

@@ -22,10 +22,10 @@ from typing import Any
 import numpy as np
 
 from tiangou.deploy.lcm_types import leg_control_data_lcmt, pd_tau_targets_lcmt, state_estimator_lcmt
-from tiangou.deploy.wire import LEG_CONTROL, PD_TARGETS, STATE_ESTIMATOR, JointMap, decode_pd, now_us
+from tiangou.deploy.wire import LEG_CONTROL, PD_TARGETS, STATE_ESTIMATOR, JointMap, decode_pd, drain, now_us
 from tiangou.robots.kinematics import Kinematics
 from tiangou.robots.spec import RobotSpec, load_robot
-from tiangou.transforms import quat_to_matrix, rpy_of, yaw_of
+from tiangou.transforms import rpy_of, yaw_of
 
 
 @dataclass
@@ -132,14 +132,18 @@ class SimRobot:
             pb.stepSimulation(physicsClientId=client)
             self.t += c.sim_dt
             self.steps += 1
-            if self.publishing and self.steps % c.publish_every == 0:
-                self.publish()
-            if self.steps % c.record_every == 0:
+            publish = self.publishing and self.steps % c.publish_every == 0
+            record = self.steps % c.record_every == 0
+            if publish or record:
+                w.read_state()  # once for both
+            if publish:
+                self._publish()
+            if record:
                 self._record()
 
-    def publish(self) -> None:
+    def _publish(self) -> None:
+        """The state messages of the simulator state last read (``worlds.read_state``)."""
         w = self.worlds
-        w.read_state()
         q, dq = w.q[0], w.dq[0]
         leg = leg_control_data_lcmt()
         leg.q, leg.qd = self.joints.to_wire(q).tolist(), self.joints.to_wire(dq).tolist()
@@ -147,7 +151,7 @@ class SimRobot:
         leg.tau_est = self.joints.to_wire(w.tau[0]).tolist()
         leg.timestamp_us, leg.id, leg.robot_id = now_us(), self.steps, 0
         pos, quat, vel, ang = w.pos[0], w.quat[0], w.lin_vel[0], w.ang_vel[0]
-        rot = quat_to_matrix(quat)
+        rot = w.rot[0]
         acc = (vel - self._prev_vel) / (self.cfg.sim_dt * self.cfg.publish_every)
         self._prev_vel = vel.copy()
         se = state_estimator_lcmt()
@@ -166,7 +170,6 @@ class SimRobot:
 
     def _record(self) -> None:
         w = self.worlds
-        w.read_state()
         self.samples.append(Sample(round(self.t, 6), w.pos[0].tolist(), float(yaw_of(w.quat[0])),
                                    w.lin_vel[0].tolist(), float(w.ang_vel[0, 2]), self.mode))
 
@@ -182,11 +185,7 @@ class SimRobot:
         t_wall0, t_sim0 = time.monotonic(), self.t
         while self.t - t_sim0 < seconds and not (should_stop and should_stop()):
             if handle:
-                try:
-                    while self.lc.handle_timeout(0) > 0:
-                        pass
-                except OSError:  # a signal interrupted the wait (EINTR)
-                    pass
+                drain(self.lc)
             self.step(1)
             ahead = (self.t - t_sim0) - (time.monotonic() - t_wall0)
             if ahead > 0:

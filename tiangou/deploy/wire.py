@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -37,6 +38,7 @@ from tiangou.deploy.lcm_types import (
     rc_command_lcmt,
     state_estimator_lcmt,
 )
+from tiangou.errors import DeployError
 from tiangou.transforms import quat_to_matrix
 
 LEG_CONTROL = "leg_control_data"
@@ -47,6 +49,26 @@ PD_TARGETS = "pd_plustau_targets"
 
 def now_us() -> int:
     return int(time.time() * 1e6)
+
+
+def open_lcm(url: str) -> Any:
+    """An ``lcm.LCM`` on ``url``; a URL LCM cannot open is a :class:`DeployError` saying what to check."""
+    import lcm
+
+    try:
+        return lcm.LCM(url)
+    except RuntimeError as exc:
+        raise DeployError(f"cannot open LCM at {url!r} ({exc}); for UDP multicast the host needs a multicast "
+                          "route (e.g. `ip route add 224.0.0.0/4 dev lo`)") from None
+
+
+def drain(lc: Any) -> None:
+    """Handle every message already queued on ``lc`` without waiting; a signal's EINTR ends the round."""
+    try:
+        while lc.handle_timeout(0) > 0:
+            pass
+    except OSError:
+        pass
 
 
 @dataclass(frozen=True)

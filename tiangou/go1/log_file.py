@@ -10,6 +10,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from tiangou.paths import atomic_write
+
 
 def run_summary(df: pd.DataFrame) -> dict:
     """Real-time factor, MPC solve time percentiles [ms] and the programme of a simulated log."""
@@ -32,7 +34,6 @@ def write_go1_log(df: pd.DataFrame, path: str | Path) -> Path:
     table = pa.Table.from_pandas(df.reset_index(drop=True), preserve_index=False)
     meta = {b"tiangou.go1_log": json.dumps(run_summary(df), default=str).encode()}
     table = table.replace_schema_metadata({k: v for k, v in (table.schema.metadata or {}).items() if k != b"pandas"} | meta)
-    tmp = path.with_name(path.name + ".tmp")
-    pq.write_table(table, tmp, compression="zstd")
-    tmp.replace(path)
+    with atomic_write(path) as tmp:
+        pq.write_table(table, tmp, compression="zstd")
     return path

@@ -29,6 +29,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from tiangou.errors import DataError
+from tiangou.paths import atomic_write
 
 LEGS = ("FR", "FL", "RR", "RL")
 JOINT_COLUMNS = [f"q_{leg}_{k}" for leg in LEGS for k in ("abduction", "thigh", "calf")]
@@ -123,9 +124,8 @@ class MotionClip:
         table = pa.Table.from_pandas(self.to_frame(), preserve_index=False)
         meta = {b"tiangou.clip": json.dumps({"robot": self.robot, "meta": self.meta}, default=str).encode()}
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
-        tmp = path.with_name(path.name + ".tmp")
-        pq.write_table(table, tmp)
-        tmp.replace(path)
+        with atomic_write(path) as tmp:
+            pq.write_table(table, tmp)
         return path
 
     @classmethod

@@ -24,7 +24,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from tiangou.config import Section, describe_validation_error, read_yaml
 from tiangou.errors import RobotSpecError
-from tiangou.paths import conf_dir, state_dir
+from tiangou.paths import atomic_write, conf_dir, state_dir
 from tiangou.robots.geometry import QuadrupedGeometry
 
 LEG_ORDER: tuple[str, ...] = ("FR", "FL", "RR", "RL")
@@ -188,9 +188,8 @@ class RobotSpec:
         out = state_dir() / "robots" / f"{self.name}.urdf"
         out.parent.mkdir(parents=True, exist_ok=True)
         if not out.exists() or out.read_text() != text:
-            tmp = out.with_suffix(f".tmp{id(self)}")
-            tmp.write_text(text)
-            tmp.replace(out)
+            with atomic_write(out) as tmp:
+                tmp.write_text(text)
         return out
 
     def __repr__(self) -> str:
