@@ -1,0 +1,52 @@
+"""The committed command-following policy through the robot agent and the simulated Tiangou (prints figures).
+
+Lockstep over ``memq://`` (:class:`tiangou.deploy.lockstep.Lockstep`), the agent's safety layer on: a
+2.5 s start-up, then a joystick script; per segment the base displacement [m] and heading change [rad].
+
+    .venv/bin/python bench/bench_command_policy.py          # ~5 s
+    .venv/bin/python bench/bench_command_policy.py --script "8:forward,8:backward" --bundle other.zip
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from tiangou.config import load_config
+from tiangou.deploy.bundle import bundle_info
+from tiangou.deploy.joystick import parse_script
+from tiangou.deploy.lockstep import Lockstep
+from tiangou.deploy.push import Pusher, make_manifest
+from tiangou.paths import data_dir
+from tiangou.transforms import yaw_of
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--bundle", default=str(data_dir() / "policies" / "command" / "deploy_bundle.zip"))
+    ap.add_argument("--script", default="6:forward,4:backward,4:left,4:right,3:stand")
+    ap.add_argument("--set", action="append", default=[], dest="overrides")
+    args = ap.parse_args()
+    key = bytes(32)
+    ls = Lockstep(load_config(overrides=args.overrides).deploy, key)
+    data = open(args.bundle, "rb").read()
+    manifest = make_manifest(data, key, "tiangou-policy", 1, "", bundle_info(data)["layout"], 32768)
+    assert Pusher(ls.lc, 1000.0, 1.0, 1, pump=ls.pump).push(manifest, data).accepted
+    w = ls.sim.worlds
+    ls.run(2.5)
+    print(f"{'segment':<14} {'clip':<14} {'dx [m]':>7} {'dy [m]':>7} {'dyaw [rad]':>10}  fallen")
+    for seg in parse_script(args.script):
+        w.read_state()
+        p0, y0 = w.pos[0].copy(), float(yaw_of(w.quat[0]))
+        ls.run(seg.seconds, [seg])
+        w.read_state()
+        d, dyaw = w.pos[0] - p0, float(yaw_of(w.quat[0])) - y0
+        print(f"{seg.seconds:g} s {seg.action:<9} {ls.agent.player.current.name:<14} {d[0]:7.3f} {d[1]:7.3f} "
+              f"{dyaw:10.3f}  {ls.sim.fallen()}")
+    ls.close()
+
+
+if __name__ == "__main__":
+    np.set_printoptions(precision=3)
+    main()
