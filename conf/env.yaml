@@ -12,6 +12,10 @@ gravity_offset: true   # target += τ_static / Kp so an 80 kg Tiangou does not s
 ref_horizon: [1, 2]    # future reference frames in the observation [control steps]
 episode_seconds: 10.0
 rsi: true
+loop:                  # wrap: cyclic clips repeat, root carried over (motion_imitation LoopMode Wrap); none: the clip's end truncates
+  mode: wrap
+  min_fraction: 0.5
+  trim_start_s: 0.0     # drop each clip's first seconds (the start-up transient of a gait cut from a programme)
 min_start_steps: 10
 clip_sampling: duration
 friction: 1.0

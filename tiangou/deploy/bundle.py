@@ -68,7 +68,9 @@ def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg:
     from tiangou.sim.motion_table import MotionTable
 
     layout = policy_layout_of(env_cfg, spec)
-    table = MotionTable(clips, env_cfg.control_dt, robot=spec.name)
+    loop = getattr(env_cfg, "loop", None)
+    table = MotionTable(clips, env_cfg.control_dt, robot=spec.name, loop=loop.mode if loop else "none",
+                        min_fraction=loop.min_fraction if loop else 0.5, trim_start_s=loop.trim_start_s if loop else 0.0)
     arrays: dict[str, np.ndarray] = {}
     meta = []
     for i, (start, n) in enumerate(zip(table.offsets.tolist(), table.lengths.tolist(), strict=True)):
@@ -77,7 +79,7 @@ def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg:
         arrays[f"root_quat_{i}"], arrays[f"phase_command_{i}"] = table.root_quat[sl], table.phase_command[sl]
         gaits = clips[i].gaits
         meta.append({"name": gaits[0] if len(gaits) == 1 else ",".join(gaits) or f"clip{i}", "frames": n,
-                     "loop": loop_frame(table.q[sl])})
+                     "loop": int(table.loops[i]) if table.loop_mode == "wrap" else loop_frame(table.q[sl])})
     npz = io.BytesIO()
     np.savez(npz, **arrays)
     info = {"layout": layout, "clips": meta, "mass_kg": float(parse_urdf(spec.urdf_path).total_mass),

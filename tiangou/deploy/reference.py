@@ -25,22 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from tiangou.sim.motion_table import loop_frame  # noqa: F401  (re-exported)
 from tiangou.transforms import yaw_of
-
-
-def loop_frame(q: np.ndarray, min_fraction: float = 0.5) -> int:
-    """The loop frame L of joint angles ``q`` (K, 12): frames 0..L-1 repeat (K >= 4)."""
-    k = len(q)
-    if k < 4:
-        return k - 1
-    lo = max(2, int(k * min_fraction))
-    cand = np.arange(lo, k - 1)
-    if len(cand) == 0:
-        return k - 1
-    v0 = q[1] - q[0]
-    pose = np.sum((q[cand] - q[0]) ** 2, axis=1)
-    vel = np.sum(((q[cand + 1] - q[cand]) - v0) ** 2, axis=1)
-    return int(cand[np.argmin(pose + 4.0 * vel)])
 
 
 @dataclass

@@ -76,6 +76,21 @@ class SafetyClampConfig(Section):
     max_target_rate: float = Field(30.0, gt=0, description="Target change rate limit [rad/s].")
 
 
+class LoopConfig(Section):
+    """How a clip continues past its end (:mod:`tiangou.sim.motion_table`).
+
+    ``wrap`` (default; motion_imitation's ``LoopMode: Wrap``): a cyclic gait repeats from frame 0
+    after its loop frame, root displacement and heading carried over, so an episode lasts
+    ``episode_seconds`` and starts anywhere in the loop; the phase runs over the loop. ``none``:
+    the clip's end truncates the episode and the phase runs over the whole clip (the platform's
+    behaviour before looping, and that of policies trained then).
+    """
+
+    mode: Literal["wrap", "none"] = Field("wrap", description="wrap: clips repeat with the root carried over; none: the clip's end truncates.")
+    min_fraction: float = Field(0.5, gt=0, lt=1, description="The loop frame is searched in the clip's last (1 - this) part.")
+    trim_start_s: float = Field(0.0, ge=0, description="Drop each clip's first seconds (a gait's start-up transient) [s].")
+
+
 class EnvConfig(Section):
     """The imitation environment (paper §III-A/§III-D); defaults in ``conf/env.yaml``."""
 
@@ -93,7 +108,8 @@ class EnvConfig(Section):
         True, description="Add τ_static/Kp to every target (τ_static = Jᵀ(0,0,-m g/4) at the default pose, m incl. payload).")
     ref_horizon: list[int] = Field(default_factory=lambda: [1, 2], description="Future reference frames observed [control steps].")
     episode_seconds: float = Field(10.0, gt=0, description="Time limit [s]; the clip's end also truncates.")
-    rsi: bool = Field(True, description="Reference state initialisation: start at a random clip frame.")
+    rsi: bool = Field(True, description="Reference state initialisation: start at a random clip frame (in the first lap when looping).")
+    loop: LoopConfig = Field(default_factory=LoopConfig)
     min_start_steps: int = Field(10, ge=1, description="RSI leaves at least this many control steps before the clip's end.")
     clip_sampling: Literal["uniform", "duration"] = Field("duration", description="How a clip is drawn per episode.")
     friction: float = Field(1.0, gt=0, description="Nominal ground/foot lateral friction.")
