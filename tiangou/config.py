@@ -47,6 +47,7 @@ SECTIONS: dict[str, str] = {
     "ppo": "tiangou.learn.config:PPOConfig",
     "train": "tiangou.learn.config:TrainConfig",
     "deploy": "tiangou.deploy.config:DeployConfig",
+    "evaluate": "tiangou.evaluate.config:EvaluateConfig",
 }
 
 #: section name -> its YAML file under conf/ (default: "<name>.yaml").

@@ -1,0 +1,91 @@
+"""Evaluation fixtures: the committed command-following policy, an untrained one with the same clips, tiny settings."""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from tiangou.paths import data_dir
+
+BUNDLE = data_dir() / "policies" / "command" / "deploy_bundle.zip"
+
+#: a short evaluation: 2.5 s start, forward 2 s, backward 1.5 s, turn 2 s, stand 0.5 s; small mobility and robustness
+TINY_EVALUATE = [
+    "evaluate.sequence=[{name: forward, seconds: 2.0, vx: 0.9}, {name: backward, seconds: 1.5, vx: -0.8}, "
+    "{name: turn, seconds: 2.0, yaw_rate: 1.0}, {name: stand, seconds: 0.5}]",
+    "evaluate.start_s=2.5", "evaluate.settle_s=0.5",
+    "evaluate.mobility.seconds=1.5", "evaluate.mobility.load_at_s=0.7", "evaluate.mobility.turn_seconds=1.0",
+    "evaluate.robustness.seconds=1.0", "evaluate.robustness.push_at_s=0.3", "evaluate.robustness.push_newtons=[200]",
+    "evaluate.robustness.friction=[0.5]", "evaluate.robustness.mass_scale=[1.1]",
+]
+
+
+def untrained_like(bundle: bytes, hidden: tuple[int, int] = (32, 32)) -> bytes:
+    """``bundle`` with its policy replaced by a freshly initialised actor (same clips and layout)."""
+    import tempfile
+
+    from tiangou.config import load_config
+    from tiangou.learn.checkpoint import build_actor
+    from tiangou.learn.export import export_policy
+
+    z = zipfile.ZipFile(io.BytesIO(bundle))
+    layout = json.loads(z.read("deploy.json"))["layout"]
+    cfg = load_config(overrides=[f"ppo.actor_hidden_dims={list(hidden)}", f"ppo.critic_hidden_dims={list(hidden)}"])
+    with tempfile.TemporaryDirectory() as tmp:
+        ex = export_policy(build_actor(cfg.ppo, layout["obs_dim"], 12), Path(tmp))
+        swap = {"policy.pt": Path(ex.torchscript).read_bytes(), "policy.onnx": Path(ex.onnx).read_bytes()}
+        buf = io.BytesIO()
+        with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as w:
+            for info in z.infolist():
+                w.writestr(info, swap.get(info.filename, z.read(info)))
+    return buf.getvalue()
+
+
+def register_bundle(data: bytes, where: Path, experiment: str = "tiangou-test-evaluate") -> dict:
+    """Register ``data`` as a new version of tiangou-policy (alias candidate), as `train` does."""
+    from tasks.policy_registry import log_and_register
+    from tasks.tracking import tracked_run
+    from tiangou.learn.export import ExportResult
+
+    where.mkdir(parents=True, exist_ok=True)
+    z = zipfile.ZipFile(io.BytesIO(data))
+    layout = json.loads(z.read("deploy.json"))["layout"]
+    for name in ("policy.pt", "policy.onnx"):
+        (where / name).write_bytes(z.read(name))
+    (where / "deploy_bundle.zip").write_bytes(data)
+    export = ExportResult(str(where / "policy.pt"), str(where / "policy.onnx"), layout["obs_dim"], 12, 0.0, 0.0, 0)
+    with tracked_run(experiment, "export", tags={"stage": "export"}) as run:
+        return log_and_register(run.run_id, export, "tiangou-policy", "candidate",
+                                extra_files=[str(where / "deploy_bundle.zip")])
+
+
+@pytest.fixture(scope="session")
+def trained_bundle() -> bytes:
+    return BUNDLE.read_bytes()
+
+
+@pytest.fixture(scope="session")
+def untrained_bundle(trained_bundle) -> bytes:
+    return untrained_like(trained_bundle)
+
+
+@pytest.fixture(scope="session")
+def tiny_cfg():
+    from tiangou.config import load_config
+
+    return load_config(overrides=TINY_EVALUATE)
+
+
+@pytest.fixture(scope="session")
+def copy_bundle(tmp_path_factory):
+    def copy() -> Path:
+        out = tmp_path_factory.mktemp("bundle") / "deploy_bundle.zip"
+        shutil.copyfile(BUNDLE, out)
+        return out
+
+    return copy

@@ -1,0 +1,129 @@
+"""The ``evaluate`` section (``conf/evaluate.yaml``): the paper's real-world tests, in simulation (§IV-C).
+
+- ``sequence``: the joystick sequence of Figs. 12–15, "forward–backward–turn–stand" (forward 0.9 m/s,
+  backward −0.8 m/s, turning 1.0 rad/s), each segment a velocity command held for ``seconds``.
+- ``mobility``: Fig. 16, full forward command without load and with ``payload_kg``; Fig. 17, the
+  load put on mid-walk (height dip and recovery) and a long turn (yaw over time).
+- ``robustness``: survival of a walk under lateral pushes, ground friction and trunk mass changes.
+- ``paper``: the paper's figures each measured number is set beside, with ``tolerance``.
+
+Units: seconds, metres, radians, kilograms, newtons.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from tiangou.config import Section
+
+
+class CommandSegment(Section):
+    """One joystick command held for ``seconds``: forward speed ``vx`` [m/s], yaw rate ``yaw_rate`` [rad/s]
+    (positive: to the left)."""
+
+    name: str
+    seconds: float = Field(gt=0)
+    vx: float = 0.0
+    yaw_rate: float = 0.0
+
+    @model_validator(mode="after")
+    def _one_axis(self) -> CommandSegment:
+        if self.vx != 0 and self.yaw_rate != 0:
+            raise ValueError(f"segment {self.name!r}: a joystick command is forward/backward or a turn, not both "
+                             f"(vx={self.vx}, yaw_rate={self.yaw_rate})")
+        return self
+
+    @property
+    def kind(self) -> str:
+        """forward, backward, left, right or stand."""
+        if self.vx > 0:
+            return "forward"
+        if self.vx < 0:
+            return "backward"
+        if self.yaw_rate > 0:
+            return "left"
+        if self.yaw_rate < 0:
+            return "right"
+        return "stand"
+
+
+def _paper_sequence() -> list[CommandSegment]:
+    return [CommandSegment(name="forward", seconds=5.0, vx=0.9), CommandSegment(name="backward", seconds=5.0, vx=-0.8),
+            CommandSegment(name="turn", seconds=5.0, yaw_rate=1.0), CommandSegment(name="stand", seconds=3.0)]
+
+
+class MobilityConfig(Section):
+    """Fig. 16 (speed without and with load) and Fig. 17 (loading mid-walk, a long turn)."""
+
+    enabled: bool = True
+    seconds: float = Field(8.0, gt=0, description="Length of each mobility walk at full forward command [s].")
+    payload_kg: float = Field(40.0, ge=0, description="The load [kg] (paper: 40).")
+    load_at_s: float = Field(3.0, ge=0, description="Fig. 17: the load goes on this long into the walk [s].")
+    turn_seconds: float = Field(8.0, gt=0, description="Fig. 17: length of the turn at full yaw command [s].")
+    speed_window_s: float = Field(0.5, gt=0, description="Speeds are averaged over this window before the maximum is taken [s].")
+
+
+class RobustnessConfig(Section):
+    """Survival of a forward walk under disturbances, one condition at a time."""
+
+    enabled: bool = True
+    seconds: float = Field(6.0, gt=0, description="Length of each walk [s].")
+    push_newtons: list[float] = Field(default_factory=lambda: [100.0, 200.0, 400.0],
+                                      description="Lateral pushes at the trunk (each a separate walk) [N].")
+    push_at_s: float = Field(2.0, ge=0, description="When the push starts [s].")
+    push_duration_s: float = Field(0.2, gt=0, description="How long it lasts [s].")
+    friction: list[float] = Field(default_factory=lambda: [0.5, 0.75, 1.0, 1.25], description="Ground friction values.")
+    mass_scale: list[float] = Field(default_factory=lambda: [0.9, 1.1], description="Trunk mass multipliers (±10 %).")
+
+
+class PaperFigures(Section):
+    """The paper's numbers (§IV-C) the report sets beside each measurement."""
+
+    forward_mps: float = Field(1.1, description="Tiangou's forward speed under a 0.9 m/s command (Fig. 12).")
+    backward_mps: float = Field(-0.8, description="Tiangou's backward speed under a -0.8 m/s command (Fig. 12).")
+    turn_radps: tuple[float, float] = Field((0.6, 0.7), description="Tiangou's yaw rate under 1.0 rad/s (Fig. 13).")
+    go1_forward_mps: float = Field(0.8, description="Go1's forward speed (Fig. 12).")
+    go1_turn_radps: float = Field(0.8, description="Go1's yaw rate (Fig. 13).")
+    no_load_peak_mps: float = Field(1.233, description="Peak speed without load (Fig. 16).")
+    load_peak_mps: float = Field(0.719, description="Peak speed with 40 kg (Fig. 16).")
+    height_m: tuple[float, float, float] = Field((0.50, 0.39, 0.42), description="Height before, at the dip, recovered (Fig. 17).")
+    fr_hip_peak_torque_nm: tuple[float, float] = Field((5.0, 2.0), description="FR-hip peak torque, Tiangou and Go1 (Fig. 14).")
+
+
+class EvaluateConfig(Section):
+    """The evaluation of a registered policy (module docstring); defaults in ``conf/evaluate.yaml``."""
+
+    sequence: list[CommandSegment] = Field(default_factory=_paper_sequence, description="Figs. 12-15: the joystick sequence.")
+    start_s: float = Field(3.0, ge=0, description="Standing start before the sequence: the agent's ramp, then the policy [s].")
+    settle_s: float = Field(1.0, ge=0, description="Speeds of a segment are averaged after its first settle_s [s].")
+    tolerance: float = Field(0.25, gt=0, description="A command is tracked when |achieved - commanded| <= tolerance * |commanded|.")
+    stand_tolerance: float = Field(0.15, gt=0, description="Stand: mean speed under this [m/s] (and yaw rate under it [rad/s]).")
+    transport: Literal["lockstep", "lcm"] = Field(
+        "lockstep", description="lockstep: agent and simulated robot in one process over memq:// (repeatable); "
+                                "lcm: the same two programs over the deploy section's lcm_url, in real time.")
+    go1: bool = Field(True, description="Run Go1 under the platform's MPC on the same sequence (Figs. 12-15).")
+    joints: dict[str, str] = Field(
+        default_factory=lambda: {"tiangou": "FR_extension_joint", "go1": "FR_hip_joint"},
+        description="The paper's 'FR-Hip' joint per robot (Fig. 14), looked up by name. The paper's word is read as "
+                    "the FR abduction joint (Go1's FR_hip_joint; Tiangou's FR_extension_joint); set FR_thigh_joint "
+                    "to read it as the hip's pitch joint instead.")
+    mobility: MobilityConfig = Field(default_factory=MobilityConfig)
+    robustness: RobustnessConfig = Field(default_factory=RobustnessConfig)
+    paper: PaperFigures = Field(default_factory=PaperFigures)
+    compare_with: str | None = Field("champion", description="Alias the candidate is compared with (null: no comparison).")
+    promote_alias: str = Field("champion", description="Alias moved to the candidate when it is better.")
+
+    @model_validator(mode="after")
+    def _sequence(self) -> EvaluateConfig:
+        if not self.sequence:
+            raise ValueError("sequence: at least one segment")
+        names = [s.name for s in self.sequence]
+        if len(set(names)) != len(names):
+            raise ValueError(f"sequence: segment names must be unique, got {names}")
+        return self
+
+    @property
+    def sequence_seconds(self) -> float:
+        return sum(s.seconds for s in self.sequence)

@@ -1,0 +1,223 @@
+"""The whole evaluation of one policy bundle: every walk, the tidy tables, the summary beside the paper.
+
+:func:`evaluate_bundle` runs (each optional part per the ``evaluate`` section):
+
+========================  =====================================================================
+``sequence``              the joystick sequence, Tiangou under the policy (and Go1 under the MPC)
+``mobility_no_load``      full forward command, no load (Fig. 16)
+``mobility_load``         the same carrying ``payload_kg`` from the start (Fig. 16)
+``load_mid_walk``         the load put on ``load_at_s`` into the walk (Fig. 17, height)
+``turn``                  full left-turn command for ``turn_seconds`` (Fig. 17, yaw)
+``robustness``            a forward walk per push, friction and mass condition
+========================  =====================================================================
+
+:class:`Evaluation` holds the traces, the tables (``tracking``, ``mobility``, ``robustness``,
+``summary``) and the key figures (``survival``, ``tracking_error``: what the champion comparison
+ranks by). :func:`write_outputs` writes each table as parquet, the figures as PNG and the
+self-contained HTML report.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from tiangou.evaluate import metrics as M
+from tiangou.evaluate.config import CommandSegment, EvaluateConfig
+from tiangou.evaluate.simulate import Conditions, run_go1, run_tiangou
+
+Progress = Callable[[str], None]
+
+
+@dataclass
+class Evaluation:
+    traces: dict[str, pd.DataFrame]
+    tables: dict[str, pd.DataFrame]
+    key: dict[str, float]
+    learning: dict[str, pd.DataFrame] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+def _verdict(ok: bool | None) -> str:
+    return "n/a" if ok is None else ("pass" if ok else "fail")
+
+
+def _summary(cfg: EvaluateConfig, ev: Evaluation) -> pd.DataFrame:
+    """Rows: measure, unit, measured, paper, goal, verdict (a plain pass/fail against the goal)."""
+    p, tol = cfg.paper, cfg.tolerance
+    rows: list[dict[str, Any]] = []
+
+    def add(measure: str, unit: str, measured: float | None, paper: str, goal: str, ok: bool | None) -> None:
+        rows.append({"measure": measure, "unit": unit, "measured": measured, "paper": paper, "goal": goal,
+                     "verdict": _verdict(ok)})
+
+    seq = ev.tables["tracking"]
+    tg = seq[seq["robot"] == "tiangou"]
+    add("sequence survival (Tiangou)", "fraction", ev.key["survival"], "1 (no fall)", "1.0", ev.key["survival"] >= 1.0)
+    for _, r in tg.iterrows():
+        paper = {"forward": f"{p.forward_mps:g}", "backward": f"{p.backward_mps:g}",
+                 "left": f"{p.turn_radps[0]:g}–{p.turn_radps[1]:g}", "right": f"-{p.turn_radps[1]:g}–-{p.turn_radps[0]:g}",
+                 "stand": "0"}[r["kind"]]
+        if r["kind"] == "stand":
+            add(f"{r['segment']}: speed while standing (Tiangou)", "m/s", r["achieved"],
+                paper, f"< {cfg.stand_tolerance:g}", bool(r["tracked"]))
+            continue
+        add(f"{r['segment']}: {r['quantity']} under {r['commanded']:g} {r['unit']} (Tiangou)", r["unit"],
+            r["achieved"], paper, f"within {tol:.0%} of {r['commanded']:g}", bool(r["tracked"]))
+    go = seq[seq["robot"] == "go1"]
+    for _, r in go.iterrows():
+        if r["kind"] == "stand":
+            continue
+        paper = {"forward": f"{p.go1_forward_mps:g}", "backward": f"-{p.go1_forward_mps:g}",
+                 "left": f"{p.go1_turn_radps:g}", "right": f"-{p.go1_turn_radps:g}"}[r["kind"]]
+        add(f"{r['segment']}: {r['quantity']} under {r['commanded']:g} {r['unit']} (Go1, MPC)", r["unit"],
+            r["achieved"], paper, f"within {tol:.0%} of {r['commanded']:g}", bool(r["tracked"]))
+    if "joint" in ev.tables:
+        for _, r in ev.tables["joint"].iterrows():
+            paper = p.fr_hip_peak_torque_nm[0 if r["robot"] == "tiangou" else 1]
+            add(f"FR-hip peak |torque| ({r['robot']})", "N·m", r["peak_abs_torque_nm"], f"{paper:g}", "—", None)
+    mob = ev.tables.get("mobility")
+    if mob is not None and len(mob):
+        m = mob.set_index("walk")
+        if "no_load" in m.index:
+            add("peak speed, no load", "m/s", m.loc["no_load", "peak_mps"], f"{p.no_load_peak_mps:g}",
+                f"≥ {p.no_load_peak_mps * (1 - tol):.3g}", m.loc["no_load", "peak_mps"] >= p.no_load_peak_mps * (1 - tol))
+            add("mean speed, no load", "m/s", m.loc["no_load", "mean_mps"], "0.6–0.8", "—", None)
+        if "load" in m.index:
+            add(f"peak speed, {cfg.mobility.payload_kg:g} kg", "m/s", m.loc["load", "peak_mps"], f"{p.load_peak_mps:g}",
+                f"≥ {p.load_peak_mps * (1 - tol):.3g}", m.loc["load", "peak_mps"] >= p.load_peak_mps * (1 - tol))
+            add(f"mean speed, {cfg.mobility.payload_kg:g} kg", "m/s", m.loc["load", "mean_mps"], "0.2–0.6", "—", None)
+            add(f"survival, {cfg.mobility.payload_kg:g} kg walk", "fraction", m.loc["load", "survival"], "1", "1.0",
+                m.loc["load", "survival"] >= 1.0)
+        if "load_mid_walk" in m.index:
+            r = m.loc["load_mid_walk"]
+            add("height before the load", "m", r["height_before_m"], f"{p.height_m[0]:g}", "—", None)
+            add("height dip under the load", "m", r["height_dip_m"], f"{p.height_m[1]:g}", "—", None)
+            add("height recovered", "m", r["height_recovered_m"], f"{p.height_m[2]:g}",
+                "recovers above the dip", bool(r["height_recovered_m"] > r["height_dip_m"]) if r["survival"] >= 1 else False)
+        if "turn" in m.index:
+            add("yaw turned in the long turn", "rad", m.loc["turn", "yaw_turned_rad"], "> 5", "—", None)
+    rob = ev.tables.get("robustness")
+    if rob is not None and len(rob):
+        for _, r in rob.iterrows():
+            add(f"survival: {r['condition']}", "fraction", r["survival"], "—", "1.0", r["survival"] >= 1.0)
+    return pd.DataFrame(rows)
+
+
+def evaluate_bundle(bundle: bytes, cfg: Any, progress: Progress | None = None,
+                    learning: dict[str, pd.DataFrame] | None = None) -> Evaluation:
+    """Run the evaluation (module docstring) of ``bundle`` under the full config ``cfg`` (its
+    ``evaluate``, ``deploy`` and ``gaits`` sections). ``learning``: optional training curves per
+    configuration (``step``, ``metric``, ``value``), passed through to the report (Figs. 9–10)."""
+    ecfg: EvaluateConfig = cfg.evaluate
+    say = progress or (lambda _m: None)
+    dep = cfg.deploy
+    j_t = ecfg.joints.get("tiangou", "FR_extension_joint")
+    seq = list(ecfg.sequence)
+    traces: dict[str, pd.DataFrame] = {}
+
+    def walk(name: str, segments: list[CommandSegment], cond: Conditions | None = None) -> pd.DataFrame:
+        say(f"Tiangou: {name}")
+        df = run_tiangou(bundle, dep, segments, cond, ecfg.start_s, j_t, ecfg.transport)
+        traces[name] = df
+        return df
+
+    walk("sequence", seq)
+    if ecfg.go1:
+        say("Go1 (MPC): sequence")
+        traces["go1_sequence"] = run_go1(seq, cfg.gaits, ecfg.joints.get("go1", "FR_hip_joint"))
+    tracking = []
+    for robot, name in (("tiangou", "sequence"), ("go1", "go1_sequence")):
+        if name in traces:
+            tab = M.tracking_table(traces[name], seq, ecfg.settle_s, ecfg.tolerance, ecfg.stand_tolerance)
+            tab.insert(0, "robot", robot)
+            tab["survival"] = M.survival(traces[name], ecfg.sequence_seconds)
+            tracking.append(tab)
+    tables: dict[str, pd.DataFrame] = {"tracking": pd.concat(tracking, ignore_index=True)}
+    joint_rows = []
+    for robot, name in (("tiangou", "sequence"), ("go1", "go1_sequence")):
+        if name in traces:
+            tr = traces[name]
+            moving = tr[tr["t"] >= 0]
+            joint_rows.append({"robot": robot, "joint": tr.attrs.get("joint"),
+                               "peak_abs_torque_nm": float(moving["joint_tau"].abs().max()),
+                               "rms_torque_nm": float((moving["joint_tau"] ** 2).mean() ** 0.5),
+                               "angle_range_rad": float(moving["joint_q"].max() - moving["joint_q"].min()),
+                               "peak_abs_velocity_radps": float(moving["joint_dq"].abs().max()),
+                               "roll_std_rad": float(moving["roll"].std()), "pitch_std_rad": float(moving["pitch"].std())})
+    tables["joint"] = pd.DataFrame(joint_rows)
+
+    mc = ecfg.mobility
+    if mc.enabled:
+        fwd = [CommandSegment(name="forward", seconds=mc.seconds, vx=dep.agent.joystick.max_forward)]
+        mob = []
+        for walk_name, cond in (("no_load", Conditions()),
+                                ("load", Conditions(payload_kg=mc.payload_kg, tell_agent_payload=True))):
+            tr = walk(f"mobility_{walk_name}", fwd, cond)
+            mob.append({"walk": walk_name, "payload_kg": cond.payload_kg, "survival": M.survival(tr, mc.seconds),
+                        **M.speed_figures(tr, ecfg.settle_s, mc.speed_window_s)})
+        tr = walk("load_mid_walk", fwd, Conditions(payload_kg=mc.payload_kg, payload_at_s=mc.load_at_s))
+        mob.append({"walk": "load_mid_walk", "payload_kg": mc.payload_kg, "survival": M.survival(tr, mc.seconds),
+                    **M.speed_figures(tr, ecfg.settle_s, mc.speed_window_s), **M.load_figures(tr, mc.load_at_s)})
+        turn = [CommandSegment(name="turn", seconds=mc.turn_seconds, yaw_rate=dep.agent.joystick.max_yaw_rate)]
+        tr = walk("turn", turn)
+        mob.append({"walk": "turn", "payload_kg": 0.0, "survival": M.survival(tr, mc.turn_seconds),
+                    **M.turn_figures(tr, ecfg.settle_s)})
+        tables["mobility"] = pd.DataFrame(mob)
+
+    rc = ecfg.robustness
+    if rc.enabled:
+        fwd = [CommandSegment(name="forward", seconds=rc.seconds, vx=dep.agent.joystick.max_forward)]
+        conds: list[tuple[str, str, float, Conditions]] = []
+        conds += [(f"push {f:g} N", "push_newtons", f, Conditions(push_newtons=f, push_at_s=rc.push_at_s,
+                                                                  push_duration_s=rc.push_duration_s))
+                  for f in rc.push_newtons]
+        conds += [(f"friction {mu:g}", "friction", mu, Conditions(friction=mu)) for mu in rc.friction]
+        conds += [(f"trunk mass x{s:g}", "mass_scale", s, Conditions(mass_scale=s)) for s in rc.mass_scale]
+        rows = []
+        for label, factor, value, cond in conds:
+            tr = walk(f"robustness: {label}", fwd, cond)
+            moved = tr[tr["t"] >= 0]
+            rows.append({"condition": label, "factor": factor, "value": value, "survival": M.survival(tr, rc.seconds),
+                         "distance_m": float(moved["x"].iloc[-1] - moved["x"].iloc[0]) if len(moved) > 1 else 0.0})
+        tables["robustness"] = pd.DataFrame(rows)
+
+    tg = tables["tracking"][tables["tracking"]["robot"] == "tiangou"]
+    key = {"survival": float(tg["survival"].iloc[0]), "tracking_error": M.tracking_error(tg),
+           "segments_tracked": float(tg["tracked"].mean())}
+    if "robustness" in tables:
+        key["robustness_survival"] = float(tables["robustness"]["survival"].mean())
+    ev = Evaluation(traces, tables, key, learning or {}, {"sequence_seconds": ecfg.sequence_seconds})
+    tables["summary"] = _summary(ecfg, ev)
+    return ev
+
+
+def write_outputs(ev: Evaluation, cfg: EvaluateConfig, out_dir: str | Path, title: str = "Tiangou policy evaluation",
+                  comparison: dict[str, Any] | None = None) -> dict[str, Path]:
+    """Write ``<table>.parquet`` for every table and trace, the figures (PNG) and ``report.html`` into
+    ``out_dir``; returns name → path. Each file is written whole or not at all."""
+    from tiangou.evaluate.figures import write_figures
+    from tiangou.evaluate.report import write_report
+    from tiangou.paths import atomic_write
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files: dict[str, Path] = {}
+    for name, df in ev.tables.items():
+        p = out / f"{name}.parquet"
+        with atomic_write(p) as tmp:
+            df.to_parquet(tmp, index=False)
+        files[name] = p
+    traces = pd.concat([df.assign(walk=name) for name, df in ev.traces.items()], ignore_index=True)
+    p = out / "traces.parquet"
+    with atomic_write(p) as tmp:
+        traces.to_parquet(tmp, index=False)
+    files["traces"] = p
+    figures = write_figures(ev, cfg, out)
+    files.update(figures)
+    files["report"] = write_report(ev, cfg, figures, out / "report.html", title, comparison)
+    return files
