@@ -1,8 +1,11 @@
 """Flow ``ablation``: gaits × variants of retargeting (paper §IV-A, Fig. 3–6).
 
-source (Go1 under MPC, or a clip file) → one cached ``retarget-cell`` task per (gait, variant),
-each a nested MLflow run → the table (parquet, CSV), its summary and the figures as artifacts of
-the parent run.
+source (Go1 under MPC, or a clip file) → one cached ``retarget-cell`` task per (gait, variant)
+→ the table (parquet, CSV), its summary and the figures as artifacts of the parent run.
+
+Runs: the flow's parent run → the source stage's run and the ``retarget`` stage's run → one run
+per cell under the latter. The per-variant summary is the parent run's description, the table of
+cells the stage run's.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from prefect import flow
 
 from tasks.go1 import go1_source
 from tasks.retarget import ablation_report, retarget_cell
-from tasks.tracking import flow_experiment, tracked_run
+from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_run
 from tiangou.config import Config, load_config
 from tiangou.paths import state_dir
 
@@ -44,14 +47,38 @@ def ablation_flow(preset: str | None = None, overrides: list[str] | None = None,
     with tracked_run(experiment, "ablation", config=cfg.to_dict(["run", "retarget"]),
                      tags={"gaits": ",".join(gaits), "variants": ",".join(variants)}) as parent:
         source = source_stage(cfg, gaits, experiment, parent.run_id)
-        if parallel:  # one task per cell on the flow's task runner (Dask workers, see run_ablation)
-            futures = [retarget_cell.submit(source, g, v, rc_dict, experiment, parent.run_id) for g in gaits for v in variants]
-            rows = [f.result() for f in futures]
-        else:
-            rows = [retarget_cell(source, g, v, rc_dict, experiment, parent.run_id) for g in gaits for v in variants]
+        with stage_run(experiment, "retarget", parent.run_id, tags={"cells": len(gaits) * len(variants)}) as stage:
+            if parallel:  # one task per cell on the flow's task runner (Dask workers, see run_ablation)
+                futures = [retarget_cell.submit(source, g, v, rc_dict, experiment, stage.run_id)
+                           for g in gaits for v in variants]
+                rows = [f.result() for f in futures]
+            else:
+                rows = [retarget_cell(source, g, v, rc_dict, experiment, stage.run_id) for g in gaits for v in variants]
+            stage.set_description(cells_markdown(rows))
         out = out_dir or str(state_dir() / "ablation" / parent.run_id)
         report = ablation_report(rows, out, experiment, parent.run_id)
-    return {"rows": rows, "report": report, "parent_run_id": parent.run_id, "experiment": experiment, "source": source}
+        parent.set_description(summary_markdown(report["summary"], len(rows)))
+    return {"rows": rows, "report": report, "parent_run_id": parent.run_id, "stage_run_id": stage.run_id,
+            "experiment": experiment, "source": source}
+
+
+def cells_markdown(rows: list[dict[str, Any]]) -> str:
+    """The retarget stage's description: one line per cell (gait, variant, metrics, checks)."""
+    from tiangou.retarget.ablation import METRICS
+
+    columns = ["gait", "variant", *[m for m in METRICS if any(m in r for r in rows)], "checks_passed"]
+    return f"### Cells ({len(rows)})\n\n" + markdown_table(rows, columns)
+
+
+def summary_markdown(summary_csv: str, cells: int) -> str:
+    """The parent run's description: the per-variant summary (mean over gaits of the % columns)."""
+    import pandas as pd
+
+    avg = pd.read_csv(summary_csv, index_col=0)
+    rows = [{"variant": v, **{c: float(x) for c, x in row.items()}} for v, row in avg.iterrows()]
+    return (f"### Ablation summary\n\n{cells} cells; per variant, the mean over gaits of each change in % "
+            "(vs IK and vs CAR). Table: `ablation/ablation.csv`, figures: `figures/`.\n\n"
+            + markdown_table(rows, ["variant", *avg.columns]))
 
 
 def run_ablation(preset: str | None = None, overrides: Sequence[str] = (), gaits: Sequence[str] | None = None,

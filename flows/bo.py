@@ -6,6 +6,10 @@ Dask LocalCluster with ``bo.workers > 1`` or on an existing scheduler with ``bo.
 Up to ``workers`` trials run at once; each result is observed as it arrives and the freed worker
 gets a new Thompson suggestion at once. The study file is rewritten after every observation, so
 running the same command again resumes: interrupted trials run first, completed ones never rerun.
+
+Runs: the study's run (the flow's parent, or the ``bo`` stage's run under another flow's parent
+when ``parent_run_id`` is given) → one run per trial; the study's summary (counts, the best
+configuration, the top of the posterior table) is the study run's description.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from prefect import flow
 from prefect.futures import as_completed
 
 from tasks.bo import bo_trial
-from tasks.tracking import flow_experiment, tracked_run
+from tasks.tracking import flow_experiment, markdown_table, tracked_run
 from tiangou.bo import SearchSpace, Study
 from tiangou.bo.report import convergence_plot, sampling_heatmap, write_posterior_table
 from tiangou.config import load_config, stable_hash
@@ -100,20 +104,39 @@ def run_trials(study: Study, target: int, workers: int, objective: str, settings
             parent.log_metrics({"trial_failed": 1.0}, step=trial.id)
 
 
+def study_markdown(study: Study, summary: dict[str, Any], title: str, top: int = 5) -> str:
+    """The study run's description: trial counts, the best configuration, the top of the posterior table."""
+    text = f"### {title}\n\n" + markdown_table(
+        [summary], ["trials", "complete", "failed", "best_observed", "best_posterior_mean", "best_posterior_sd"])
+    if summary.get("best"):
+        text += "\n\n**Best configuration** (by posterior mean)\n\n" + markdown_table([summary["best"]])
+    if study.completed():
+        text += (f"\n\n**Top {top} by posterior mean** (all: `tables/posterior_table.csv`)\n\n"
+                 + markdown_table(study.posterior_table(top)))
+    return text
+
+
 @flow(name="bo", log_prints=False, validate_parameters=False)
-def bo_flow(preset: str | None = None, overrides: Sequence[str] = ()) -> dict[str, Any]:
-    """Run (or resume) the study of ``bo``: ``bo.trials`` trials in all, then h* and the artifacts."""
+def bo_flow(preset: str | None = None, overrides: Sequence[str] = (), experiment: str | None = None,
+            parent_run_id: str | None = None) -> dict[str, Any]:
+    """Run (or resume) the study of ``bo``: ``bo.trials`` trials in all, then h* and the artifacts.
+
+    ``experiment``/``parent_run_id``: open the study's run there, as the ``bo`` stage run of another
+    flow's parent run (default: its own parent run in the ``bo`` experiment).
+    """
     cfg = load_config(preset, overrides)
     bo = cfg.bo
     space = SearchSpace.from_yaml(bo.space)
     settings = trial_settings(cfg, space)
     path = study_path(cfg, settings)
     study = open_study(cfg, space, path)
-    experiment = flow_experiment("bo", cfg.run.experiment_prefix)
+    experiment = experiment or flow_experiment("bo", cfg.run.experiment_prefix)
     sections = ["run", "bo"] + (["ppo", "train", "env"] if bo.objective == "train" else [])
+    stage_tags = {"stage": "bo"} if parent_run_id else {}
     with tracked_run(experiment, f"study:{bo.study}:{bo.mode}", config=cfg.to_dict(sections),
+                     parent_run_id=parent_run_id,
                      tags={"bo.study_path": str(path), "bo.objective": bo.objective,
-                           "bo.resumed_trials": len(study.trials)}) as parent:
+                           "bo.resumed_trials": len(study.trials), **stage_tags}) as parent:
         run_trials(study, bo.trials, bo.workers, bo.objective, settings, experiment, parent)
         _log_artifacts(parent, study)
         summary: dict[str, Any] = {"study_path": str(path), "parent_run_id": parent.run_id, "experiment": experiment,
@@ -128,6 +151,7 @@ def bo_flow(preset: str | None = None, overrides: Sequence[str] = ()) -> dict[st
                                 "best_observed": summary["best_observed"]})
             parent.log_dict(summary["best"], "best_config.json")
         parent.log_metrics({"trials_complete": summary["complete"], "trials_failed": summary["failed"]})
+        parent.set_description(study_markdown(study, summary, f"Study {bo.study} ({bo.mode}, {bo.objective})"))
         if bo.retrain_best and bo.objective == "train" and study.completed():
             from flows.train import train_flow
             from tasks.bo import ppo_overrides
@@ -177,18 +201,19 @@ def shared_prefect_api() -> None:
     os.environ["PREFECT_API_URL"] = server.api_url
 
 
-def run_bo(preset: str | None = None, overrides: Sequence[str] = ()) -> dict[str, Any]:
+def run_bo(preset: str | None = None, overrides: Sequence[str] = (), experiment: str | None = None,
+           parent_run_id: str | None = None) -> dict[str, Any]:
     """``bo_flow`` on the task runner that ``bo.workers`` / ``bo.dask_address`` ask for."""
     from flows.runners import make_task_runner
 
     cfg = load_config(preset, overrides)
     shared_prefect_api()
     if make_task_runner(cfg.bo.workers, cfg.bo.dask_address) is None:
-        return bo_flow(preset, list(overrides))
+        return bo_flow(preset, list(overrides), experiment, parent_run_id)
     overrides = list(overrides)
     if cfg.bo.dask_address:
         n = existing_cluster_workers(cfg.bo.dask_address)
         if cfg.bo.workers == 1:  # unless told otherwise, keep every worker of the cluster busy
             overrides.append(f"bo.workers={n}")
     runner = make_task_runner(cfg.bo.workers, cfg.bo.dask_address)  # again: now it forwards the API URL
-    return bo_flow.with_options(task_runner=runner)(preset, overrides)
+    return bo_flow.with_options(task_runner=runner)(preset, overrides, experiment, parent_run_id)

@@ -3,6 +3,9 @@
 source (the same cached Go1 MPC clip as the ablation) → a cached ``retarget-cell`` per (grid
 point, gait) → the table (parquet, CSV) logged on the parent run. Served on a schedule with
 ``tiangou serve sweep --cron "0 3 * * *"`` (needs a real Prefect server).
+
+Runs: the flow's parent run → the source stage's run and the ``retarget`` stage's run → one run
+per cell under the latter; the table of changes against the baseline is the parent's description.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from prefect import flow
 
 from flows.ablation import source_stage
 from tasks.retarget import retarget_cell
-from tasks.tracking import flow_experiment, tracked_run
+from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_run
 from tiangou.config import load_config
 from tiangou.paths import state_dir
 from tiangou.sweep import grid_points, sweep_table
@@ -30,12 +33,14 @@ def sweep_flow(preset: str | None = "quick", overrides: list[str] | None = None)
     with tracked_run(experiment, "sweep", config=cfg.to_dict(["run", "retarget", "sweep"])) as parent:
         source = source_stage(cfg, list(sw.gaits), experiment, parent.run_id)
         rows = []
-        for param, value in grid_points(sw):
-            rc = dict(base) if value is None else {**base, param: value}
-            for gait in sw.gaits:
-                cell = retarget_cell(source, gait, sw.variant, rc, experiment, parent.run_id)
-                rows.append({"parameter": param, "value": value, **{k: v for k, v in cell.items()
-                                                                     if k not in ("checks", "clip", "mlflow_run_id", "variant")}})
+        with stage_run(experiment, "retarget", parent.run_id) as stage:
+            for param, value in grid_points(sw):
+                rc = dict(base) if value is None else {**base, param: value}
+                for gait in sw.gaits:
+                    cell = retarget_cell(source, gait, sw.variant, rc, experiment, stage.run_id)
+                    rows.append({"parameter": param, "value": value, **{
+                        k: v for k, v in cell.items() if k not in ("checks", "clip", "mlflow_run_id", "variant")}})
+            stage.set_tags({"cells": len(rows)})
         table = sweep_table(rows)
         out = state_dir() / "sweep" / parent.run_id
         out.mkdir(parents=True, exist_ok=True)
@@ -44,4 +49,9 @@ def sweep_flow(preset: str | None = "quick", overrides: list[str] | None = None)
         parent.log_artifact(out / "sweep.csv", "sweep")
         parent.log_artifact(out / "sweep.parquet", "sweep")
         parent.log_metrics({"cells": float(len(rows))})
-    return {"table": str(out / "sweep.csv"), "rows": len(rows), "parent_run_id": parent.run_id, "experiment": experiment}
+        pct = [c for c in table.columns if c.endswith("_vs_baseline_pct")]
+        parent.set_description(f"### Sweep ({sw.variant}, {len(rows)} cells)\n\nChange of each metric in % against "
+                               "the baseline. Table: `sweep/sweep.csv`.\n\n"
+                               + markdown_table(table.to_dict("records"), ["parameter", "value", "gait", *pct]))
+    return {"table": str(out / "sweep.csv"), "rows": len(rows), "parent_run_id": parent.run_id,
+            "stage_run_id": stage.run_id, "experiment": experiment}

@@ -5,6 +5,13 @@ workers), so nothing here relies on ``mlflow.start_run``'s implicit stack: every
 an :class:`mlflow.MlflowClient` with an explicit run id, and a child run names its parent with the
 ``mlflow.parentRunId`` tag (which the MLflow UI nests under the parent).
 
+Runs nest three deep at most: a flow's parent run → one run per stage (:func:`stage_run`) → the
+stage's cells (one run per ablation cell, sweep point, BO trial...). Every experiment the platform
+creates or writes to is marked as a model-training experiment (:data:`EXPERIMENT_KIND`), and links
+into the UI (:func:`ui_link`) open its runs table in the UI's Model-training view, not its GenAI
+trace onboarding page; a parent run's summary table is its description
+(:meth:`TrackedRun.set_description`, Markdown).
+
 A run that raises is ended FAILED, with the error in the ``error`` tag; a run only ends FINISHED
 when its body completed, so nothing half-done reads as a success.
 """
@@ -25,6 +32,20 @@ from mlflow.entities import Metric, Param, RunTag
 from tasks.settings import artifact_root
 
 PREFECT_FLOW_RUN_TAG = "prefect.flow_run_id"
+PARENT_RUN_TAG = "mlflow.parentRunId"
+#: a run's description in the MLflow UI (Markdown)
+NOTE_TAG = "mlflow.note.content"
+NOTE_LIMIT = 8000
+#: MLflow 3's experiment kind: ``custom_model_development`` is a model-training experiment, whose page is
+#: its runs table (``genai_development``: the GenAI pages, "Send your first trace" while it has no traces)
+EXPERIMENT_KIND_TAG = "mlflow.experimentKind"
+EXPERIMENT_KIND = "custom_model_development"
+#: kinds the UI writes itself when it guesses (replaced by ours; a kind a user chose is left alone)
+INFERRED_KINDS = ("genai_development_inferred", "custom_model_development_inferred", "no_inferred_type")
+#: MLflow 3.18's UI takes every experiment's kind from its "GenAI | Model training" switch (kept per browser in
+#: localStorage ``mlflow.workflowType_v1``, GenAI until changed) rather than from the tag; this query in a link
+#: selects "Model training" for the page it opens
+UI_QUERY = "workflowType=machine_learning"
 
 
 def tracking_uri() -> str:
@@ -38,22 +59,53 @@ def client() -> MlflowClient:
 
 
 def experiment_id(name: str) -> str:
-    """Id of experiment ``name``, created on first use (local artifacts when the store is local)."""
+    """Id of experiment ``name``, created on first use (local artifacts when the store is local).
+
+    The experiment is marked as a model-training experiment (:func:`mark_experiment`), also when it
+    already existed without the mark (a store written before the mark existed).
+    """
     c = client()
     exp = c.get_experiment_by_name(name)
-    if exp is not None:
-        return exp.experiment_id
-    uri = tracking_uri()
-    location = None
-    if uri.startswith(("sqlite:", "file:")) or "://" not in uri:
-        location = (artifact_root() / name).as_uri()
-    try:
-        return c.create_experiment(name, artifact_location=location)
-    except Exception:  # created concurrently by another flow: look it up again
-        exp = c.get_experiment_by_name(name)
-        if exp is None:
-            raise
-        return exp.experiment_id
+    if exp is None:
+        uri = tracking_uri()
+        location = None
+        if uri.startswith(("sqlite:", "file:")) or "://" not in uri:
+            location = (artifact_root() / name).as_uri()
+        try:
+            return c.create_experiment(name, artifact_location=location, tags={EXPERIMENT_KIND_TAG: EXPERIMENT_KIND})
+        except Exception:  # created concurrently by another flow: look it up again
+            exp = c.get_experiment_by_name(name)
+            if exp is None:
+                raise
+    mark_experiment(exp, c)
+    return exp.experiment_id
+
+
+def mark_experiment(exp: Any, c: MlflowClient | None = None) -> bool:
+    """Tag experiment ``exp`` with :data:`EXPERIMENT_KIND` unless a kind was chosen for it; whether it tagged."""
+    if exp.tags.get(EXPERIMENT_KIND_TAG) not in (None, *INFERRED_KINDS):
+        return False
+    (c or client()).set_experiment_tag(exp.experiment_id, EXPERIMENT_KIND_TAG, EXPERIMENT_KIND)
+    return True
+
+
+def mark_experiments(prefix: str = "tiangou-") -> list[str]:
+    """Mark every active experiment whose name starts with ``prefix`` (e.g. before serving the UI); their names."""
+    c = client()
+    marked = []
+    for exp in c.search_experiments(filter_string=f"name LIKE '{prefix}%'", max_results=1000):
+        if mark_experiment(exp, c):
+            marked.append(exp.name)
+    return marked
+
+
+def ui_link(experiment_id: str, run_id: str | None = None, base: str = "http://127.0.0.1:5000",
+            tab: str | None = None) -> str:
+    """A link into the MLflow UI: an experiment's runs table, or a run's page (``tab``: e.g. ``artifacts``)."""
+    path = f"{base.rstrip('/')}/#/experiments/{experiment_id}/runs"
+    if run_id:
+        path += f"/{run_id}" + (f"/{tab}" if tab else "")
+    return f"{path}?{UI_QUERY}"
 
 
 def current_flow_run_id() -> str | None:
@@ -130,6 +182,16 @@ class TrackedRun:
             parent = str(Path(name).parent)
             self.log_artifact(path, None if parent == "." else parent)
 
+    def set_description(self, markdown: str) -> None:
+        """The run's description in the MLflow UI (the ``mlflow.note.content`` tag), in Markdown.
+
+        Cut at MLflow's tag limit (8000 characters) on a line boundary, saying so.
+        """
+        if len(markdown) > NOTE_LIMIT:
+            cut = markdown.rfind("\n", 0, NOTE_LIMIT - 100)
+            markdown = markdown[:cut if cut > 0 else NOTE_LIMIT - 100] + "\n\n*(cut: the full table is an artifact)*"
+        self.client.set_tag(self.run_id, NOTE_TAG, markdown)
+
     def end(self, status: str = "FINISHED") -> None:
         self.client.set_terminated(self.run_id, status)
 
@@ -143,7 +205,7 @@ def tracked_run(experiment: str, run_name: str, config: Mapping[str, Any] | None
     if fid:
         all_tags[PREFECT_FLOW_RUN_TAG] = fid
     if parent_run_id:
-        all_tags["mlflow.parentRunId"] = parent_run_id
+        all_tags[PARENT_RUN_TAG] = parent_run_id
     c = client()
     run = c.create_run(experiment_id(experiment), tags={k: str(v) for k, v in all_tags.items()}, run_name=run_name)
     tracked = TrackedRun(run.info.run_id)
@@ -159,6 +221,44 @@ def tracked_run(experiment: str, run_name: str, config: Mapping[str, Any] | None
         finally:
             raise
     tracked.end("FINISHED")
+
+
+@contextmanager
+def stage_run(experiment: str, stage: str, parent_run_id: str, tags: Mapping[str, Any] | None = None,
+              run_name: str | None = None) -> Iterator[TrackedRun]:
+    """A stage's run under a flow's parent run: the parent to pass to the stage's cells (tag ``stage``)."""
+    with tracked_run(experiment, run_name or stage, parent_run_id=parent_run_id,
+                     tags={"stage": stage, **(tags or {})}) as run:
+        yield run
+
+
+def _cell(value: Any, digits: int) -> str:
+    if isinstance(value, bool) or value is None:
+        return "" if value is None else str(value).lower()
+    if isinstance(value, float):
+        return "" if value != value else f"{value:.{digits}g}"
+    if isinstance(value, list | tuple):
+        return ", ".join(_cell(v, digits) for v in value)
+    if isinstance(value, Mapping):
+        return "; ".join(f"{k}: {_cell(v, digits)}" for k, v in value.items())
+    return str(value)
+
+
+def _escape(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def markdown_table(rows: list[Mapping[str, Any]], columns: list[str] | None = None, digits: int = 4) -> str:
+    """``rows`` as a Markdown table (floats to ``digits`` significant digits; lists and dicts inline)."""
+    columns = columns or list(dict.fromkeys(k for r in rows for k in r))
+    lines = ["| " + " | ".join(_escape(str(c)) for c in columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(_escape(_cell(r.get(c), digits)) for c in columns) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def stage_summary_markdown(rows: list[Mapping[str, Any]], title: str = "Stages") -> str:
+    """A flow's stage rows (``stage``, ``cached``, ``skipped``, ``seconds``, ``metrics``) as a run description."""
+    return f"### {title}\n\n" + markdown_table(rows, ["stage", "cached", "skipped", "seconds", "metrics"])
 
 
 def flow_experiment(flow: str, prefix: str = "tiangou") -> str:

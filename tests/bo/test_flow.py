@@ -31,6 +31,9 @@ def test_flow_runs_trials_logs_figures_and_resumes(tmp_path):
     names = {a.path for a in c.list_artifacts(parent.info.run_id, "figures")}
     assert names == {"figures/fig7_convergence.png", "figures/fig8_sampling_heatmap.png"}
     assert [a.path for a in c.list_artifacts(parent.info.run_id, "tables")] == ["tables/posterior_table.csv"]
+    note = parent.data.tags["mlflow.note.content"]  # the study's summary is the run's description
+    assert note.startswith("### Study flowtest") and "| trials | complete | failed |" in note
+    assert f"| 5 | {first['complete']} | {first['failed']} |" in note and "**Top 5 by posterior mean**" in note
     before = json.loads(open(first["study_path"]).read())["trials"]
 
     # the same command with a larger budget continues the same study: nothing rerun

@@ -30,6 +30,7 @@ def test_ablation_cells_on_two_dask_workers(tmp_path):
     assert sorted((r["gait"], r["variant"]) for r in result["rows"]) == [("Pace", "car"), ("Pace", "ik"),
                                                                           ("Trot", "car"), ("Trot", "ik")]
     c = client()
-    for row in result["rows"]:
-        assert c.get_run(row["mlflow_run_id"]).data.tags["mlflow.parentRunId"] == result["parent_run_id"]
+    assert c.get_run(result["stage_run_id"]).data.tags["mlflow.parentRunId"] == result["parent_run_id"]
+    for row in result["rows"]:  # cells nest under the retarget stage's run
+        assert c.get_run(row["mlflow_run_id"]).data.tags["mlflow.parentRunId"] == result["stage_run_id"]
     assert (tmp_path / "ablation" / "ablation.csv").exists()

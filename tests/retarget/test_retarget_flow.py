@@ -46,9 +46,20 @@ def test_ablation_flow_table_figures_and_cache(source_file, tmp_path):
     assert pd.read_parquet(res["report"]["parquet"]).shape == table.shape
     assert len(res["report"]["figures"]) == 4
     client = MlflowClient()
-    children = client.search_runs([client.get_run(res["parent_run_id"]).info.experiment_id],
-                                  f"tags.mlflow.parentRunId = '{res['parent_run_id']}'")
+    parent = client.get_run(res["parent_run_id"])
+    exp = [parent.info.experiment_id]
+    # flow run -> stage run -> cell runs
+    stages = client.search_runs(exp, f"tags.mlflow.parentRunId = '{res['parent_run_id']}'")
+    assert [r.info.run_id for r in stages] == [res["stage_run_id"]]
+    assert stages[0].data.tags["stage"] == "retarget" and stages[0].info.status == "FINISHED"
+    children = client.search_runs(exp, f"tags.mlflow.parentRunId = '{res['stage_run_id']}'")
     assert {r.data.tags["variant"] for r in children} == {"ik", "car", "car-cc"} and len(children) == 6
+    # the summary table is the parent run's description, the cells' table the stage run's
+    note = parent.data.tags["mlflow.note.content"]
+    assert "### Ablation summary" in note and "| variant |" in note
+    assert all(f"| {v} |" in note for v in ("ik", "car", "car-cc"))
+    cells = stages[0].data.tags["mlflow.note.content"]
+    assert "### Cells (6)" in cells and "| Turn Left | car-cc |" in cells
     arts = {a.path for a in client.list_artifacts(res["parent_run_id"])}
     assert {"ablation", "figures"} <= arts
     again = ablation_flow(None, over, ["Trot"], ["car"], str(tmp_path / "out2"))
