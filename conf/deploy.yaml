@@ -1,6 +1,6 @@
 # Deployment over LCM (section `deploy`, paper §IV-C): the push, the robot-side agent, the joint map.
 lcm_url: "udpm://239.255.76.67:7667?ttl=0"   # ttl=0: multicast that never leaves this host
-alias: candidate                # what `tiangou deploy` pushes by default
+alias: champion                 # what `tiangou deploy` pushes by default: the best evaluated policy (`tiangou evaluate` moves it)
 registry_name: tiangou-policy
 deployed_alias: deployed        # moved to the version an agent accepted
 chunk_size: 32768               # bytes per chunk

@@ -6,4 +6,5 @@ variant: car-jl        # CAR without the joint low-pass: on the MPC data JL (eta
 ablation: true         # the 6 gaits x 7 variants ablation of retarget.ablation
 optimise: false        # Bayesian optimisation of PPO (bo section) before the final training
 register_policy: true         # export (TorchScript + ONNX) and register the policy as train.register_name@alias
+evaluate_policy: true  # the registered policy through the robot agent on the paper's tests (section evaluate); 'champion' moves to it when better
 deploy: false          # push the registered policy to the robot agent at deploy.lcm_url (one must be running)

@@ -57,7 +57,8 @@ _USER_ERRORS = (TiangouError, *TiangouError.__subclasses__(), *(c for sub in Tia
                                                                 for c in sub.__subclasses__()))
 
 #: commands that run flows (and so touch the embedded stores)
-_FLOW_COMMANDS = {"run", "stage", "robots", "go1", "ingest", "retarget", "ablation", "sweep", "train", "bo", "deploy"}
+_FLOW_COMMANDS = {"run", "stage", "robots", "go1", "ingest", "retarget", "ablation", "sweep", "train", "bo", "deploy",
+                  "evaluate"}
 
 
 def _quiet_prefect() -> None:

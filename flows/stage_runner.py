@@ -32,6 +32,7 @@ class StageOutcome:
     seconds: float
     metrics: dict[str, Any] = field(default_factory=dict)
     skipped: bool = False
+    own_run: bool = False  #: the stage made its own stage run (no "(cached)" run is added for it)
 
 
 def storage_path() -> Path:

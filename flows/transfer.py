@@ -1,9 +1,11 @@
 """Flow ``transfer``: the end-to-end pipeline.
 
 robots → source (Go1 under MPC, or an ingested log) → retarget (CAR clips of ``transfer.train_gaits``)
-→ ablation (gaits × variants, table and Fig. 3–6) → bo (when ``transfer.optimise``) → train → evaluate
+→ ablation (gaits × variants, table and Fig. 3–6) → bo (when ``transfer.optimise``) → train
 → register (export, MLflow model ``train.register_name`` with ``train.register_alias``, with the deploy
-bundle) → deploy (when ``transfer.deploy``: push the registered version to the robot agent at
+bundle) → evaluate (average return, trained vs untrained, in the env; then, when ``transfer.evaluate_policy``,
+the registered policy through the robot agent on the paper's tests, compared with the ``champion``,
+which moves to it only when it is better: :mod:`tasks.evaluate`) → deploy (when ``transfer.deploy``: push the registered version to the robot agent at
 ``deploy.lcm_url`` and move the alias ``deployed`` to it; never cached, it acts on a robot).
 
 Each stage is one or more cached tasks with their own child runs under this flow's parent run; a
@@ -27,7 +29,7 @@ from tiangou.errors import ConfigError
 from tiangou.robots.spec import robot_yaml
 
 #: stage names in pipeline order
-STAGES: tuple[str, ...] = ("robots", "source", "retarget", "ablation", "bo", "train", "evaluate", "register", "deploy")
+STAGES: tuple[str, ...] = ("robots", "source", "retarget", "ablation", "bo", "train", "register", "evaluate", "deploy")
 
 
 def _combine(name: str, outcomes: list[StageOutcome], result: Any) -> StageOutcome:
@@ -138,21 +140,55 @@ def _train(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutc
 
 
 def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+    from tasks.evaluate import bundle_evaluation_task, evaluate_and_promote
+    from tasks.tracking import stage_run
     from tasks.train import evaluate_task
 
     ppo, train, env, clips = _train_sections(cfg, ctx)
-    common = {"ppo": ppo, "train": train, "env": env, "clip_paths": clips, "_experiment": ctx["experiment"],
-              "_parent_run_id": ctx["parent_run_id"], **mode}
-    outs = [run_stage("evaluate", evaluate_task, checkpoint=ctx["train"]["checkpoint"], label="trained", **common)]
-    if ctx["train"].get("initial_checkpoint"):
-        outs.append(run_stage("evaluate", evaluate_task, checkpoint=ctx["train"]["initial_checkpoint"], label="untrained",
-                              **common))
-    result = {"trained": outs[0].result, "untrained": outs[1].result if len(outs) > 1 else None}
-    out = _combine("evaluate", outs, result)
-    out.metrics = {"return": round(result["trained"]["average_return"], 3)}
-    if result["untrained"]:
-        out.metrics["untrained"] = round(result["untrained"]["average_return"], 3)
-    return out
+    with stage_run(ctx["experiment"], "evaluate", ctx["parent_run_id"]) as stage:
+        common = {"ppo": ppo, "train": train, "env": env, "clip_paths": clips, "_experiment": ctx["experiment"],
+                  "_parent_run_id": stage.run_id, **mode}
+        outs = [run_stage("evaluate", evaluate_task, checkpoint=ctx["train"]["checkpoint"], label="trained", **common)]
+        if ctx["train"].get("initial_checkpoint"):
+            outs.append(run_stage("evaluate", evaluate_task, checkpoint=ctx["train"]["initial_checkpoint"],
+                                  label="untrained", **common))
+        result: dict[str, Any] = {"trained": outs[0].result, "untrained": outs[1].result if len(outs) > 1 else None}
+        registered = ctx.get("register")
+        policy = None
+        if cfg.transfer.evaluate_policy and registered:
+            import time
+
+            start = time.perf_counter()
+
+            hits: list[bool] = []
+
+            def cached_evaluation(**kw: Any) -> dict[str, Any]:
+                o = run_stage("evaluate", bundle_evaluation_task, **kw, **mode)
+                hits.append(o.cached)
+                return o.result
+
+            policy = evaluate_and_promote(cfg.section("evaluate").model_dump(mode="json"), cfg.deploy.model_dump(mode="json"),
+                                          cfg.section("gaits").model_dump(mode="json"), version=int(registered["version"]),
+                                          experiment=ctx["experiment"], parent_run_id=stage.run_id,
+                                          evaluate_fn=cached_evaluation)
+            result["policy"] = {**policy["candidate"], "comparison": policy["comparison"]}
+            outs.append(StageOutcome("evaluate", None, all(hits), time.perf_counter() - start))
+        out = _combine("evaluate", outs, result)
+        out.own_run = True
+        out.metrics = {"return": round(result["trained"]["average_return"], 3)}
+        if result["untrained"]:
+            out.metrics["untrained"] = round(result["untrained"]["average_return"], 3)
+        if policy:
+            key, cmp = policy["candidate"]["key"], policy["comparison"]
+            out.metrics.update({"survival": round(key["survival"], 3), "tracking_error": round(key["tracking_error"], 3),
+                                "champion": f"{cmp['decision']} ({cmp['champion_after']})"})
+        elif not cfg.transfer.evaluate_policy:
+            out.metrics["policy"] = "skipped (transfer.evaluate_policy=false)"
+        else:
+            out.metrics["policy"] = "skipped (no registered policy)"
+        stage.set_tags({"cached": str(out.cached).lower()})
+        stage.log_dict(result, "evaluate.json")
+        return out
 
 
 def _register(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
@@ -231,7 +267,7 @@ def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = No
                 progress(name, None)
             outcome = STAGE_FUNCS[name](cfg, ctx, mode)
             ids = _run_ids(outcome.result)
-            if outcome.cached and ids:
+            if outcome.cached and ids and not outcome.own_run:
                 record_cached(outcome, experiment, parent.run_id, ids)
             ctx[name] = outcome.result
             rows.append({"stage": name, "cached": outcome.cached, "skipped": outcome.skipped,

@@ -39,8 +39,10 @@ def resolve_version(name: str, alias: str | None = None, version: int | None = N
         return c.get_model_version_by_alias(name, alias)
     except MlflowException as exc:
         what = f"version {version}" if version is not None else f"alias {alias!r}" if alias else f"run {run_id}"
+        hint = ("; `tiangou evaluate` makes the first evaluated policy the champion, or choose one with --alias "
+                "candidate / --version N") if alias == "champion" else ""
         raise DeployError(f"registered model {name!r} has no {what} in {tracking_uri()} "
-                          f"({exc.message.splitlines()[0]})") from None
+                          f"({exc.message.splitlines()[0]}){hint}") from None
 
 
 def fetch_bundle(name: str, version: str) -> bytes:

@@ -8,7 +8,7 @@ from tiangou.config import Section
 
 
 class TransferConfig(Section):
-    """Choices of the end-to-end transfer flow (source → retarget → ablation → BO → train → evaluate → register → deploy)."""
+    """Choices of the end-to-end transfer flow (source → retarget → ablation → BO → train → register → evaluate → deploy)."""
 
     source: str = Field("mpc", description="'mpc': simulate the Go1 under MPC; else a Go1 log file to ingest.")
     train_gaits: list[str] = Field(default_factory=lambda: ["Trot"], description="Gaits whose retargeted clips train the policy.")
@@ -16,5 +16,7 @@ class TransferConfig(Section):
     ablation: bool = Field(True, description="Run the retargeting ablation (gaits x variants of retarget.ablation).")
     optimise: bool = Field(False, description="Tune PPO by Bayesian optimisation (bo section) before the final training.")
     register_policy: bool = Field(True, description="Export the final policy and register it (train.register_name, alias).")
+    evaluate_policy: bool = Field(True, description="Evaluate the registered policy through the robot agent on the paper's "
+                                                    "tests (section evaluate) and move 'champion' to it when it is better.")
     deploy: bool = Field(False, description="Push the registered policy to the robot agent at deploy.lcm_url "
                                             "(`tiangou robot-agent` must be running there) and alias it 'deployed'.")

@@ -43,7 +43,7 @@ def _write_report(path: Path | None, data: dict) -> None:
 def register(app: typer.Typer) -> None:
     @app.command("deploy")
     def deploy_cmd(
-        alias: Annotated[str | None, typer.Option("--alias", help="Registry alias (default: deploy.alias, 'candidate').")] = None,
+        alias: Annotated[str | None, typer.Option("--alias", help="Registry alias (default: deploy.alias, 'champion': the best policy `tiangou evaluate` measured).")] = None,
         version: Annotated[int | None, typer.Option("--version", help="Registry version number.")] = None,
         run: Annotated[str | None, typer.Option("--run", help="The MLflow run that registered the policy.")] = None,
         lcm_url: LcmUrl = None,

@@ -22,8 +22,10 @@ def test_second_run_is_all_cache_hits_and_refresh_reruns():
 
     first = transfer_flow("quick", TINY_TRANSFER)
     assert [r["stage"] for r in first["stages"]] == ["robots", "source", "retarget", "ablation", "bo", "train",
-                                                     "evaluate", "register", "deploy"]
+                                                     "register", "evaluate", "deploy"]
     assert first["registered"]["alias"] == "candidate"
+    evaluated = _stages(first)["evaluate"]["metrics"]
+    assert "survival" in evaluated and "champion" in evaluated, evaluated  # the registered policy was walked
     again = transfer_flow("quick", TINY_TRANSFER)
     assert all(r["cached"] for r in again["stages"] if not r["skipped"]), again["stages"]
     # transfer.optimise is off in quick, and no robot agent is asked for

@@ -82,7 +82,7 @@ class DeployConfig(Section):
     """Policy push over LCM and the robot-side programs."""
 
     lcm_url: str = Field(DEFAULT_LCM_URL, description="LCM provider URL (udpm://… with ttl=0 stays on this host; memq:// in one process).")
-    alias: str = Field("candidate", description="Registry alias deployed by default.")
+    alias: str = Field("champion", description="Registry alias deployed by default: the best policy measured by `tiangou evaluate`.")
     registry_name: str = Field("tiangou-policy", description="Registered model name.")
     deployed_alias: str = Field("deployed", description="Alias moved to the version an agent accepted.")
     chunk_size: int = Field(32768, ge=1024, le=60000, description="Bytes per chunk (below LCM's 64 kB fragment size).")

@@ -153,7 +153,8 @@ def fig9_10(learning: dict[str, pd.DataFrame]):
     for ax in (a, b):
         ax.set_xlabel("iteration")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        if ax.get_lines():
+            ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
 
