@@ -9,7 +9,13 @@ from __future__ import annotations
 
 import pytest
 
-from tests.browser.helpers import assert_png_artifacts_load, body_text, wait_for, wait_for_text, wait_images_loaded
+from tests.browser.helpers import (
+    assert_png_artifacts_load,
+    body_text,
+    wait_for,
+    wait_for_text,
+    wait_images_loaded,
+)
 from tests.evaluate.conftest import BUNDLE, TINY_EVALUATE, register_bundle
 
 FIGURES = ["fig12_forward_tracking", "fig13_turn_tracking", "fig14_fr_hip", "fig15_body", "fig16_mobility",
