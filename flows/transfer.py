@@ -23,7 +23,7 @@ from prefect import flow
 
 from flows.stage_runner import StageOutcome, record_cached, run_stage
 from tasks.robots import robot_card
-from tasks.tracking import flow_experiment, tracked_run
+from tasks.tracking import flow_experiment, markdown_table, stage_run, stage_summary_markdown, tracked_run
 from tiangou.config import Config, load_config
 from tiangou.errors import ConfigError
 from tiangou.robots.spec import robot_yaml
@@ -65,25 +65,36 @@ def _source(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOut
     return out
 
 
-def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, pairs: list[tuple[str, str]]) -> list[StageOutcome]:
+def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, pairs: list[tuple[str, str]],
+           parent_run_id: str) -> list[StageOutcome]:
+    """One cached retarget cell per (gait, variant), each a run under the stage's run ``parent_run_id``."""
     from tasks.retarget import retarget_cell
 
     rc = cfg.retarget.model_dump(mode="json")
     return [run_stage(stage, retarget_cell, source_clip=ctx["source"]["clip"], gait=g, variant=v, retarget_config=rc,
-                      _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"], **mode) for g, v in pairs]
+                      _experiment=ctx["experiment"], _parent_run_id=parent_run_id, **mode) for g, v in pairs]
+
+
+def _close_stage(stage: Any, out: StageOutcome) -> StageOutcome:
+    """Mark a stage that made its own run: cached when all its cells were, its figures as the description."""
+    stage.set_tags({"cached": str(out.cached).lower()})
+    stage.set_description(f"### {out.name}\n\n" + markdown_table([{"figure": k, "value": v} for k, v in out.metrics.items()]))
+    out.own_run = True
+    return out
 
 
 def _retarget(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
     tr = cfg.transfer
-    outs = _cells(cfg, ctx, mode, "retarget", [(g, tr.variant) for g in tr.train_gaits])
-    rows = [o.result for o in outs]
-    failed = [r["gait"] for r in rows if not r["checks"]["passed"]]
-    if failed:
-        raise ConfigError(f"retargeted clip(s) of {', '.join(failed)} fail the physical checks; see their MLflow runs")
-    out = _combine("retarget", outs, {"clips": [r["clip"] for r in rows], "rows": rows})
-    out.metrics = {r["gait"]: f"{tr.variant}, EE vs Eq. 3 {r['ee_pos_l2_raw']:.3f} m, slip {r['foot_slip']:.2f} m, "
-                              f"joint vel {r['joint_vel_l2']:.1f} rad/s" for r in rows}
-    return out
+    with stage_run(ctx["experiment"], "retarget", ctx["parent_run_id"]) as stage:
+        outs = _cells(cfg, ctx, mode, "retarget", [(g, tr.variant) for g in tr.train_gaits], stage.run_id)
+        rows = [o.result for o in outs]
+        failed = [r["gait"] for r in rows if not r["checks"]["passed"]]
+        if failed:
+            raise ConfigError(f"retargeted clip(s) of {', '.join(failed)} fail the physical checks; see their MLflow runs")
+        out = _combine("retarget", outs, {"clips": [r["clip"] for r in rows], "rows": rows})
+        out.metrics = {r["gait"]: f"{tr.variant}, EE vs Eq. 3 {r['ee_pos_l2_raw']:.3f} m, slip {r['foot_slip']:.2f} m, "
+                                  f"joint vel {r['joint_vel_l2']:.1f} rad/s" for r in rows}
+        return _close_stage(stage, out)
 
 
 def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
@@ -91,15 +102,20 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
 
     if not cfg.transfer.ablation:
         return StageOutcome("ablation", None, False, 0.0, {"skipped": "transfer.ablation=false"}, skipped=True)
-    ab = cfg.retarget.ablation
-    outs = _cells(cfg, ctx, mode, "ablation", [(g, v) for g in ab.gaits for v in ab.variants])
+    from flows.ablation import summary_markdown
     from tiangou.paths import state_dir
 
-    report = ablation_report([o.result for o in outs], str(state_dir() / "ablation" / ctx["parent_run_id"]),
-                             ctx["experiment"], ctx["parent_run_id"])
-    out = _combine("ablation", outs, report)
-    out.metrics = {"cells": len(outs), "table": "ablation/ablation.csv"}
-    return out
+    ab = cfg.retarget.ablation
+    with stage_run(ctx["experiment"], "ablation", ctx["parent_run_id"]) as stage:
+        outs = _cells(cfg, ctx, mode, "ablation", [(g, v) for g in ab.gaits for v in ab.variants], stage.run_id)
+        report = ablation_report([o.result for o in outs], str(state_dir() / "ablation" / stage.run_id),
+                                 ctx["experiment"], stage.run_id)
+        out = _combine("ablation", outs, report)
+        out.metrics = {"cells": len(outs), "table": "ablation/ablation.csv"}
+        _close_stage(stage, out)
+        if isinstance(report, dict) and report.get("summary"):
+            stage.set_description(summary_markdown(report["summary"], len(outs)))
+        return out
 
 
 def _bo(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
@@ -113,7 +129,8 @@ def _bo(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome
 
     start = time.perf_counter()
     clips = "[" + ", ".join(ctx["retarget"]["clips"]) + "]"
-    summary = run_bo(ctx["preset"], [*ctx["overrides"], f"train.clips={clips}", "bo.retrain_best=false"])
+    summary = run_bo(ctx["preset"], [*ctx["overrides"], f"train.clips={clips}", "bo.retrain_best=false"],
+                     experiment=ctx["experiment"], parent_run_id=ctx["parent_run_id"])
     sets = retrain_overrides(ppo_overrides(summary["best"])) if summary.get("best") else []
     out = StageOutcome("bo", {"overrides": sets, "summary": summary}, False, time.perf_counter() - start)
     out.metrics = {"trials": summary["trials"], "best_observed": round(summary.get("best_observed", float("nan")), 3)}
@@ -141,7 +158,6 @@ def _train(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutc
 
 def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
     from tasks.evaluate import bundle_evaluation_task, evaluate_and_promote
-    from tasks.tracking import stage_run
     from tasks.train import evaluate_task
 
     ppo, train, env, clips = _train_sections(cfg, ctx)
@@ -276,6 +292,7 @@ def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = No
             if progress:
                 progress(name, rows[-1])
         parent.log_dict(rows, "summary.json")
+        parent.set_description(stage_summary_markdown(rows, title=run_name))
         parent.set_tags({"stages.cached": ",".join(r["stage"] for r in rows if r["cached"]) or "-",
                          "stages.skipped": ",".join(r["stage"] for r in rows if r["skipped"]) or "-"})
     return {"parent_run_id": parent.run_id, "experiment": experiment, "stages": rows,

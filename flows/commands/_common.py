@@ -23,5 +23,7 @@ def overrides_of(values: list[str] | None) -> list[str]:
 def mlflow_run_link(run_id: str, experiment_id: str | None = None) -> str:
     """Where to find a run in the MLflow UI (``make ui`` serves it on 127.0.0.1:5000)."""
     if experiment_id:
-        return f"http://127.0.0.1:5000/#/experiments/{experiment_id}/runs/{run_id}"
+        from tasks.tracking import ui_link
+
+        return ui_link(experiment_id, run_id)
     return f"run {run_id}"

@@ -24,6 +24,13 @@ def test_second_run_is_all_cache_hits_and_refresh_reruns():
     assert [r["stage"] for r in first["stages"]] == ["robots", "source", "retarget", "ablation", "bo", "train",
                                                      "register", "evaluate", "deploy"]
     assert first["registered"]["alias"] == "candidate"
+    c = client()
+    parent = c.get_run(first["parent_run_id"])
+    kids = c.search_runs([parent.info.experiment_id], f"tags.mlflow.parentRunId = '{first['parent_run_id']}'")
+    # flow → stage → cell: the parent holds one run per stage that ran, never the retarget cells themselves
+    assert {"retarget", "ablation", "evaluate"} <= {r.data.tags.get("stage") for r in kids}
+    assert not [r for r in kids if "variant" in r.data.tags], "a cell hangs directly under the flow's run"
+    assert "| stage |" in parent.data.tags["mlflow.note.content"]  # the stage table is the flow run's description
     evaluated = _stages(first)["evaluate"]["metrics"]
     assert "survival" in evaluated and "champion" in evaluated, evaluated  # the registered policy was walked
     again = transfer_flow("quick", TINY_TRANSFER)
