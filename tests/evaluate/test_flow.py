@@ -93,3 +93,22 @@ def test_cli_evaluate_writes_the_report_and_bad_versions_are_clear(versions, tmp
     bad = subprocess.run([str(BIN / "tiangou"), "evaluate", "--version", "999"], capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2
     assert "has no version 999" in bad.stderr and "Traceback" not in bad.stderr + bad.stdout
+
+
+def test_evaluate_over_udp_multicast_through_the_agent(versions, netns, tmp_path):
+    """`tiangou evaluate --lcm`: the agent and the simulated robot talk over real UDP multicast, in real time."""
+    from tests.deploy.test_end_to_end import _namespace_env
+
+    sets = [a for o in [*FLOW_EVALUATE, "evaluate.go1=false", "evaluate.compare_with=null",
+                        "evaluate.sequence=[{name: forward, seconds: 1.0, vx: 0.9}, {name: stand, seconds: 0.5}]"]
+            for a in ("--set", o)]
+    done = subprocess.run(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "evaluate", "--version",
+                           str(versions["trained"]), "--lcm", *sets], capture_output=True, text=True, timeout=300,
+                          env=_namespace_env(tmp_path, COLUMNS="200"))
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    assert "sequence survival (Tiangou)" in done.stdout
+    from tasks.tracking import client
+
+    runs = client().search_runs([client().get_experiment_by_name("tiangou-evaluate").experiment_id],
+                                "params.evaluate.transport = 'lcm'")
+    assert runs and runs[0].info.status == "FINISHED"
