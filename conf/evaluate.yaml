@@ -36,5 +36,6 @@ paper:
   load_peak_mps: 0.719
   height_m: [0.50, 0.39, 0.42]
   fr_hip_peak_torque_nm: [5.0, 2.0]
+learning_runs: {}       # Figs. 9-10: label -> training run id (e.g. {baseline: RUN, BO: RUN}); {}: the candidate's own
 compare_with: champion   # the candidate is compared with this alias on the same evaluation (null: none)
 promote_alias: champion  # moved to the candidate when it is better (survival, then tracking error)

@@ -78,6 +78,7 @@ def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, 
 def _close_stage(stage: Any, out: StageOutcome) -> StageOutcome:
     """Mark a stage that made its own run: cached when all its cells were, its figures as the description."""
     stage.set_tags({"cached": str(out.cached).lower()})
+    stage.log_dict({"stage": out.name, "cached": out.cached, "seconds": out.seconds, "metrics": out.metrics}, "stage.json")
     stage.set_description(f"### {out.name}\n\n" + markdown_table([{"figure": k, "value": v} for k, v in out.metrics.items()]))
     out.own_run = True
     return out

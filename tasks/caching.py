@@ -10,6 +10,9 @@ lines, so a stage's key here is built from what really determines its output:
 - the task's name.
 
 Parameters whose name starts with ``_`` (run ids, progress callbacks) are left out of the key.
+A task whose result names an entry of the tracking store (a registry version, an evaluation run) has
+the store's URI in its key too (:data:`STORE_BOUND`): the same stage against another MLflow store
+(another server, another ``TIANGOU_HOME``) runs again instead of returning a version that store lacks.
 """
 
 from __future__ import annotations
@@ -63,6 +66,10 @@ def _value_key(value: Any) -> Any:
     return value
 
 
+#: tasks whose result is an entry of the tracking store: their key includes the store's URI
+STORE_BOUND = frozenset({"export-policy", "evaluate-bundle"})
+
+
 def stage_key(task_name: str, parameters: dict[str, Any]) -> str:
     """The cache key of a stage task called with ``parameters``."""
     payload = {
@@ -71,6 +78,10 @@ def stage_key(task_name: str, parameters: dict[str, Any]) -> str:
         "library": library_hash(),
         "params": {k: _value_key(v) for k, v in sorted(parameters.items()) if not k.startswith("_")},
     }
+    if task_name in STORE_BOUND:
+        from tasks.tracking import tracking_uri
+
+        payload["store"] = tracking_uri()
     return f"{task_name}-{stable_hash(payload, 32)}"
 
 

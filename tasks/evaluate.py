@@ -60,13 +60,18 @@ def training_runs_of(version: Any) -> dict[str, str]:
     exp = export.info.experiment_id
     if not parent:
         return {}
-    trains = c.search_runs([exp], f"tags.mlflow.parentRunId = '{parent}' and tags.mlflow.runName = 'train'",
-                           max_results=5)
-    if not trains:
-        return {}
-    siblings = c.search_runs([exp], f"tags.mlflow.parentRunId = '{parent}' and tags.stage = 'bo'", max_results=5)
-    label = "BO-chosen" if siblings else "baseline"
-    return {label: trains[0].info.run_id}
+    trains = c.search_runs([exp], f"tags.mlflow.parentRunId = '{parent}' and tags.stage = 'train'", max_results=5)
+    ids = [r.info.run_id for r in trains if r.info.run_name == "train"]
+    for r in trains:  # a cached train stage points at the run that trained (when this store has it)
+        ids += [i for i in r.data.tags.get("cached_from", "").split(",") if i]
+    for run_id in ids:
+        try:
+            c.get_run(run_id)
+        except Exception:
+            continue
+        siblings = c.search_runs([exp], f"tags.mlflow.parentRunId = '{parent}' and tags.stage = 'bo'", max_results=5)
+        return {"BO-chosen" if siblings else "baseline": run_id}
+    return {}
 
 
 def _bundle_of(name: str, version: str, sha256: str) -> bytes:
@@ -163,7 +168,7 @@ def evaluate_and_promote(evaluate: dict, deploy: dict, gaits: dict, alias: str |
     mv = resolve_version(name, alias, version, run_id)
     c = client()
     fn = evaluate_fn or bundle_evaluation_task.fn
-    learning_runs = training_runs_of(mv)
+    learning_runs = dict(evaluate.get("learning_runs") or {}) or training_runs_of(mv)
     common = {"evaluate": evaluate, "deploy": deploy, "gaits": gaits, "_experiment": experiment,
               "_parent_run_id": parent_run_id}
     cand = fn(registry_name=name, version=str(mv.version), bundle_sha256=_sha_of(c, name, mv), label="candidate",

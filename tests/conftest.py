@@ -35,3 +35,31 @@ def tiangou_spec():
     from tiangou.robots import load_robot
 
     return load_robot("tiangou")
+
+
+def _netns_or_skip() -> str:
+    """A new network namespace with multicast on its loopback (root only; skips otherwise); its name."""
+    import shutil
+    import subprocess
+    import uuid
+
+    if os.geteuid() != 0 or shutil.which("ip") is None:
+        pytest.skip("network namespaces need root and iproute2 (`ip`); run as root to test UDP multicast")
+    ns = f"tiangou-test-{uuid.uuid4().hex[:8]}"
+    made = subprocess.run(["ip", "netns", "add", ns], capture_output=True, text=True)
+    if made.returncode != 0:
+        pytest.skip(f"cannot make a network namespace here: {made.stderr.strip()}")
+    for cmd in (["ip", "link", "set", "lo", "up"], ["ip", "link", "set", "lo", "multicast", "on"],
+                ["ip", "route", "add", "224.0.0.0/4", "dev", "lo"]):
+        subprocess.run(["ip", "netns", "exec", ns, *cmd], check=True)
+    return ns
+
+
+@pytest.fixture
+def netns():
+    """A network namespace of the test's own for LCM over UDP multicast, removed afterwards."""
+    import subprocess
+
+    ns = _netns_or_skip()
+    yield ns
+    subprocess.run(["ip", "netns", "delete", ns], capture_output=True)

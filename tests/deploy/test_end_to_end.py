@@ -15,7 +15,6 @@ import signal
 import subprocess
 import sys
 import time
-import uuid
 import zipfile
 from pathlib import Path
 
@@ -110,26 +109,6 @@ def _namespace_env(tmp_path: Path, **extra: str) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in ("PREFECT_API_URL", "PREFECT_SERVER_ALLOW_EPHEMERAL_MODE")}
     env.update({"TIANGOU_DEPLOY_KEY": KEY.hex(), "PREFECT_HOME": str(tmp_path / "prefect"), **extra})
     return env
-
-
-def _netns_or_skip() -> str:
-    if os.geteuid() != 0 or shutil.which("ip") is None:
-        pytest.skip("network namespaces need root and iproute2 (`ip`); run as root to test UDP multicast")
-    ns = f"tiangou-test-{uuid.uuid4().hex[:8]}"
-    made = subprocess.run(["ip", "netns", "add", ns], capture_output=True, text=True)
-    if made.returncode != 0:
-        pytest.skip(f"cannot make a network namespace here: {made.stderr.strip()}")
-    for cmd in (["ip", "link", "set", "lo", "up"], ["ip", "link", "set", "lo", "multicast", "on"],
-                ["ip", "route", "add", "224.0.0.0/4", "dev", "lo"]):
-        subprocess.run(["ip", "netns", "exec", ns, *cmd], check=True)
-    return ns
-
-
-@pytest.fixture
-def netns():
-    ns = _netns_or_skip()
-    yield ns
-    subprocess.run(["ip", "netns", "delete", ns], capture_output=True)
 
 
 @pytest.mark.slow

@@ -90,14 +90,3 @@ def copy_bundle(tmp_path_factory):
 
     return copy
 
-
-@pytest.fixture
-def netns():
-    """A network namespace of this test's own (root only; skips otherwise), removed afterwards."""
-    import subprocess
-
-    from tests.deploy.test_end_to_end import _netns_or_skip
-
-    ns = _netns_or_skip()
-    yield ns
-    subprocess.run(["ip", "netns", "delete", ns], capture_output=True)

@@ -33,6 +33,15 @@ def test_second_run_is_all_cache_hits_and_refresh_reruns():
     assert "| stage |" in parent.data.tags["mlflow.note.content"]  # the stage table is the flow run's description
     evaluated = _stages(first)["evaluate"]["metrics"]
     assert "survival" in evaluated and "champion" in evaluated, evaluated  # the registered policy was walked
+    stage = [r for r in kids if r.data.tags.get("stage") == "evaluate"][0]
+    walked = c.search_runs([parent.info.experiment_id], f"tags.mlflow.parentRunId = '{stage.info.run_id}' "
+                                                        "and tags.label = 'candidate'")
+    assert walked, "the policy evaluation is not nested under the evaluate stage"
+    figures = {f.path for f in c.list_artifacts(walked[0].info.run_id, "figures")}
+    assert "figures/fig12_forward_tracking.png" in figures, figures
+    if not _stages(first)["train"]["cached"]:  # (a train stage cached from another store has its curves there)
+        # the training run's reward and loss curves, read from MLflow (Figs. 9-10), beside the walks' figures
+        assert "figures/fig9_10_learning.png" in figures, figures
     again = transfer_flow("quick", TINY_TRANSFER)
     assert all(r["cached"] for r in again["stages"] if not r["skipped"]), again["stages"]
     # transfer.optimise is off in quick, and no robot agent is asked for

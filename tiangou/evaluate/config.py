@@ -112,6 +112,10 @@ class EvaluateConfig(Section):
     mobility: MobilityConfig = Field(default_factory=MobilityConfig)
     robustness: RobustnessConfig = Field(default_factory=RobustnessConfig)
     paper: PaperFigures = Field(default_factory=PaperFigures)
+    learning_runs: dict[str, str] = Field(
+        default_factory=dict, description="Figs. 9-10: label -> MLflow run id of a training run whose reward and loss curves "
+                                          "the report draws (e.g. {baseline: RUN, BO: RUN}); empty: the candidate's own "
+                                          "training run (labelled BO-chosen when its flow ran the bo stage).")
     compare_with: str | None = Field("champion", description="Alias the candidate is compared with (null: no comparison).")
     promote_alias: str = Field("champion", description="Alias moved to the candidate when it is better.")
 

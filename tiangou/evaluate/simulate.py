@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from tiangou.deploy.joystick import segment_at
 from tiangou.errors import ConfigError
 from tiangou.evaluate.config import CommandSegment
 
@@ -72,14 +73,6 @@ def joystick_segments(segments: list[CommandSegment], joystick: Any) -> list:
                               f"{kind} command {full} (deploy.agent.joystick)")
         out.append(Segment(s.seconds, kind, float(min(stick, 1.0)) if kind != "stand" else 1.0))
     return out
-
-
-def segment_at(segments: list[CommandSegment], t: float) -> CommandSegment | None:
-    for s in segments:
-        if t < s.seconds:
-            return s
-        t -= s.seconds
-    return None
 
 
 class _Recorder:

@@ -1,0 +1,16 @@
+"""Cache keys of stages whose result lives in the tracking store follow the store."""
+
+from __future__ import annotations
+
+
+def test_registry_bound_stages_rerun_against_another_store(monkeypatch):
+    from tasks.caching import stage_key
+
+    params = {"checkpoint": "model.pt", "ppo": {"a": 1}}
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", "sqlite:////tmp/one/mlflow.db")
+    one = {name: stage_key(name, params) for name in ("export-policy", "evaluate-bundle", "retarget-cell")}
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", "http://127.0.0.1:5999")
+    two = {name: stage_key(name, params) for name in one}
+    assert one["export-policy"] != two["export-policy"]  # a registry version of one store is not in the other
+    assert one["evaluate-bundle"] != two["evaluate-bundle"]
+    assert one["retarget-cell"] == two["retarget-cell"]  # a retargeted clip is a file: the same in any store
