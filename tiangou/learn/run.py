@@ -9,8 +9,10 @@ import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
+from tiangou.errors import DataError
 from tiangou.learn.config import PPOConfig, TrainConfig
 from tiangou.learn.rsl_config import MiniBatchPlan
 from tiangou.learn.setup import make_env
@@ -54,6 +56,8 @@ def train_policy(ppo: PPOConfig, train: TrainConfig, env_cfg: Any, clips: list[M
     a checkpoint every ``train.save_interval`` iterations and ``model_<iterations>.pt`` at the end.
     Raises :class:`~tiangou.errors.TrainingDiverged` on NaN/inf.
     """
+    if resume_from and not Path(resume_from).is_file():
+        raise DataError(f"--resume {resume_from}: no such checkpoint file (a model_<iteration>.pt that training wrote)")
     start = time.perf_counter()
     env = make_env(env_cfg, clips, train.num_envs, train.seed, train.workers, train.device)
     try:
