@@ -48,7 +48,8 @@ def _source(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOut
     from tasks.go1 import go1_source
 
     tr, ab = cfg.transfer, cfg.retarget.ablation
-    gaits = list(dict.fromkeys([*ab.gaits, *tr.train_gaits]))
+    # the ablation's gaits only when the ablation runs: a command preset simulates just what it trains on
+    gaits = list(dict.fromkeys([*(ab.gaits if tr.ablation else []), *tr.train_gaits]))
     if tr.source == "mpc":
         out = run_stage("source", go1_source, gaits=gaits, seconds=ab.seconds,
                         gaits_config=cfg.section("gaits").model_dump(mode="json"), _experiment=ctx["experiment"],

@@ -67,3 +67,17 @@ def test_resample_halves_rate(small_log):
     assert np.allclose(half.q[1], clip.q[2], atol=1e-9)
     assert np.allclose(np.linalg.norm(half.root_quat, axis=1), 1.0)
     assert isinstance(half, MotionClip)
+
+
+def test_select_gait_takes_the_longest_run_not_a_settling_stand():
+    import numpy as np
+
+    from tiangou.motion.clip import MotionClip
+
+    n = 30
+    gait = np.array(["Stand"] * 5 + ["Trot"] * 10 + ["Stand"] * 15, dtype=object)  # settle, Trot, the Stand segment
+    clip = MotionClip(np.arange(n) * 0.01, np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), np.zeros((n, 12)),
+                      np.zeros((n, 4, 3)), np.zeros((n, 4), dtype=bool), gait, "go1", {})
+    stand = clip.select_gait("Stand")
+    assert len(stand) == 15 and stand.t[0] == 0.15
+    assert len(clip.select_gait("Trot")) == 10

@@ -92,13 +92,16 @@ class MotionClip:
                           self.contacts[s], self.gait[s], self.robot, dict(self.meta))
 
     def select_gait(self, gait: str) -> MotionClip:
-        """The frames labelled ``gait`` (the first contiguous run of it) as a new clip."""
+        """The frames labelled ``gait`` as a new clip: its longest contiguous run (the first of equals), so a
+        programme's short settling Stand before its first gait is not taken for its Stand segment."""
         idx = np.flatnonzero(self.gait == gait)
         if idx.size == 0:
             raise DataError(f"clip of {self.robot}: no frames with gait {gait!r} (gaits: {', '.join(self.gaits)})")
         breaks = np.flatnonzero(np.diff(idx) > 1)
-        stop = idx[breaks[0]] + 1 if breaks.size else idx[-1] + 1
-        clip = self.slice(int(idx[0]), int(stop))
+        starts = np.concatenate([[idx[0]], idx[breaks + 1]])
+        stops = np.concatenate([idx[breaks] + 1, [idx[-1] + 1]])
+        best = int(np.argmax(stops - starts))
+        clip = self.slice(int(starts[best]), int(stops[best]))
         clip.meta["gait"] = gait
         return clip
 
