@@ -6,12 +6,11 @@ browser or a driver; without them (or without selenium) the browser tests are sk
 
 from __future__ import annotations
 
-import os
 import shutil
 
 import pytest
 
-from tests.server.conftest import BIN, free_port, serve
+from tests.server.conftest import mlflow_server_running
 
 INSTALL = "install Debian's chromium and chromium-driver (apt-get install chromium chromium-driver)"
 
@@ -52,12 +51,4 @@ def browser():
 @pytest.fixture(scope="session")
 def mlflow_ui(tmp_path_factory):
     """A real ``mlflow server --workers 1`` on 127.0.0.1 serving the UI and proxying artifacts; yields its URL."""
-    root = tmp_path_factory.mktemp("mlflow-ui")
-    port = free_port()
-    env = dict(os.environ, MLFLOW_SERVER_ENABLE_JOB_EXECUTION="false")
-    url = f"http://127.0.0.1:{port}"
-    cmd = [str(BIN / "mlflow"), "server", "--host", "127.0.0.1", "--port", str(port), "--workers", "1",
-           "--backend-store-uri", f"sqlite:///{root / 'mlflow.db'}", "--artifacts-destination", str(root / "artifacts"),
-           "--allowed-hosts", f"127.0.0.1:{port},localhost:{port}"]
-    for _ in serve(cmd, env, root, url + "/health"):
-        yield url
+    yield from mlflow_server_running(tmp_path_factory.mktemp("mlflow-ui"))

@@ -71,14 +71,20 @@ def prefect_server(tmp_path_factory):
         yield url
 
 
-@pytest.fixture(scope="session")
-def mlflow_server(tmp_path_factory):
-    """A real `mlflow server --workers 1` on 127.0.0.1; yields its URL."""
-    root = tmp_path_factory.mktemp("mlflow-server")
+def mlflow_server_running(root):
+    """A real ``mlflow server --workers 1`` on 127.0.0.1 with its store under ``root``, serving the UI and
+    proxying artifacts; yields its URL while it runs (MLflow 3.18 checks the Host header: --allowed-hosts)."""
     port = free_port()
     env = dict(os.environ, MLFLOW_SERVER_ENABLE_JOB_EXECUTION="false")
     url = f"http://127.0.0.1:{port}"
     cmd = [str(BIN / "mlflow"), "server", "--host", "127.0.0.1", "--port", str(port), "--workers", "1",
-           "--backend-store-uri", f"sqlite:///{root / 'mlflow.db'}", "--artifacts-destination", str(root / "artifacts")]
+           "--backend-store-uri", f"sqlite:///{root / 'mlflow.db'}", "--artifacts-destination", str(root / "artifacts"),
+           "--allowed-hosts", f"127.0.0.1:{port},localhost:{port}"]
     for _ in serve(cmd, env, root, url + "/health"):
         yield url
+
+
+@pytest.fixture(scope="session")
+def mlflow_server(tmp_path_factory):
+    """A real `mlflow server --workers 1` on 127.0.0.1; yields its URL."""
+    yield from mlflow_server_running(tmp_path_factory.mktemp("mlflow-server"))
