@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import subprocess
 import sys
 from typing import Annotated
 
@@ -29,7 +28,10 @@ def register(app: typer.Typer) -> None:
         env = dict(os.environ, MLFLOW_SERVER_ENABLE_JOB_EXECUTION="false")
         cmd = [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", str(port), "--workers", "1",
                "--backend-store-uri", uri, "--default-artifact-root", artifact_root().as_uri()]
-        raise typer.Exit(subprocess.call(cmd, env=env))
+        sys.stdout.flush()
+        # the server replaces this process: a SIGTERM to `tiangou ui` (a supervisor, a test) stops the server
+        # itself instead of leaving it running without its parent
+        os.execve(cmd[0], cmd, env)
 
     @app.command("config")
     def config(

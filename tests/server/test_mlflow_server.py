@@ -42,3 +42,39 @@ def test_quick_flow_into_mlflow_server(mlflow_server, tmp_path):
     for child in children:
         files = _rest(mlflow_server, f"/api/2.0/mlflow/artifacts/list?run_id={child['info']['run_id']}").get("files", [])
         assert files, f"child {child['info']['run_id']} has no artifacts"
+
+
+def test_tiangou_ui_serves_and_stops_with_its_process(tmp_path):
+    """`tiangou ui` is the MLflow server itself: it answers on 127.0.0.1, and one SIGTERM stops all of it."""
+    import signal
+    import time
+    import urllib.error
+
+    from tests.server.conftest import free_port
+
+    port = free_port()
+    env = dict(os.environ, TIANGOU_HOME=str(tmp_path / "state"), MLFLOW_TRACKING_URI=f"sqlite:///{tmp_path / 'ui.db'}")
+    proc = subprocess.Popen([str(BIN / "tiangou"), "ui", "--port", str(port)], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    url = f"http://127.0.0.1:{port}/health"
+    try:
+        deadline = time.monotonic() + 120
+        while True:
+            try:
+                with urllib.request.urlopen(url, timeout=2) as r:
+                    assert r.status == 200
+                    break
+            except (urllib.error.URLError, ConnectionError):
+                assert proc.poll() is None and time.monotonic() < deadline, "tiangou ui never answered"
+                time.sleep(0.5)
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)
+        time.sleep(1.0)
+        try:
+            urllib.request.urlopen(url, timeout=2)
+            raise AssertionError("the MLflow server outlived `tiangou ui`")
+        except (urllib.error.URLError, ConnectionError):
+            pass
+    finally:
+        if proc.poll() is None:
+            proc.kill()
