@@ -14,10 +14,8 @@ import argparse
 import numpy as np
 
 from tiangou.config import load_config
-from tiangou.deploy.bundle import bundle_info
 from tiangou.deploy.joystick import parse_script
 from tiangou.deploy.lockstep import Lockstep
-from tiangou.deploy.push import Pusher, make_manifest
 from tiangou.paths import data_dir
 from tiangou.transforms import yaw_of
 
@@ -30,9 +28,7 @@ def main() -> None:
     args = ap.parse_args()
     key = bytes(32)
     ls = Lockstep(load_config(overrides=args.overrides).deploy, key)
-    data = open(args.bundle, "rb").read()
-    manifest = make_manifest(data, key, "tiangou-policy", 1, "", bundle_info(data)["layout"], 32768)
-    assert Pusher(ls.lc, 1000.0, 1.0, 1, pump=ls.pump).push(manifest, data).accepted
+    assert ls.push(open(args.bundle, "rb").read()).accepted
     w = ls.sim.worlds
     ls.run(2.5)
     print(f"{'segment':<14} {'clip':<14} {'dx [m]':>7} {'dy [m]':>7} {'dyaw [rad]':>10}  fallen")

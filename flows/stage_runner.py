@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from tasks.caching import stage_key
+from tasks.caching import task_key
 from tiangou.errors import ConfigError
 
 
@@ -43,7 +43,7 @@ def storage_path() -> Path:
 
 def is_cached(task: Any, **params: Any) -> bool:
     """Whether ``task(**params)`` has a stored result (a cache hit would follow)."""
-    return (storage_path() / stage_key(task.name, params)).exists()
+    return (storage_path() / task_key(task, params)).exists()
 
 
 def run_stage(name: str, task: Any, refresh: bool = False, require_cached: bool = False, **params: Any) -> StageOutcome:

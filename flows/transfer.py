@@ -76,11 +76,15 @@ def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, 
                       _experiment=ctx["experiment"], _parent_run_id=parent_run_id, **mode) for g, v in pairs]
 
 
-def _close_stage(stage: Any, out: StageOutcome) -> StageOutcome:
-    """Mark a stage that made its own run: cached when all its cells were, its figures as the description."""
+def _close_stage(stage: Any, out: StageOutcome, description: str | None = None, record: Any = None,
+                 record_name: str = "stage.json") -> StageOutcome:
+    """Mark a stage that made its own run: cached when all its cells were; ``record`` (default: the stage's
+    figures) as ``record_name``; ``description`` (default: its figures as a table) as the run's description."""
     stage.set_tags({"cached": str(out.cached).lower()})
-    stage.log_dict({"stage": out.name, "cached": out.cached, "seconds": out.seconds, "metrics": out.metrics}, "stage.json")
-    stage.set_description(f"### {out.name}\n\n" + markdown_table([{"figure": k, "value": v} for k, v in out.metrics.items()]))
+    stage.log_dict(record if record is not None else
+                   {"stage": out.name, "cached": out.cached, "seconds": out.seconds, "metrics": out.metrics}, record_name)
+    stage.set_description(description or f"### {out.name}\n\n" + markdown_table(
+        [{"figure": k, "value": v} for k, v in out.metrics.items()]))
     out.own_run = True
     return out
 
@@ -114,10 +118,8 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
                                  ctx["experiment"], stage.run_id)
         out = _combine("ablation", outs, report)
         out.metrics = {"cells": len(outs), "table": "ablation/ablation.csv"}
-        _close_stage(stage, out)
-        if isinstance(report, dict) and report.get("summary"):
-            stage.set_description(summary_markdown(report["summary"], len(outs)))
-        return out
+        summary = report.get("summary") if isinstance(report, dict) else None
+        return _close_stage(stage, out, summary_markdown(summary, len(outs)) if summary else None)
 
 
 def _bo(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
@@ -192,7 +194,6 @@ def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
             result["policy"] = {**policy["candidate"], "comparison": policy["comparison"]}
             outs.append(StageOutcome("evaluate", None, all(hits), time.perf_counter() - start))
         out = _combine("evaluate", outs, result)
-        out.own_run = True
         out.metrics = {"return": round(result["trained"]["average_return"], 3)}
         if result["untrained"]:
             out.metrics["untrained"] = round(result["untrained"]["average_return"], 3)
@@ -204,9 +205,7 @@ def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
             out.metrics["policy"] = "skipped (transfer.evaluate_policy=false)"
         else:
             out.metrics["policy"] = "skipped (no registered policy)"
-        stage.set_tags({"cached": str(out.cached).lower()})
-        stage.log_dict(result, "evaluate.json")
-        return out
+        return _close_stage(stage, out, record=result, record_name="evaluate.json")
 
 
 def _register(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:

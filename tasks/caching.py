@@ -10,8 +10,8 @@ lines, so a stage's key here is built from what really determines its output:
 - the task's name.
 
 Parameters whose name starts with ``_`` (run ids, progress callbacks) are left out of the key.
-A task whose result names an entry of the tracking store (a registry version, an evaluation run) has
-the store's URI in its key too (:data:`STORE_BOUND`): the same stage against another MLflow store
+A task whose result names an entry of the tracking store (a registry version, an evaluation run) uses
+:func:`store_cache_key_fn`, which adds the store's URI: the same stage against another MLflow store
 (another server, another ``TIANGOU_HOME``) runs again instead of returning a version that store lacks.
 """
 
@@ -66,22 +66,16 @@ def _value_key(value: Any) -> Any:
     return value
 
 
-#: tasks whose result is an entry of the tracking store: their key includes the store's URI
-STORE_BOUND = frozenset({"export-policy", "evaluate-bundle"})
-
-
-def stage_key(task_name: str, parameters: dict[str, Any]) -> str:
-    """The cache key of a stage task called with ``parameters``."""
+def stage_key(task_name: str, parameters: dict[str, Any], store: str | None = None) -> str:
+    """The cache key of a stage task called with ``parameters`` (and bound to tracking store ``store``)."""
     payload = {
         "task": task_name,
         "version": __version__,
         "library": library_hash(),
         "params": {k: _value_key(v) for k, v in sorted(parameters.items()) if not k.startswith("_")},
     }
-    if task_name in STORE_BOUND:
-        from tasks.tracking import tracking_uri
-
-        payload["store"] = tracking_uri()
+    if store is not None:
+        payload["store"] = store
     return f"{task_name}-{stable_hash(payload, 32)}"
 
 
@@ -89,3 +83,20 @@ def stage_cache_key_fn(context: Any, parameters: dict[str, Any]) -> str:
     """Prefect ``cache_key_fn``: :func:`stage_key` under the running task's name."""
     name = getattr(getattr(context, "task", None), "name", "task")
     return stage_key(name, parameters)
+
+
+def store_cache_key_fn(context: Any, parameters: dict[str, Any]) -> str:
+    """:func:`stage_cache_key_fn` bound to the current tracking store (module docstring)."""
+    from tasks.tracking import tracking_uri
+
+    name = getattr(getattr(context, "task", None), "name", "task")
+    return stage_key(name, parameters, tracking_uri())
+
+
+def task_key(task: Any, parameters: dict[str, Any]) -> str:
+    """The key ``task`` (a Prefect task using one of the key functions here) gets for ``parameters``."""
+    if getattr(task, "cache_key_fn", None) is store_cache_key_fn:
+        from tasks.tracking import tracking_uri
+
+        return stage_key(task.name, parameters, tracking_uri())
+    return stage_key(task.name, parameters)

@@ -22,7 +22,7 @@ from typing import Any
 import pandas as pd
 from prefect import task
 
-from tasks.caching import stage_cache_key_fn
+from tasks.caching import store_cache_key_fn
 from tasks.tracking import client, markdown_table, tracked_run
 from tiangou.errors import ConfigError
 
@@ -87,8 +87,7 @@ def _bundle_of(name: str, version: str, sha256: str) -> bytes:
 
 
 def run_bundle_evaluation(bundle: bytes, config: dict, label: str, name: str, version: str, experiment: str,
-                          parent_run_id: str | None, learning: dict[str, pd.DataFrame] | None = None,
-                          report: str | None = None) -> dict[str, Any]:
+                          parent_run_id: str | None, learning: dict[str, pd.DataFrame] | None = None) -> dict[str, Any]:
     """Evaluate ``bundle`` under the full resolved config ``config`` (plain data) in one MLflow run."""
     import hashlib
 
@@ -107,9 +106,6 @@ def run_bundle_evaluation(bundle: bytes, config: dict, label: str, name: str, ve
             for path in files.values():
                 sub = "figures" if path.suffix == ".png" else "tables" if path.suffix == ".parquet" else None
                 run.log_artifact(path, sub)
-            if report:
-                Path(report).parent.mkdir(parents=True, exist_ok=True)
-                Path(report).write_bytes(files["report"].read_bytes())
         run.log_metrics({f"evaluate.{k}": v for k, v in ev.key.items()})
         summary = ev.tables["summary"]
         run.set_description(f"### Evaluation of {name} v{version}\n\n" + markdown_table(
@@ -128,7 +124,7 @@ def _config_of(config: dict) -> Any:
     return SimpleNamespace(**{name: section_model(name).model_validate(data) for name, data in config.items()})
 
 
-@task(name="evaluate-bundle", cache_key_fn=stage_cache_key_fn, persist_result=True)
+@task(name="evaluate-bundle", cache_key_fn=store_cache_key_fn, persist_result=True)
 def bundle_evaluation_task(registry_name: str, version: str, bundle_sha256: str, evaluate: dict, deploy: dict, gaits: dict,
                            label: str = "candidate", learning_runs: dict | None = None, _experiment: str = "tiangou-evaluate",
                            _parent_run_id: str | None = None) -> dict[str, Any]:
@@ -141,6 +137,8 @@ def bundle_evaluation_task(registry_name: str, version: str, bundle_sha256: str,
 
 
 def _sha_of(c: Any, name: str, mv: Any) -> str:
+    """The bundle's SHA-256 from the version's tag (what ``export`` records); a version registered without it
+    is hashed once and tagged, so it is not downloaded again for its hash."""
     sha = (mv.tags or {}).get("bundle_sha256", "")
     if not sha:
         import hashlib
@@ -148,15 +146,17 @@ def _sha_of(c: Any, name: str, mv: Any) -> str:
         from tasks.deploy import fetch_bundle
 
         sha = hashlib.sha256(fetch_bundle(name, mv.version)).hexdigest()
+        c.set_model_version_tag(name, mv.version, "bundle_sha256", sha)
     return sha
 
 
 def evaluate_and_promote(evaluate: dict, deploy: dict, gaits: dict, alias: str | None = None, version: int | None = None,
                          run_id: str | None = None, experiment: str = "tiangou-evaluate", parent_run_id: str | None = None,
-                         report: str | None = None, evaluate_fn: Any = None) -> dict[str, Any]:
+                         report: str | None = None, *, evaluate_fn: Any) -> dict[str, Any]:
     """Evaluate the chosen version (default: alias ``candidate``), compare it with ``evaluate.compare_with``
     and move ``evaluate.promote_alias`` when it wins (module docstring). ``report``: also copy the
-    candidate's HTML report there. ``evaluate_fn``: the (cached) task to call, default the plain function."""
+    candidate's HTML report there. ``evaluate_fn``: how to run :func:`bundle_evaluation_task` (the flow's
+    cached stage call)."""
     from mlflow.exceptions import MlflowException
 
     from tasks.deploy import resolve_version
@@ -167,7 +167,7 @@ def evaluate_and_promote(evaluate: dict, deploy: dict, gaits: dict, alias: str |
         alias = "candidate"
     mv = resolve_version(name, alias, version, run_id)
     c = client()
-    fn = evaluate_fn or bundle_evaluation_task.fn
+    fn = evaluate_fn
     learning_runs = dict(evaluate.get("learning_runs") or {}) or training_runs_of(mv)
     common = {"evaluate": evaluate, "deploy": deploy, "gaits": gaits, "_experiment": experiment,
               "_parent_run_id": parent_run_id}

@@ -13,7 +13,7 @@ from typing import Any
 
 from prefect import task
 
-from tasks.caching import stage_cache_key_fn
+from tasks.caching import stage_cache_key_fn, store_cache_key_fn
 from tasks.mlflow_writer import MlflowLogWriter
 from tasks.tracking import TrackedRun, tracked_run
 from tiangou.errors import TrainingDiverged
@@ -86,7 +86,7 @@ def evaluate_task(checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths
         return {**metrics, "mlflow_run_id": run.run_id}
 
 
-@task(name="export-policy", cache_key_fn=stage_cache_key_fn, persist_result=True)
+@task(name="export-policy", cache_key_fn=store_cache_key_fn, persist_result=True)
 def export_task(checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths: list[str],
                 _experiment: str = "tiangou-train", _parent_run_id: str | None = None) -> dict[str, Any]:
     """TorchScript + ONNX (normaliser inside), checked in onnxruntime; MLflow model, registered with an alias."""

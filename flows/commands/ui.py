@@ -16,14 +16,17 @@ def register(app: typer.Typer) -> None:
     def ui(port: Annotated[int, typer.Option(help="Port on 127.0.0.1.")] = 5000) -> None:
         """Open the MLflow UI on 127.0.0.1 against the platform's tracking store."""
         from tasks.settings import artifact_root
-        from tasks.tracking import client, mark_experiments, tracking_uri, ui_link
+        from tasks.tracking import client, mark_experiment, tracking_uri, ui_link
 
         uri = tracking_uri()
-        mark_experiments()  # model-training experiments: the runs table, not the GenAI trace onboarding
+        c = client()
+        experiments = c.search_experiments(filter_string="name LIKE 'tiangou-%'")
+        for exp in experiments:  # model-training experiments: the runs table, not the GenAI trace onboarding
+            mark_experiment(exp, c)
         base = f"http://127.0.0.1:{port}"
         console.print(f"MLflow UI on {base} (store {uri}). MLflow 3 keeps a 'GenAI | Model training' switch per "
                       "browser in its sidebar: choose 'Model training' once, or open these links:")
-        for exp in client().search_experiments(filter_string="name LIKE 'tiangou-%'"):
+        for exp in experiments:
             console.print(f"  {exp.name}: {ui_link(exp.experiment_id, base=base)}", highlight=False)
         env = dict(os.environ, MLFLOW_SERVER_ENABLE_JOB_EXECUTION="false")
         cmd = [sys.executable, "-m", "mlflow", "server", "--host", "127.0.0.1", "--port", str(port), "--workers", "1",

@@ -2,9 +2,37 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
+from tiangou.paths import data_dir
+
 KEY = bytes(range(32))
+#: the committed command-following policy (data/policies/command/README.md)
+BUNDLE = data_dir() / "policies" / "command" / "deploy_bundle.zip"
+
+
+def register_bundle(data: bytes, where: Path, experiment: str = "tiangou-test-evaluate") -> dict:
+    """Register ``data`` as a new version of tiangou-policy (alias candidate), as `train` does."""
+    import io
+    import zipfile
+
+    from tasks.policy_registry import log_and_register
+    from tasks.tracking import tracked_run
+    from tiangou.deploy.bundle import bundle_info
+    from tiangou.learn.export import ExportResult
+
+    where.mkdir(parents=True, exist_ok=True)
+    z = zipfile.ZipFile(io.BytesIO(data))
+    layout = bundle_info(data)["layout"]
+    for name in ("policy.pt", "policy.onnx"):
+        (where / name).write_bytes(z.read(name))
+    (where / "deploy_bundle.zip").write_bytes(data)
+    export = ExportResult(str(where / "policy.pt"), str(where / "policy.onnx"), layout["obs_dim"], 12, 0.0, 0.0, 0)
+    with tracked_run(experiment, "export", tags={"stage": "export"}) as run:
+        return log_and_register(run.run_id, export, "tiangou-policy", "candidate",
+                                extra_files=[str(where / "deploy_bundle.zip")])
 
 
 @pytest.fixture(scope="session")

@@ -10,41 +10,24 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tests.deploy.conftest import KEY
-from tiangou.paths import data_dir
+from tests.deploy.conftest import BUNDLE, KEY, register_bundle
 
-BUNDLE = data_dir() / "policies" / "command" / "deploy_bundle.zip"
 BIN = Path(sys.executable).parent
 
 
 @pytest.fixture(scope="module")
 def registered(tmp_path_factory):
     """The committed policy registered as a new version of tiangou-policy (alias candidate), as `train` does."""
-    from tasks.policy_registry import log_and_register
-    from tasks.tracking import tracked_run
-    from tiangou.learn.export import ExportResult
-
-    out = tmp_path_factory.mktemp("committed")
-    z = zipfile.ZipFile(BUNDLE)
-    layout = json.loads(z.read("deploy.json"))["layout"]
-    for name in ("policy.pt", "policy.onnx"):
-        (out / name).write_bytes(z.read(name))
-    shutil.copyfile(BUNDLE, out / "deploy_bundle.zip")
-    export = ExportResult(str(out / "policy.pt"), str(out / "policy.onnx"), layout["obs_dim"], 12, 0.0, 0.0, 0)
-    with tracked_run("tiangou-test-deploy", "export", tags={"stage": "export"}) as run:
-        reg = log_and_register(run.run_id, export, "tiangou-policy", "candidate", extra_files=[str(out / "deploy_bundle.zip")])
-    return reg
+    return register_bundle(BUNDLE.read_bytes(), tmp_path_factory.mktemp("committed"), "tiangou-test-deploy")
 
 
 def _xy(sim) -> np.ndarray:

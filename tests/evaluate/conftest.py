@@ -3,16 +3,12 @@
 from __future__ import annotations
 
 import io
-import json
-import shutil
 import zipfile
 from pathlib import Path
 
 import pytest
 
-from tiangou.paths import data_dir
-
-BUNDLE = data_dir() / "policies" / "command" / "deploy_bundle.zip"
+from tests.deploy.conftest import BUNDLE, register_bundle  # noqa: F401  (shared with the deploy tests)
 
 #: a short evaluation: 2.5 s start, forward 2 s, backward 1.5 s, turn 2 s, stand 0.5 s; small mobility and robustness
 TINY_EVALUATE = [
@@ -30,11 +26,12 @@ def untrained_like(bundle: bytes, hidden: tuple[int, int] = (32, 32)) -> bytes:
     import tempfile
 
     from tiangou.config import load_config
+    from tiangou.deploy.bundle import bundle_info
     from tiangou.learn.checkpoint import build_actor
     from tiangou.learn.export import export_policy
 
     z = zipfile.ZipFile(io.BytesIO(bundle))
-    layout = json.loads(z.read("deploy.json"))["layout"]
+    layout = bundle_info(bundle)["layout"]
     cfg = load_config(overrides=[f"ppo.actor_hidden_dims={list(hidden)}", f"ppo.critic_hidden_dims={list(hidden)}"])
     with tempfile.TemporaryDirectory() as tmp:
         ex = export_policy(build_actor(cfg.ppo, layout["obs_dim"], 12), Path(tmp))
@@ -44,24 +41,6 @@ def untrained_like(bundle: bytes, hidden: tuple[int, int] = (32, 32)) -> bytes:
             for info in z.infolist():
                 w.writestr(info, swap.get(info.filename, z.read(info)))
     return buf.getvalue()
-
-
-def register_bundle(data: bytes, where: Path, experiment: str = "tiangou-test-evaluate") -> dict:
-    """Register ``data`` as a new version of tiangou-policy (alias candidate), as `train` does."""
-    from tasks.policy_registry import log_and_register
-    from tasks.tracking import tracked_run
-    from tiangou.learn.export import ExportResult
-
-    where.mkdir(parents=True, exist_ok=True)
-    z = zipfile.ZipFile(io.BytesIO(data))
-    layout = json.loads(z.read("deploy.json"))["layout"]
-    for name in ("policy.pt", "policy.onnx"):
-        (where / name).write_bytes(z.read(name))
-    (where / "deploy_bundle.zip").write_bytes(data)
-    export = ExportResult(str(where / "policy.pt"), str(where / "policy.onnx"), layout["obs_dim"], 12, 0.0, 0.0, 0)
-    with tracked_run(experiment, "export", tags={"stage": "export"}) as run:
-        return log_and_register(run.run_id, export, "tiangou-policy", "candidate",
-                                extra_files=[str(where / "deploy_bundle.zip")])
 
 
 @pytest.fixture(scope="session")
@@ -79,14 +58,3 @@ def tiny_cfg():
     from tiangou.config import load_config
 
     return load_config(overrides=TINY_EVALUATE)
-
-
-@pytest.fixture(scope="session")
-def copy_bundle(tmp_path_factory):
-    def copy() -> Path:
-        out = tmp_path_factory.mktemp("bundle") / "deploy_bundle.zip"
-        shutil.copyfile(BUNDLE, out)
-        return out
-
-    return copy
-

@@ -4,13 +4,17 @@ from __future__ import annotations
 
 
 def test_registry_bound_stages_rerun_against_another_store(monkeypatch):
-    from tasks.caching import stage_key
+    from tasks.caching import task_key
+    from tasks.evaluate import bundle_evaluation_task
+    from tasks.retarget import retarget_cell
+    from tasks.train import export_task
 
+    tasks = {"export-policy": export_task, "evaluate-bundle": bundle_evaluation_task, "retarget-cell": retarget_cell}
     params = {"checkpoint": "model.pt", "ppo": {"a": 1}}
     monkeypatch.setenv("MLFLOW_TRACKING_URI", "sqlite:////tmp/one/mlflow.db")
-    one = {name: stage_key(name, params) for name in ("export-policy", "evaluate-bundle", "retarget-cell")}
+    one = {name: task_key(t, params) for name, t in tasks.items()}
     monkeypatch.setenv("MLFLOW_TRACKING_URI", "http://127.0.0.1:5999")
-    two = {name: stage_key(name, params) for name in one}
+    two = {name: task_key(t, params) for name, t in tasks.items()}
     assert one["export-policy"] != two["export-policy"]  # a registry version of one store is not in the other
     assert one["evaluate-bundle"] != two["evaluate-bundle"]
     assert one["retarget-cell"] == two["retarget-cell"]  # a retargeted clip is a file: the same in any store

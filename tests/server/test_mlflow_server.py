@@ -50,7 +50,7 @@ def test_tiangou_ui_serves_and_stops_with_its_process(tmp_path):
     import time
     import urllib.error
 
-    from tests.server.conftest import free_port
+    from tests.server.conftest import free_port, wait_http
 
     port = free_port()
     env = dict(os.environ, TIANGOU_HOME=str(tmp_path / "state"), MLFLOW_TRACKING_URI=f"sqlite:///{tmp_path / 'ui.db'}")
@@ -58,15 +58,7 @@ def test_tiangou_ui_serves_and_stops_with_its_process(tmp_path):
                             stderr=subprocess.STDOUT, text=True)
     url = f"http://127.0.0.1:{port}/health"
     try:
-        deadline = time.monotonic() + 120
-        while True:
-            try:
-                with urllib.request.urlopen(url, timeout=2) as r:
-                    assert r.status == 200
-                    break
-            except (urllib.error.URLError, ConnectionError):
-                assert proc.poll() is None and time.monotonic() < deadline, "tiangou ui never answered"
-                time.sleep(0.5)
+        wait_http(url, 120, proc)
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=30)
         time.sleep(1.0)

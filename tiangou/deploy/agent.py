@@ -59,6 +59,7 @@ from tiangou.deploy.wire import (
     pd_message,
 )
 from tiangou.errors import DeployError
+from tiangou.paths import atomic_write
 from tiangou.robots.spec import RobotSpec, load_robot
 from tiangou.sim.actions import action_targets
 from tiangou.sim.observations import critic_size, fill_observations, policy_layout, policy_size
@@ -148,7 +149,7 @@ class RobotAgent:
         pending = self._next[1] if self._next else self.manifest
         return (pending.policy_id, int(pending.version)) if pending is not None else ("", 0)
 
-    def _load(self, m: policy_manifest_lcmt, data: bytes) -> str | None:
+    def _load(self, m: policy_manifest_lcmt, data: bytes, persist: bool = True) -> str | None:
         try:
             bundle = read_bundle(data, self.cfg.runtime, where=f"push {m.policy_id}")
         except DeployError as exc:
@@ -156,17 +157,15 @@ class RobotAgent:
         if json.loads(m.layout_json) != bundle.layout:
             return "the bundle's deploy.json layout differs from the manifest's"
         self._next = (bundle, m)
-        if self.state_dir is not None:
+        if persist and self.state_dir is not None:
             self._persist(m, data)
         return None
 
     # -- last good policy on disk --------------------------------------------------------------------
     def _persist(self, m: policy_manifest_lcmt, data: bytes) -> None:
-        self.state_dir.mkdir(parents=True, exist_ok=True)
         for name, payload in (("current.zip", data), ("current.lcm", m.encode())):
-            tmp = self.state_dir / f".{name}.partial"
-            tmp.write_bytes(payload)
-            tmp.replace(self.state_dir / name)
+            with atomic_write(self.state_dir / name) as tmp:
+                tmp.write_bytes(payload)
 
     def _restore(self) -> None:
         zpath, mpath = self.state_dir / "current.zip", self.state_dir / "current.lcm"
@@ -175,7 +174,7 @@ class RobotAgent:
         m = policy_manifest_lcmt.decode(mpath.read_bytes())
         data = zpath.read_bytes()
         # the same checks as a push: a stored policy is trusted no more than one arriving
-        bad = self.receiver.check_manifest(m) or self.receiver.check_data(m, data) or self._load(m, data)
+        bad = self.receiver.check_manifest(m) or self.receiver.check_data(m, data) or self._load(m, data, persist=False)
         if bad:
             self.reason = f"{zpath}: the stored policy does not verify ({bad}); starting without a policy"
             return

@@ -68,9 +68,7 @@ def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg:
     from tiangou.sim.motion_table import MotionTable
 
     layout = policy_layout_of(env_cfg, spec)
-    loop = getattr(env_cfg, "loop", None)
-    table = MotionTable(clips, env_cfg.control_dt, robot=spec.name, loop=loop.mode if loop else "none",
-                        min_fraction=loop.min_fraction if loop else 0.5, trim_start_s=loop.trim_start_s if loop else 0.0)
+    table = MotionTable.for_env(clips, env_cfg, spec.name)
     arrays: dict[str, np.ndarray] = {}
     meta = []
     for i, (start, n) in enumerate(zip(table.offsets.tolist(), table.lengths.tolist(), strict=True)):

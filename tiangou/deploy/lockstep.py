@@ -31,6 +31,17 @@ class Lockstep:
         self.sim = SimRobot(self.lc, spec, sim_cfg or SimRobotConfig(), joints)
         self.agent = RobotAgent(self.lc, cfg, key, self.sim.spec, clock=lambda: self.sim.t, state_dir=state_dir)
         self.stop_switch = cfg.agent.joystick.stop_switch
+        self.cfg, self.key = cfg, key
+
+    def push(self, data: bytes, name: str | None = None, version: int = 1) -> Any:
+        """Push bundle ``data`` to the agent over this instance (as ``name``/``version`` of the registry); the
+        :class:`~tiangou.deploy.push.PushResult`."""
+        from tiangou.deploy.bundle import bundle_info
+        from tiangou.deploy.push import Pusher, make_manifest
+
+        manifest = make_manifest(data, self.key, name or self.cfg.registry_name, version, "", bundle_info(data)["layout"],
+                                 self.cfg.chunk_size)
+        return Pusher(self.lc, 1000.0, 1.0, 1, pump=self.pump).push(manifest, data)
 
     def pump(self, _timeout: float = 0.0) -> None:
         """Deliver what is queued and let the agent poll (a :class:`~tiangou.deploy.push.Pusher`'s pump)."""

@@ -173,10 +173,11 @@ class SimRobot:
         self.samples.append(Sample(round(self.t, 6), w.pos[0].tolist(), float(yaw_of(w.quat[0])),
                                    w.lin_vel[0].tolist(), float(w.ang_vel[0, 2]), self.mode))
 
-    def fallen(self) -> bool:
-        """Base below half the standing height, or tilted past 60°."""
+    def fallen(self, read: bool = True) -> bool:
+        """Base below half the standing height, or tilted past 60° (``read=False``: on the state last read)."""
         w = self.worlds
-        w.read_state()
+        if read:
+            w.read_state()
         tilt = np.arccos(np.clip(w.rot[0, 2, 2], -1, 1))
         return bool(w.pos[0, 2] < 0.25 or tilt > np.pi / 3)
 

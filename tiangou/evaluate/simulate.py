@@ -76,14 +76,16 @@ def joystick_segments(segments: list[CommandSegment], joystick: Any) -> list:
 
 
 class _Recorder:
-    """Trace rows from the simulated Tiangou's worlds (state read this step)."""
+    """Trace rows from the simulated Tiangou's worlds, on the state its last step read (it reads the state
+    each step it publishes, every step here)."""
 
     def __init__(self, sim: Any, joint: int):
         self.sim, self.joint, self.rows = sim, joint, []
         self._yaw_prev: float | None = None
         self._yaw_acc = 0.0
 
-    def record(self, t: float, seg: CommandSegment | None, mode: str, clip: str, payload: float) -> None:
+    def record(self, t: float, seg: CommandSegment | None, mode: str, clip: str, payload: float) -> bool:
+        """Append a row; whether the robot has fallen."""
         from tiangou.transforms import rpy_of
 
         w = self.sim.worlds
@@ -99,7 +101,8 @@ class _Recorder:
         self.rows.append([t, seg.name if seg else "start", seg.vx if seg else 0.0, seg.yaw_rate if seg else 0.0,
                           c * v[0] + s * v[1], -s * v[0] + c * v[1], float(w.ang_vel[0, 2]), roll, pitch,
                           self._yaw_acc, w.pos[0, 0], w.pos[0, 1], w.pos[0, 2], w.q[0, j], w.dq[0, j],
-                          w.tau[0, j], self.sim.fallen(), mode, clip, payload])
+                          w.tau[0, j], fallen := self.sim.fallen(read=False), mode, clip, payload])
+        return fallen
 
     def frame(self) -> pd.DataFrame:
         return pd.DataFrame(self.rows, columns=TRACE_COLUMNS)
@@ -121,8 +124,6 @@ def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], 
     """
     import pybullet as pb
 
-    from tiangou.deploy.bundle import bundle_info
-    from tiangou.deploy.push import make_manifest
     from tiangou.deploy.sim_robot import SimRobotConfig
     from tiangou.robots.spec import load_robot
 
@@ -143,9 +144,7 @@ def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], 
         w = sim.worlds
         base0 = w.base_mass0 * c.mass_scale
         w.set_dynamics(0, c.friction, base0 + carried)
-        data = bundle
-        manifest = make_manifest(data, key, "evaluation", 1, "", bundle_info(data)["layout"], deploy_cfg.chunk_size)
-        result = link.push(manifest, data)
+        result = link.push(bundle)
         if not result.accepted:
             raise ConfigError(f"the robot agent refused the policy: {result.reason}")
         rec = _Recorder(sim, j)
@@ -159,12 +158,13 @@ def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], 
         from tiangou.deploy.joystick import Segment
         from tiangou.deploy.wire import RC_COMMAND
 
+        messages = [s.message(stop_switch).encode() for s in script]
+        stand = Segment(1.0, "stand").message(stop_switch).encode()
         for n in range(steps):
             t = n * dt - start_s
             seg = segment_at(segments, t) if t >= 0 else None
             if n % rc_every == 0:
-                js = script[segments.index(seg)] if seg is not None else Segment(1.0, "stand")
-                link.publish(RC_COMMAND, js.message(stop_switch).encode())
+                link.publish(RC_COMMAND, messages[segments.index(seg)] if seg is not None else stand)
             if c.payload_at_s is not None and payload_now == 0.0 and t >= c.payload_at_s:
                 payload_now = c.payload_kg
                 w.set_dynamics(0, c.friction, base0 + payload_now)
@@ -173,13 +173,11 @@ def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], 
                 force = rot @ np.array([0.0, c.push_newtons, 0.0])
                 pb.applyExternalForce(w.ids[0], -1, force.tolist(), w.pos[0].tolist(), pb.WORLD_FRAME,
                                       physicsClientId=w.clients[0])
-            link.step()
+            link.step()  # the robot publishes its state every step: the worlds' state is this step's
             if n % every == 0:
-                w.read_state()
                 agent = link.agent
                 clip = agent.player.current.name if agent.player is not None else ""
-                rec.record(round(t, 6), seg, agent.mode, clip, payload_now)
-                if rec.rows[-1][TRACE_COLUMNS.index("fallen")]:
+                if rec.record(round(t, 6), seg, agent.mode, clip, payload_now):
                     fell_at = t
                     break
     finally:
@@ -194,7 +192,7 @@ class _Link:
     """The agent and the simulated robot, on one memq:// LCM in lockstep or over the deploy lcm_url in real time."""
 
     def __init__(self, cfg: Any, key: bytes, spec: Any, sim_cfg: Any, transport: str):
-        self.transport = transport
+        self.transport, self.cfg, self.key = transport, cfg, key
         if transport == "lockstep":
             from tiangou.deploy.lockstep import Lockstep
 
@@ -218,12 +216,14 @@ class _Link:
         else:
             raise ConfigError(f"evaluate.transport must be 'lockstep' or 'lcm', got {transport!r}")
 
-    def push(self, manifest: Any, data: bytes) -> Any:
-        from tiangou.deploy.push import Pusher
+    def push(self, data: bytes) -> Any:
+        from tiangou.deploy.bundle import bundle_info
+        from tiangou.deploy.push import Pusher, make_manifest
         from tiangou.deploy.wire import drain
 
         if self.transport == "lockstep":
-            return Pusher(self.lc, 1000.0, 1.0, 1, pump=self.ls.pump).push(manifest, data)
+            return self.ls.push(data, "evaluation")
+        manifest = make_manifest(data, self.key, "evaluation", 1, "", bundle_info(data)["layout"], self.cfg.chunk_size)
 
         def pump(timeout: float) -> None:  # keep the robot's state flowing while the push runs
             end = time.monotonic() + max(timeout, 0.002)

@@ -53,10 +53,8 @@ class ImitationBatch:
         self.spec = spec or load_robot(cfg.robot)
         self.n = n
         self.horizon = np.asarray(cfg.ref_horizon, dtype=int)
-        wrap = cfg.loop.mode == "wrap"
-        self.table = MotionTable(clips, cfg.control_dt, robot=self.spec.name, loop=cfg.loop.mode,
-                                 min_fraction=cfg.loop.min_fraction, trim_start_s=cfg.loop.trim_start_s,
-                                 unroll_frames=cfg.max_episode_length + int(self.horizon.max()) + 1 if wrap else None)
+        self.table = MotionTable.for_env(clips, cfg, self.spec.name,
+                                         unroll_frames=cfg.max_episode_length + int(self.horizon.max()) + 1)
         self.kp = cfg.kp or self.spec.kp
         self.kd = cfg.kd if cfg.kd is not None else self.spec.kd
         limit = cfg.torque_limit if cfg.torque_limit is not None else self.spec.torque_limits
@@ -105,7 +103,7 @@ class ImitationBatch:
         for i in ids.tolist():
             rng = self.rngs[i]
             c = int(rng.choice(t.num_clips, p=self._clip_p))
-            last = int(t.loops[c]) if self.cfg.loop.mode == "wrap" else max(1, int(t.lengths[c]) - self.cfg.min_start_steps)
+            last = int(t.loops[c]) if t.loop_mode == "wrap" else max(1, int(t.lengths[c]) - self.cfg.min_start_steps)
             k = int(rng.integers(0, last)) if self.cfg.rsi else 0
             phys = sample_physics(self.cfg, self.worlds.base_mass0, rng)
             self.worlds.set_dynamics(i, phys.friction, phys.base_mass)

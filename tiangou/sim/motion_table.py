@@ -24,6 +24,8 @@ its own K frames (what a deploy bundle stores; the robot-side player wraps them 
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from tiangou.errors import DataError
@@ -86,14 +88,7 @@ def loop_segment(q: np.ndarray, min_fraction: float = 0.5, max_start_fraction: f
 def loop_frame(q: np.ndarray, min_fraction: float = 0.5) -> int:
     """The loop frame L of joint angles ``q`` (K, 12) for a loop that starts at frame 0 (frames 0..L-1
     repeat): :func:`loop_segment` with the start fixed."""
-    k = len(q)
-    if k < 4:
-        return max(1, k - 1)
-    lo = max(2, int(k * min_fraction))
-    cand = np.arange(lo, k - 1)
-    if len(cand) == 0:
-        return k - 1
-    return int(cand[np.argmin(_loop_cost(q, np.zeros_like(cand), cand))])
+    return loop_segment(q, min_fraction, max_start_fraction=0.0)[1]
 
 
 def _yaw_quat(yaw: np.ndarray) -> np.ndarray:
@@ -218,6 +213,13 @@ class MotionTable:
             setattr(self, name, np.concatenate([p[name] for p in parts]))
         self.state = np.concatenate([self.q, self.dq, self.root_pos, self.root_quat, self.lin_vel, self.ang_vel], axis=1)
         self.phase_command = np.concatenate([self.phase, self.command], axis=1)
+
+    @classmethod
+    def for_env(cls, clips: list[MotionClip], env_cfg: Any, robot: str, unroll_frames: int | None = None) -> MotionTable:
+        """The table of the env section ``env_cfg`` (its control rate and ``loop`` settings)."""
+        lc = env_cfg.loop
+        return cls(clips, env_cfg.control_dt, robot=robot, loop=lc.mode, min_fraction=lc.min_fraction,
+                   unroll_frames=unroll_frames if lc.mode == "wrap" else None, trim_start_s=lc.trim_start_s)
 
     @property
     def num_clips(self) -> int:
