@@ -1,11 +1,17 @@
 # Prefect deployments of the platform (use with a real server: `prefect server start --host 127.0.0.1`,
 # PREFECT_API_URL=http://127.0.0.1:4200/api, then `prefect deploy --all` and `prefect worker start --pool local`).
+#
+# The pull step changes to the project folder, which the entrypoints (flows/*.py) are relative to. Prefect's
+# templating has no filters (`| default(...)` stays a literal), only `{{ $ENV_VAR }}`, `{{ prefect.variables.x }}`
+# and step outputs, so the folder is TIANGOU_PROJECT: `prefect deploy` bakes in the deployer's value when set,
+# else the worker's environment supplies it at run time (unset in both: the run fails at this step). The image
+# sets it (/opt/tiangou); from a checkout, `export TIANGOU_PROJECT="$PWD"` before `prefect deploy --all`.
 name: tiangou
-prefect-version: 3.9.4
+prefect-version: 3.9.8
 
 pull:
   - prefect.deployments.steps.set_working_directory:
-      directory: "{{ $TIANGOU_PROJECT | default('/opt/tiangou') }}"
+      directory: "{{ $TIANGOU_PROJECT }}"
 
 deployments:
   - name: nightly-ablation-sweep
