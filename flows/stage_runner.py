@@ -12,13 +12,12 @@ sections by value, input files by content), and Prefect persists its result unde
 
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from tasks.caching import task_key
+from tasks.stage_store import check_record, storage_path
 from tiangou.errors import ConfigError
 
 
@@ -35,12 +34,6 @@ class StageOutcome:
     own_run: bool = False  #: the stage made its own stage run (no "(cached)" run is added for it)
 
 
-def storage_path() -> Path:
-    from prefect.settings import PREFECT_LOCAL_STORAGE_PATH
-
-    return Path(os.environ.get("PREFECT_LOCAL_STORAGE_PATH") or PREFECT_LOCAL_STORAGE_PATH.value())
-
-
 def is_cached(task: Any, **params: Any) -> bool:
     """Whether ``task(**params)`` has a stored result (a cache hit would follow)."""
     return (storage_path() / task_key(task, params)).exists()
@@ -52,6 +45,7 @@ def run_stage(name: str, task: Any, refresh: bool = False, require_cached: bool 
     ``require_cached``: the stage must come from the cache (used for upstream stages of
     ``tiangou stage``); if it is not stored, raise :class:`ConfigError` naming the stage.
     """
+    check_record(task_key(task, params))  # a record another serializer wrote stops the flow, named
     if require_cached and not is_cached(task, **params):
         raise ConfigError(
             f"stage {name!r} has no cached result for this configuration: run `tiangou run transfer` "

@@ -1,13 +1,23 @@
 """Cross-run cache keys for stage tasks.
 
 Prefect's default policy caches only within one run and TASK_SOURCE hashes only the task's own
-lines, so a stage's key here is built from what really determines its output:
+lines, so a stage's key here is built from what really determines its output, and from nothing
+that depends on where or by whom the stage was launched:
 
-- every task parameter: mappings (resolved config sections) and scalars by their canonical JSON,
-  existing file paths by the SHA-256 of their *contents* (a path alone hashes as a string),
-- the package version and a hash of the library's source (``tiangou/**/*.py``), so an edit to any
-  helper a stage calls invalidates its cache,
-- the task's name.
+- **every task parameter, by its declared type.** A parameter annotated ``Path`` (or
+  ``Path | None``, ``list[Path]``) names an input file or folder: it is hashed by the SHA-256 of its
+  *contents*, so the same file at another path, or reached from another working directory, gives
+  the same key, and an edited file a new one. Everything else — strings included, and the resolved
+  config sections — is hashed by its canonical JSON. A string is never looked up on disk (the
+  config's robot name ``"tiangou"`` is a name, not the ``tiangou/`` folder).
+- **the code the stage runs**: the normalised source (the syntax tree without docstrings or
+  comments) of the task's module and of every platform module (``tiangou``, ``tasks``, ``flows``)
+  it imports, transitively, found statically (lazy imports inside functions included). An edit to
+  a helper the stage calls invalidates it; an edit elsewhere, or to a docstring, does not. A stage
+  whose code loads robot descriptions also covers the shipped ones (``conf/robots/*.yaml`` and the
+  URDF files they name): a robot given by a YAML *path* inside a config section is identified by
+  that path only — pass ``--refresh`` after editing such a file.
+- the package version and the task's name.
 
 Parameters whose name starts with ``_`` (run ids, progress callbacks) are left out of the key.
 A task whose result names an entry of the tracking store (a registry version, an evaluation run) uses
@@ -17,47 +27,173 @@ A task whose result names an entry of the tracking store (a registry version, an
 
 from __future__ import annotations
 
+import ast
 import hashlib
-from functools import lru_cache
+import inspect
+import types
+import typing
+from functools import cache
 from pathlib import Path
 from typing import Any
 
 from tiangou import __version__
 from tiangou.config import stable_hash
+from tiangou.errors import DataError
 from tiangou.paths import PROJECT_ROOT
+
+#: top-level packages whose sources are part of a stage's code
+PLATFORM_PACKAGES = ("tiangou", "tasks", "flows")
+#: a stage whose code closure includes this module also covers the shipped robot descriptions
+_ROBOT_LOADER = "tiangou.robots.spec"
 
 
 def file_hash(path: str | Path) -> str:
     """SHA-256 of a file's contents (or of a folder's files, sorted by relative path)."""
     path = Path(path)
+    if not path.exists():
+        raise DataError(f"{path}: a stage's input file does not exist (needed for its cache key)")
     h = hashlib.sha256()
-    files = sorted(p for p in path.rglob("*") if p.is_file()) if path.is_dir() else [path]
+    files = sorted(p for p in path.rglob("*") if p.is_file() and "__pycache__" not in p.parts) \
+        if path.is_dir() else [path]
     for f in files:
-        h.update(str(f.relative_to(path) if path.is_dir() else f.name).encode())
+        h.update(str(f.relative_to(path) if path.is_dir() else "").encode())
         with open(f, "rb") as fh:
             for chunk in iter(lambda: fh.read(1 << 20), b""):
                 h.update(chunk)
     return h.hexdigest()
 
 
-@lru_cache(maxsize=1)
-def library_hash() -> str:
-    """Hash of the library's Python sources (computed once per process)."""
+# --- the code a stage runs -------------------------------------------------------------------------------
+
+
+def _module_file(name: str) -> Path | None:
+    """The source file of platform module ``name`` (a package's ``__init__.py``), or None."""
+    if name.split(".")[0] not in PLATFORM_PACKAGES:
+        return None
+    base = PROJECT_ROOT.joinpath(*name.split("."))
+    for candidate in (base.with_suffix(".py"), base / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def _strip_docstrings(tree: ast.AST) -> ast.AST:
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                node.body = body[1:] or [ast.Pass()]
+    return tree
+
+
+@cache
+def _parsed(path: Path) -> tuple[str, tuple[str, ...]]:
+    """(normalised source, platform modules imported) of one file."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    package = ".".join(path.relative_to(PROJECT_ROOT).with_suffix("").parts)
+    if path.name == "__init__.py":
+        package = package.rsplit(".", 1)[0] + ".__init__"
+    imports: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            imports.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: resolve against this file's package
+                parts = package.split(".")[: -node.level]
+                base = ".".join(parts + ([node.module] if node.module else []))
+            else:
+                base = node.module or ""
+            imports.add(base)
+            imports.update(f"{base}.{alias.name}" for alias in node.names)  # `from pkg import module`
+    platform = set()
+    for name in imports:
+        parts = name.split(".")
+        if parts[0] in PLATFORM_PACKAGES:
+            # importing a.b.c runs a/__init__, a/b/__init__ too
+            platform.update(".".join(parts[: i + 1]) for i in range(len(parts)))
+    normalised = ast.dump(_strip_docstrings(tree), annotate_fields=False, include_attributes=False)
+    return normalised, tuple(sorted(m for m in platform if _module_file(m) is not None))
+
+
+def code_closure(module: str) -> list[str]:
+    """The platform modules ``module`` runs: itself and everything it imports, transitively (sorted)."""
+    seen: set[str] = set()
+    parts = module.split(".")
+    todo = [".".join(parts[: i + 1]) for i in range(len(parts))]  # importing a.b runs a/__init__ too
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        path = _module_file(name)
+        if path is None:
+            continue
+        seen.add(name)
+        todo.extend(_parsed(path)[1])
+    return sorted(seen)
+
+
+def _robot_descriptions_hash() -> str:
+    """The shipped robot YAMLs and the URDF files they name (a parametric robot's URDF is built from its
+    YAML by code already in the closure)."""
+    import yaml
+
+    from tiangou.robots.spec import resolve_urdf
+
     h = hashlib.sha256()
-    for f in sorted((PROJECT_ROOT / "tiangou").rglob("*.py")):
-        h.update(str(f.relative_to(PROJECT_ROOT)).encode())
-        h.update(f.read_bytes())
+    for yaml_path in sorted((PROJECT_ROOT / "conf" / "robots").glob("*.yaml")):
+        h.update(yaml_path.name.encode() + yaml_path.read_bytes())
+        try:
+            urdf = (yaml.safe_load(yaml_path.read_text()) or {}).get("urdf")
+            path = resolve_urdf(urdf, yaml_path) if isinstance(urdf, str) else None
+        except Exception:  # a broken description fails in the stage itself, with its own message
+            path = None
+        if path is not None:
+            h.update(file_hash(path).encode())
+    return h.hexdigest()
+
+
+@cache
+def code_hash(module: str) -> str:
+    """Hash of the normalised sources of :func:`code_closure` (plus robot descriptions, module docstring)."""
+    h = hashlib.sha256()
+    closure = code_closure(module)
+    for name in closure:
+        h.update(name.encode())
+        h.update(_parsed(_module_file(name))[0].encode())  # type: ignore[arg-type]
+    if _ROBOT_LOADER in closure:
+        h.update(_robot_descriptions_hash().encode())
     return h.hexdigest()[:16]
 
 
+# --- parameters by declared type -----------------------------------------------------------------------------
+
+
+def _is_path_type(tp: Any) -> str | None:
+    """'one' for Path / Path | None, 'many' for list[Path] / tuple[Path, ...] (optionally | None), else None."""
+    if tp is Path or (isinstance(tp, type) and issubclass(tp, Path)):
+        return "one"
+    origin = typing.get_origin(tp)
+    args = [a for a in typing.get_args(tp) if a is not type(None)]
+    if origin in (typing.Union, types.UnionType) and len(args) == 1:
+        return _is_path_type(args[0])
+    if origin in (list, tuple) and args and all(_is_path_type(a) == "one" for a in args if a is not Ellipsis):
+        return "many"
+    return None
+
+
+def _hints(fn: Any) -> dict[str, Any]:
+    if fn is None:
+        return {}
+    try:
+        return typing.get_type_hints(fn)
+    except Exception as exc:  # an annotation that does not resolve is a bug in the task module
+        raise TypeError(f"cache key: the annotations of {fn.__module__}.{fn.__qualname__} do not resolve: {exc}") \
+            from exc
+
+
 def _value_key(value: Any) -> Any:
-    if isinstance(value, Path) or (isinstance(value, str) and len(value) < 4096 and "\n" not in value):
-        p = Path(value)
-        try:
-            if p.exists():
-                return {"file": file_hash(p)}
-        except OSError:
-            pass
+    if isinstance(value, Path):  # a Path given where the type says otherwise is still a name, not contents
         return str(value)
     if isinstance(value, dict):
         return {str(k): _value_key(v) for k, v in value.items()}
@@ -66,37 +202,60 @@ def _value_key(value: Any) -> Any:
     return value
 
 
-def stage_key(task_name: str, parameters: dict[str, Any], store: str | None = None) -> str:
-    """The cache key of a stage task called with ``parameters`` (and bound to tracking store ``store``)."""
-    payload = {
+def _param_key(kind: str | None, value: Any) -> Any:
+    if value is None or kind is None:
+        return _value_key(value)
+    if kind == "one":
+        return {"file": file_hash(value)}
+    return [{"file": file_hash(v)} for v in value]
+
+
+def stage_key(task_name: str, parameters: dict[str, Any], store: str | None = None, fn: Any = None) -> str:
+    """The cache key of stage ``task_name`` run as ``fn(**parameters)`` (bound to tracking store ``store``).
+
+    ``fn``: the task's function, for its parameter types and its code (module docstring); without
+    it every parameter is hashed by value and no code is covered (for keys of derived files).
+    """
+    hints = _hints(fn)
+    payload: dict[str, Any] = {
         "task": task_name,
         "version": __version__,
-        "library": library_hash(),
-        "params": {k: _value_key(v) for k, v in sorted(parameters.items()) if not k.startswith("_")},
+        "params": {k: _param_key(_is_path_type(hints.get(k)), v)
+                   for k, v in sorted(parameters.items()) if not k.startswith("_")},
     }
+    if fn is not None:
+        payload["code"] = code_hash(fn.__module__)
     if store is not None:
         payload["store"] = store
     return f"{task_name}-{stable_hash(payload, 32)}"
 
 
+def _task_fn(task: Any) -> Any:
+    fn = getattr(task, "fn", None)
+    return inspect.unwrap(fn) if fn is not None else None
+
+
 def stage_cache_key_fn(context: Any, parameters: dict[str, Any]) -> str:
-    """Prefect ``cache_key_fn``: :func:`stage_key` under the running task's name."""
-    name = getattr(getattr(context, "task", None), "name", "task")
-    return stage_key(name, parameters)
+    """Prefect ``cache_key_fn``: :func:`stage_key` of the running task."""
+    task = getattr(context, "task", None)
+    return stage_key(getattr(task, "name", "task"), parameters, fn=_task_fn(task))
 
 
 def store_cache_key_fn(context: Any, parameters: dict[str, Any]) -> str:
     """:func:`stage_cache_key_fn` bound to the current tracking store (module docstring)."""
     from tasks.tracking import tracking_uri
 
-    name = getattr(getattr(context, "task", None), "name", "task")
-    return stage_key(name, parameters, tracking_uri())
+    task = getattr(context, "task", None)
+    return stage_key(getattr(task, "name", "task"), parameters, tracking_uri(), fn=_task_fn(task))
 
 
 def task_key(task: Any, parameters: dict[str, Any]) -> str:
-    """The key ``task`` (a Prefect task using one of the key functions here) gets for ``parameters``."""
-    if getattr(task, "cache_key_fn", None) is store_cache_key_fn:
+    """The key ``task`` (a stage task, :func:`tasks.stage_store.stage_task`) gets for ``parameters``."""
+    from tasks.stage_store import stage_key_fn_of
+
+    store = None
+    if stage_key_fn_of(task) is store_cache_key_fn:
         from tasks.tracking import tracking_uri
 
-        return stage_key(task.name, parameters, tracking_uri())
-    return stage_key(task.name, parameters)
+        store = tracking_uri()
+    return stage_key(task.name, parameters, store, fn=_task_fn(task))

@@ -20,9 +20,8 @@ from pathlib import Path
 from typing import Any
 
 import pandas as pd
-from prefect import task
 
-from tasks.caching import store_cache_key_fn
+from tasks.stage_store import stage_task
 from tasks.tracking import client, markdown_table, tracked_run
 from tiangou.errors import ConfigError
 
@@ -124,7 +123,7 @@ def _config_of(config: dict) -> Any:
     return SimpleNamespace(**{name: section_model(name).model_validate(data) for name, data in config.items()})
 
 
-@task(name="evaluate-bundle", cache_key_fn=store_cache_key_fn, persist_result=True)
+@stage_task("evaluate-bundle", store_bound=True)
 def bundle_evaluation_task(registry_name: str, version: str, bundle_sha256: str, evaluate: dict, deploy: dict, gaits: dict,
                            label: str = "candidate", learning_runs: dict | None = None, _experiment: str = "tiangou-evaluate",
                            _parent_run_id: str | None = None) -> dict[str, Any]:

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from prefect import task
-
-from tasks.caching import stage_cache_key_fn
+from tasks.stage_store import stage_task
 from tasks.tracking import tracked_run
 from tiangou.config import stable_hash
 from tiangou.go1 import simulate_go1
@@ -16,7 +14,7 @@ from tiangou.motion import log_to_clip
 from tiangou.paths import state_dir
 
 
-@task(name="go1-source", cache_key_fn=stage_cache_key_fn, persist_result=True)
+@stage_task("go1-source")
 def go1_source(gaits: list[str], seconds: float, gaits_config: dict[str, Any], _experiment: str,
                _parent_run_id: str | None = None) -> str:
     """Simulate the Go1 under MPC through ``gaits`` (``seconds`` each); the clip's parquet path.

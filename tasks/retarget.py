@@ -7,7 +7,8 @@ from typing import Any
 
 from prefect import task
 
-from tasks.caching import stage_cache_key_fn
+from tasks.caching import file_hash
+from tasks.stage_store import stage_task
 from tasks.tracking import tracked_run
 from tiangou.config import stable_hash
 from tiangou.paths import state_dir
@@ -18,8 +19,8 @@ from tiangou.retarget.sources import load_source
 from tiangou.robots import load_robot
 
 
-@task(name="retarget-cell", cache_key_fn=stage_cache_key_fn, persist_result=True)
-def retarget_cell(source_clip: str, gait: str, variant: str, retarget_config: dict[str, Any], _experiment: str,
+@stage_task("retarget-cell")
+def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: dict[str, Any], _experiment: str,
                   _parent_run_id: str | None = None) -> dict[str, Any]:
     """Retarget the ``gait`` frames of ``source_clip`` with ``variant``; its table row, checks and clip path."""
     cfg = RetargetConfig.model_validate(retarget_config)
@@ -28,7 +29,7 @@ def retarget_cell(source_clip: str, gait: str, variant: str, retarget_config: di
     with tracked_run(_experiment, f"{gait}:{variant}", parent_run_id=_parent_run_id,
                      tags={"stage": "retarget", "gait": gait, "variant": variant}) as run:
         res = retarget(clip, source, target, cfg, variant)
-        folder = state_dir() / "retarget" / stable_hash([source_clip, retarget_config])
+        folder = state_dir() / "retarget" / stable_hash([file_hash(source_clip), retarget_config])
         path = res.clip.save(folder / f"{gait.replace(' ', '_')}_{variant}.parquet")
         run.log_params({"gait": gait, "variant": variant, **res.components.model_dump()})
         run.log_metrics({**res.metrics, "checks_passed": float(res.checks["passed"])})

@@ -4,19 +4,18 @@ from __future__ import annotations
 
 import os
 import socket
+from pathlib import Path
 from typing import Any
 
-from prefect import task
-
-from tasks.caching import stage_cache_key_fn
+from tasks.stage_store import stage_task
 from tasks.tracking import tracked_run
 from tiangou.robots import load_robot
 from tiangou.robots.model_card import model_card
 from tiangou.robots.stand import stand
 
 
-@task(name="robot-card", cache_key_fn=stage_cache_key_fn, persist_result=True)
-def robot_card(robot_yaml: str, _experiment: str, _parent_run_id: str | None = None) -> dict[str, Any]:
+@stage_task("robot-card")
+def robot_card(robot_yaml: Path, _experiment: str, _parent_run_id: str | None = None) -> dict[str, Any]:
     """Model card of the robot described by ``robot_yaml`` (a path), with a 2 s stand check."""
     spec = load_robot(robot_yaml)
     with tracked_run(_experiment, f"robot:{spec.name}", parent_run_id=_parent_run_id, tags={"stage": "robots"}) as run:

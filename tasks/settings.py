@@ -33,7 +33,8 @@ def configure_environment() -> None:
     os.environ.setdefault("MLFLOW_TRACKING_URI", default_tracking_uri())
     os.environ.setdefault("PREFECT_LOGGING_LEVEL", "WARNING")
     os.environ.setdefault("PREFECT_SERVER_ANALYTICS_ENABLED", "false")
-    os.environ.setdefault("PREFECT_RESULTS_PERSIST_BY_DEFAULT", "true")
+    # only stage tasks persist (as JSON, tasks.stage_store); nothing else is pickled into the shared folder
+    os.environ.setdefault("PREFECT_RESULTS_PERSIST_BY_DEFAULT", "false")
     os.environ.setdefault("PREFECT_LOCAL_STORAGE_PATH", str(state / "prefect" / "storage"))
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
     # the ephemeral server needs more than its default 20 s to start on a loaded 2-core machine

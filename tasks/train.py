@@ -9,12 +9,13 @@ so a hyperparameter search records a failed trial and goes on.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from prefect import task
 
-from tasks.caching import stage_cache_key_fn, store_cache_key_fn
 from tasks.mlflow_writer import MlflowLogWriter
+from tasks.stage_store import stage_task
 from tasks.tracking import TrackedRun, tracked_run
 from tiangou.errors import TrainingDiverged
 from tiangou.learn import (
@@ -56,8 +57,8 @@ def _run_training(run: TrackedRun, ppo: dict, train: dict, env: dict, clip_paths
     return {**summary, "curve": curve, "mlflow_run_id": run.run_id, "log_dir": log_dir}
 
 
-@task(name="train-policy", cache_key_fn=stage_cache_key_fn, persist_result=True)
-def train_task(ppo: dict, train: dict, env: dict, clip_paths: list[str], resume_from: str | None = None,
+@stage_task("train-policy")
+def train_task(ppo: dict, train: dict, env: dict, clip_paths: list[Path], resume_from: Path | None = None,
                _experiment: str = "tiangou-train", _parent_run_id: str | None = None,
                _progress: Callable | None = None) -> dict[str, Any]:
     """Train a policy; returns checkpoints, the learning curve and the MLflow run id. Raises on NaN."""
@@ -76,8 +77,8 @@ def _run_evaluation(run: TrackedRun, checkpoint: str, ppo: dict, train: dict, en
     return metrics
 
 
-@task(name="evaluate-policy", cache_key_fn=stage_cache_key_fn, persist_result=True)
-def evaluate_task(checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths: list[str], label: str = "trained",
+@stage_task("evaluate-policy")
+def evaluate_task(checkpoint: Path, ppo: dict, train: dict, env: dict, clip_paths: list[Path], label: str = "trained",
                   _experiment: str = "tiangou-train", _parent_run_id: str | None = None) -> dict[str, Any]:
     """Average return over M deterministic episodes and the tracking errors of a checkpoint."""
     with tracked_run(_experiment, f"evaluate:{label}", parent_run_id=_parent_run_id,
@@ -86,8 +87,8 @@ def evaluate_task(checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths
         return {**metrics, "mlflow_run_id": run.run_id}
 
 
-@task(name="export-policy", cache_key_fn=store_cache_key_fn, persist_result=True)
-def export_task(checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths: list[str],
+@stage_task("export-policy", store_bound=True)
+def export_task(checkpoint: Path, ppo: dict, train: dict, env: dict, clip_paths: list[Path],
                 _experiment: str = "tiangou-train", _parent_run_id: str | None = None) -> dict[str, Any]:
     """TorchScript + ONNX (normaliser inside), checked in onnxruntime; MLflow model, registered with an alias."""
     from tasks.policy_registry import log_and_register

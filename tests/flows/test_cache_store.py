@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 
-def test_registry_bound_stages_rerun_against_another_store(monkeypatch):
+def test_registry_bound_stages_rerun_against_another_store(monkeypatch, tmp_path):
     from tasks.caching import task_key
     from tasks.evaluate import bundle_evaluation_task
     from tasks.retarget import retarget_cell
     from tasks.train import export_task
 
     tasks = {"export-policy": export_task, "evaluate-bundle": bundle_evaluation_task, "retarget-cell": retarget_cell}
-    params = {"checkpoint": "model.pt", "ppo": {"a": 1}}
+    (tmp_path / "model.pt").write_bytes(b"weights")
+    params = {"checkpoint": tmp_path / "model.pt", "source_clip": tmp_path / "model.pt", "ppo": {"a": 1}}
     monkeypatch.setenv("MLFLOW_TRACKING_URI", "sqlite:////tmp/one/mlflow.db")
     one = {name: task_key(t, params) for name, t in tasks.items()}
     monkeypatch.setenv("MLFLOW_TRACKING_URI", "http://127.0.0.1:5999")

@@ -1,0 +1,270 @@
+"""Stage cache keys: typed inputs only, the same from any working directory, covering each stage's own code;
+stage records as JSON under a lock: one computation per key, stale locks broken, pickles refused."""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from tiangou.paths import PROJECT_ROOT
+
+KEY_SCRIPT = textwrap.dedent("""
+    import json, sys
+    from pathlib import Path
+    from tasks.caching import task_key
+    from tasks.retarget import retarget_cell
+    clip = Path(sys.argv[1])
+    params = {"source_clip": clip, "gait": "Trot", "variant": "car",
+              "retarget_config": {"source": "go1", "target": "tiangou"}, "_experiment": "x"}
+    print(json.dumps({"key": task_key(retarget_cell, params)}))
+""")
+
+
+def _key_from(cwd: Path, clip: Path, home: Path) -> str:
+    env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT), "TIANGOU_HOME": str(home)}
+    out = subprocess.run([sys.executable, "-c", KEY_SCRIPT, str(clip)], cwd=cwd, env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout.strip().splitlines()[-1])["key"]
+
+
+def test_a_stage_key_is_the_same_from_any_working_directory(tmp_path):
+    clip = tmp_path / "clip.parquet"
+    clip.write_bytes(b"frames")
+    elsewhere = tmp_path / "elsewhere"
+    (elsewhere / "tiangou").mkdir(parents=True)  # a folder named like the config's robot string
+    (elsewhere / "tiangou" / "x.py").write_text("x = 1\n")
+    from_root = _key_from(PROJECT_ROOT, clip, tmp_path / "home")
+    from_elsewhere = _key_from(elsewhere, clip, tmp_path / "home")
+    assert from_root == from_elsewhere
+    (elsewhere / "tiangou" / "x.py").write_text("x = 2\n")  # a string is a name, never a file's contents
+    assert _key_from(elsewhere, clip, tmp_path / "home") == from_root
+
+
+def test_path_typed_inputs_are_hashed_by_content_strings_never(tmp_path):
+    from tasks.caching import task_key
+    from tasks.retarget import retarget_cell
+
+    a, b = tmp_path / "a.parquet", tmp_path / "b.parquet"
+    a.write_bytes(b"same")
+    b.write_bytes(b"same")
+    base = {"gait": "Trot", "variant": "car", "retarget_config": {"target": "tiangou"}, "_experiment": "e"}
+    key_a = task_key(retarget_cell, {**base, "source_clip": a})
+    assert task_key(retarget_cell, {**base, "source_clip": str(b)}) == key_a  # same content, other path
+    b.write_bytes(b"edited")
+    assert task_key(retarget_cell, {**base, "source_clip": b}) != key_a
+    assert task_key(retarget_cell, {**base, "source_clip": a, "_experiment": "other"}) == key_a  # _ ignored
+    assert task_key(retarget_cell, {**base, "source_clip": a, "variant": "ik"}) != key_a
+
+
+def test_a_missing_input_file_is_a_clear_error(tmp_path):
+    from tasks.caching import task_key
+    from tasks.retarget import retarget_cell
+    from tiangou.errors import DataError
+
+    with pytest.raises(DataError, match="missing.parquet"):
+        task_key(retarget_cell, {"source_clip": tmp_path / "missing.parquet", "gait": "Trot"})
+
+
+def _fake_platform(root: Path) -> None:
+    files = {
+        "tiangou/__init__.py": "",
+        "tiangou/used.py": '"""Docstring."""\n\ndef f():\n    return 1  # a comment\n',
+        "tiangou/lazy.py": "def g():\n    return 2\n",
+        "tiangou/unused.py": "def h():\n    return 3\n",
+        "tasks/__init__.py": "",
+        "tasks/stage.py": "from tiangou.used import f\n\ndef run():\n    from tiangou import lazy\n    return f() + lazy.g()\n",
+    }
+    for rel, text in files.items():
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_text(text)
+
+
+def test_a_stage_key_covers_the_code_it_imports_and_only_that(tmp_path, monkeypatch):
+    import tasks.caching as caching
+
+    _fake_platform(tmp_path)
+    monkeypatch.setattr(caching, "PROJECT_ROOT", tmp_path)
+
+    def fresh_hash() -> str:
+        caching._parsed.cache_clear()
+        caching.code_hash.cache_clear()
+        return caching.code_hash("tasks.stage")
+
+    try:
+        assert caching.code_closure("tasks.stage") == ["tasks", "tasks.stage", "tiangou", "tiangou.lazy",
+                                                        "tiangou.used"]
+        h0 = fresh_hash()
+        (tmp_path / "tiangou/unused.py").write_text("def h():\n    return 4\n")
+        assert fresh_hash() == h0  # outside the closure
+        (tmp_path / "tiangou/used.py").write_text('"""Another docstring."""\n\ndef f():\n    return 1\n')
+        assert fresh_hash() == h0  # docstrings and comments are not code
+        (tmp_path / "tiangou/lazy.py").write_text("def g():\n    return 5\n")
+        h1 = fresh_hash()
+        assert h1 != h0  # a lazy import inside a function counts
+        (tmp_path / "tasks/stage.py").write_text((tmp_path / "tasks/stage.py").read_text() + "\nX = 1\n")
+        assert fresh_hash() != h1  # the task module itself counts (tasks/, not only tiangou/)
+    finally:
+        caching._parsed.cache_clear()
+        caching.code_hash.cache_clear()
+
+
+def test_real_stage_closures_are_separate():
+    from tasks.caching import code_closure
+
+    robots = code_closure("tasks.robots")
+    assert "tiangou.robots.spec" in robots and "tasks.caching" in robots
+    assert not any(m.startswith("tiangou.learn") for m in robots)  # a training edit leaves the robot cards cached
+    assert any(m.startswith("tiangou.learn") for m in code_closure("tasks.train"))
+
+
+# --- the stage store: locks, JSON records ---------------------------------------------------------------------
+
+COUNTER: list[Path] = []
+
+
+def _slow_stage_body(x: int, marker: str) -> dict:
+    with open(marker, "a") as fh:
+        fh.write("computed\n")
+    time.sleep(1.5)
+    return {"x": x, "path": Path(marker), "pid": os.getpid()}
+
+
+def _make_stage():
+    from tasks.stage_store import stage_task
+
+    return stage_task("test-slow-stage")(_slow_stage_body)
+
+
+def _record(prefix: str) -> Path:
+    from tasks.stage_store import storage_path
+
+    return next(p for p in sorted(storage_path().glob(f"{prefix}*"), key=lambda p: -p.stat().st_mtime))
+
+
+@pytest.fixture
+def prefect_home(tmp_path, monkeypatch):
+    monkeypatch.setenv("TIANGOU_HOME", str(tmp_path / "home"))
+    return tmp_path
+
+
+def test_two_flows_asking_for_one_cell_at_once_compute_it_once(prefect_home):
+    from prefect import flow
+
+    stage = _make_stage()
+    marker = prefect_home / "computations.txt"
+
+    @flow
+    def one_flow(x: int):
+        return stage(x, str(marker), return_state=True)
+
+    states: list = []
+    errors: list = []
+
+    def run():
+        try:
+            states.append(one_flow(7))
+        except BaseException as exc:  # noqa: BLE001 - reported below
+            errors.append(exc)
+
+    one_flow(6)  # the ephemeral API up before two threads race to start it
+    marker.write_text("")
+    threads = [threading.Thread(target=run) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=300)
+    assert not errors, errors
+    assert marker.read_text().count("computed") == 1
+    assert sorted(s.name for s in states) == ["Cached", "Completed"]
+    assert [s.result() for s in states][0] == [s.result() for s in states][1]
+    assert states[0].result()["path"] == str(marker)  # a path comes back as a string: JSON, not a pickle
+    record = _record("test-slow-stage-")
+    assert json.loads(record.read_text())["metadata"]["serializer"]["type"] == "tiangou-json"
+    assert not list((prefect_home / "home" / "prefect" / "locks").glob("*.lock"))  # released
+
+
+def test_a_pickle_in_the_shared_folder_is_refused_not_unpickled(prefect_home):
+    from prefect import flow
+
+    from flows.stage_runner import run_stage
+    from tasks.stage_store import UnsafeRecord
+
+    stage = _make_stage()
+    marker = prefect_home / "computations.txt"
+
+    @flow
+    def stage_flow(x: int):
+        return run_stage("slow", stage, x=x, marker=str(marker)).result
+
+    @flow
+    def direct_flow(x: int):
+        return stage(x, str(marker))
+
+    stage_flow(3)
+    record = _record("test-slow-stage-")
+    import cloudpickle
+
+    pwned = prefect_home / "pwned"
+
+    class Payload:
+        def __reduce__(self):
+            return (Path.touch, (pwned,))
+
+    data = json.loads(record.read_text())
+    data["metadata"]["serializer"] = {"type": "pickle", "picklelib": "cloudpickle"}
+    data["result"] = base64.encodebytes(cloudpickle.dumps(Payload())).decode()
+    record.write_text(json.dumps(data))
+    with pytest.raises(UnsafeRecord, match="serializer 'pickle'"):
+        stage_flow(3)
+    assert marker.read_text().count("computed") == 1
+    assert direct_flow(3)["x"] == 3  # a direct call recomputes, uncached
+    assert marker.read_text().count("computed") == 2
+    assert not pwned.exists()
+    assert json.loads(record.read_text())["metadata"]["serializer"]["type"] == "pickle"  # left for its owner
+
+
+def test_a_stage_result_that_is_not_json_is_refused_when_written():
+    import numpy as np
+
+    from tasks.stage_store import StageJSONSerializer
+
+    s = StageJSONSerializer()
+    assert s.loads(s.dumps({"a": np.float32(1.5), "b": np.arange(2), "p": Path("/x")})) == \
+        {"a": 1.5, "b": [0, 1], "p": "/x"}
+    with pytest.raises(TypeError, match="must be JSON"):
+        s.dumps({"obj": object()})
+
+
+def test_a_dead_holders_lock_is_broken_a_live_foreign_one_waited_for(tmp_path):
+    from tasks.stage_store import StateLockManager
+
+    locks = StateLockManager(tmp_path)
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    (tmp_path / "k.lock").write_text(json.dumps({"holder": "gone", "host": locks.host, "pid": int(dead.stdout),
+                                                 "expires": None}))
+    assert locks.acquire_lock("k", "me", acquire_timeout=1.0)
+    assert locks.is_lock_holder("k", "me")
+    other = StateLockManager(tmp_path)
+    t0 = time.monotonic()
+    assert not other.acquire_lock("k", "you", acquire_timeout=0.5)  # held by a live process (this one)
+    assert time.monotonic() - t0 >= 0.5
+    with pytest.raises(ValueError):
+        other.release_lock("k", "you")
+    locks.release_lock("k", "me")
+    assert other.acquire_lock("k", "you", acquire_timeout=0.5)
+    (tmp_path / "f.lock").write_text(json.dumps({"holder": "x", "host": "another-host", "pid": 1,
+                                                 "expires": time.time() + 60}))
+    assert not other.acquire_lock("f", "you", acquire_timeout=0.3)  # another host's lock: waited for
+    (tmp_path / "g.lock").write_text(json.dumps({"holder": "x", "host": "another-host", "pid": 1,
+                                                 "expires": time.time() - 1}))
+    assert other.acquire_lock("g", "you", acquire_timeout=0.3)  # expired
