@@ -18,7 +18,7 @@ from flows.ablation import source_stage
 from tasks.retarget import retarget_cell
 from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_run
 from tiangou.config import load_config
-from tiangou.paths import state_dir
+from tiangou.paths import atomic_write, state_dir
 from tiangou.sweep import grid_points, sweep_table
 
 
@@ -44,8 +44,10 @@ def sweep_flow(preset: str | None = "quick", overrides: list[str] | None = None)
         table = sweep_table(rows)
         out = state_dir() / "sweep" / parent.run_id
         out.mkdir(parents=True, exist_ok=True)
-        table.to_parquet(out / "sweep.parquet", index=False)
-        table.to_csv(out / "sweep.csv", index=False, float_format="%.6g")
+        with atomic_write(out / "sweep.parquet") as tmp:  # whole or not at all: read by the UI and reports
+            table.to_parquet(tmp, index=False)
+        with atomic_write(out / "sweep.csv") as tmp:
+            table.to_csv(tmp, index=False, float_format="%.6g")
         parent.log_artifact(out / "sweep.csv", "sweep")
         parent.log_artifact(out / "sweep.parquet", "sweep")
         parent.log_metrics({"cells": float(len(rows))})

@@ -8,8 +8,13 @@ Objectives (``bo.objective``):
 - ``synthetic``: a known function of the grid (:mod:`tiangou.bo.synthetic`) — for the flow's tests
   and the benchmarks only; it says nothing about PPO.
 
-A trial never raises: a diverged run (NaN) or any crash comes back ``status: "failed"`` with the
-error, so the study records it and goes on.
+Only a verdict on the configuration is a failed trial (``status: "failed"``, the study records it
+and goes on): a non-finite value (a diverged run, the synthetic objective's NaN corner) or a
+:class:`~tiangou.errors.TrialFailed` (e.g. :class:`~tiangou.errors.TrainingDiverged`) raised by
+the objective. Any other exception is a bug or a bad setup, the same for every trial: the task
+re-raises it (with the trial's traceback attached as :data:`TRACEBACK_ATTR`, since a traceback
+does not always survive the trip back from a Dask worker), and the flow records it and stops the
+study (``flows.bo.run_trials``) instead of filling it with failed trials.
 """
 
 from __future__ import annotations
@@ -22,6 +27,12 @@ import numpy as np
 from prefect import task
 
 from tasks.tracking import TrackedRun, tracked_run
+from tiangou.errors import ConfigError, TrialFailed
+
+#: objectives ``bo.objective`` may name
+OBJECTIVES = ("train", "synthetic")
+#: attribute of an exception raised by a trial: the traceback formatted where it was raised (a str)
+TRACEBACK_ATTR = "tiangou_trial_traceback"
 
 #: search-space key -> PPO config (``tiangou.learn.PPOConfig``) field
 PPO_FIELDS = {"activation": "activation", "actor_hidden": "actor_hidden_dims", "critic_hidden": "critic_hidden_dims",
@@ -29,12 +40,22 @@ PPO_FIELDS = {"activation": "activation", "actor_hidden": "actor_hidden_dims", "
               "batch_size": "batch_size", "gamma": "gamma", "lam": "lam"}
 
 
-def ppo_overrides(config: dict[str, Any]) -> dict[str, Any]:
-    """A trial config as PPO config fields (unknown keys are an error, not silently dropped)."""
+def ppo_overrides(config: dict[str, Any], source: str = "the search space") -> dict[str, Any]:
+    """A trial config as PPO config fields (unknown keys are a :class:`ConfigError`, not silently dropped).
+
+    source: where the keys come from (the search-space file), for the message.
+    """
     unknown = set(config) - set(PPO_FIELDS)
     if unknown:
-        raise KeyError(f"trial config keys without a PPO field: {sorted(unknown)}")
+        raise ConfigError(f"{source}: factor field(s) {', '.join(sorted(unknown))} set no PPO config field "
+                          f"(known: {', '.join(PPO_FIELDS)}); rename them or set the factor's `fields:`")
     return {PPO_FIELDS[k]: v for k, v in config.items()}
+
+
+def check_objective(objective: str) -> None:
+    """:class:`ConfigError` unless ``objective`` is one of :data:`OBJECTIVES`."""
+    if objective not in OBJECTIVES:
+        raise ConfigError(f"bo.objective: unknown objective {objective!r} (known: {', '.join(OBJECTIVES)})")
 
 
 def _synthetic(trial: int, config: dict[str, Any], settings: dict[str, Any], run: TrackedRun) -> dict[str, Any]:
@@ -67,12 +88,18 @@ def _train(trial: int, config: dict[str, Any], settings: dict[str, Any], experim
 @task(name="bo-trial")
 def bo_trial(trial: int, config: dict[str, Any], objective: str, settings: dict[str, Any],
              _experiment: str, _parent_run_id: str | None = None) -> dict[str, Any]:
-    """Evaluate ``config``; returns ``{"trial", "status": "ok"|"failed", "value", "error", "seconds", ...}``."""
+    """Evaluate ``config``; returns ``{"trial", "status": "ok"|"failed", "value", "error", "seconds", ...}``.
+
+    ``status: "failed"`` for a non-finite value or a :class:`TrialFailed`; anything else raised by
+    the objective propagates (module docstring), as does a :class:`ConfigError` for an unknown
+    ``objective``. ``seconds``: wall time of the trial [s].
+    """
     t0 = time.perf_counter()
+    check_objective(objective)
     try:
         if objective == "train":
             out = _train(trial, config, settings, _experiment, _parent_run_id)
-        elif objective == "synthetic":
+        else:
             with tracked_run(_experiment, f"trial-{trial:03d}", config=config, parent_run_id=_parent_run_id,
                              tags={"stage": "bo-trial", "bo.trial": trial, "objective": "synthetic"}) as run:
                 out = _synthetic(trial, config, settings, run)
@@ -80,10 +107,14 @@ def bo_trial(trial: int, config: dict[str, Any], objective: str, settings: dict[
                     run.log_metrics({"average_return": out["value"], "true_value": out["true_value"]})
                 else:
                     run.set_tags({"error": "synthetic divergence (NaN)"})
-        else:
-            raise ValueError(f"unknown bo objective {objective!r} (known: train, synthetic)")
-    except Exception as exc:  # a crash is a failed trial, not a failed study
-        out = {"value": float("nan"), "error": f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}"}
+    except TrialFailed as exc:  # the objective's verdict on this configuration: a failed trial
+        out = {"value": float("nan"), "error": f"{type(exc).__name__}: {exc}"}
+    except Exception as exc:  # a bug or a bad setup: stop the study (flows.bo.run_trials records it)
+        try:
+            setattr(exc, TRACEBACK_ATTR, f"bo trial {trial} {config}:\n{traceback.format_exc()}")
+        except AttributeError:  # an exception type without a __dict__: its own traceback has to do
+            pass
+        raise
     value = out.get("value")
     ok = value is not None and np.isfinite(value)
     return {**out, "trial": trial, "status": "ok" if ok else "failed", "value": float(value) if ok else None,

@@ -36,14 +36,57 @@ def data_dir() -> Path:
     return PROJECT_ROOT / "data"
 
 
+#: longest file name most file systems take [bytes]; a temp name is cut to fit
+_NAME_MAX = 255
+
+
 @contextmanager
 def atomic_write(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; on success rename it onto ``path``, on failure remove it."""
+    """Yield a temporary path beside ``path`` for the caller to write; on success rename it onto ``path``.
+
+    The temporary name is unique per writer (pid + random), hidden (leading dot) and ends in
+    ``.partial``, so two processes writing the same target never share a temp file, and a reader
+    of ``path`` sees either the old file or the new one, never a mix. Before the rename the temp
+    file's data is fsync'ed, so a crash or power loss right after the rename cannot leave
+    ``path`` pointing at an empty or truncated file (the rename can be on disk before the data
+    otherwise); after it the folder is fsync'ed (best effort), so the rename itself is durable.
+    If the body raises, the temp file is removed and ``path`` keeps its previous content.
+
+    A writer that picks its format from the file name (``savefig``, ``np.save``) must be told the
+    format: the temp name ends in ``.partial``.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.partial")
+    suffix = f".{os.getpid()}.{uuid.uuid4().hex[:12]}.partial"
+    stem = path.name[: _NAME_MAX - len(suffix) - 1]  # a long target name must not push the temp name past NAME_MAX
+    tmp = path.with_name(f".{stem}{suffix}")
     try:
         yield tmp
-        tmp.replace(path)
+        _fsync_file(tmp)
+        os.replace(tmp, path)
+        _fsync_dir(path.parent)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def _fsync_file(path: Path) -> None:
+    """Flush ``path``'s data to disk (a read-only descriptor suffices for fsync on Linux)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _fsync_dir(folder: Path) -> None:
+    """Flush a folder's entries (a rename) to disk; best effort: some file systems refuse it."""
+    try:
+        fd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)

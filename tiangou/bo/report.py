@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from tiangou.bo.study import Study  # noqa: E402
+from tiangou.paths import atomic_write  # noqa: E402
 
 
 def convergence_plot(study: Study, path: str | Path) -> Path:
@@ -42,9 +43,17 @@ def convergence_plot(study: Study, path: str | Path) -> Path:
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save_png(fig, path)
     return path
+
+
+def _save_png(fig, path: Path) -> None:
+    """Write ``fig`` to ``path`` whole or not at all (the format is named: the temp file's suffix is not .png)."""
+    try:
+        with atomic_write(path) as tmp:
+            fig.savefig(tmp, format="png", dpi=120)
+    finally:
+        plt.close(fig)
 
 
 def _triplet(cfg: dict) -> str:
@@ -72,8 +81,7 @@ def sampling_heatmap(study: Study, path: str | Path) -> Path:
     ax.set_title("sampling frequency")
     fig.colorbar(im, ax=ax, label="trials", ticks=MaxNLocator(integer=True))
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    _save_png(fig, path)
     return path
 
 
@@ -81,7 +89,7 @@ def write_posterior_table(study: Study, path: str | Path, top: int = 28) -> Path
     """The ``top`` configurations by posterior mean as CSV (rank, config, mean, sd, visits)."""
     path = Path(path)
     rows = study.posterior_table(top)
-    with path.open("w", newline="") as fh:
+    with atomic_write(path) as tmp, tmp.open("w", newline="") as fh:
         if rows:
             w = csv.DictWriter(fh, fieldnames=list(rows[0]))
             w.writeheader()

@@ -1,10 +1,30 @@
 """A BO study: trials, the GP posterior, suggestions, persistence and resumption.
 
 A trial is suggested (``pending``), then either observed (``complete``, its value conditions the
-GP) or failed (``failed``: a NaN return or a crash; the configuration is never suggested again,
-so a broken configuration is not retried forever). The state is written to ``path`` (atomic
-JSON) after every change, so a study killed at any point loads back with every completed trial;
-the trials that were running come back ``pending`` (:meth:`Study.pending`) to be run again.
+GP) or failed (``failed``: the objective's verdict, a NaN return or a diverged training; the
+configuration is never suggested again, so a broken configuration is not retried forever). A
+trial whose objective crashed (a bug, not a verdict on the configuration) stays ``pending`` with
+the crash in its ``error`` (:meth:`Study.crashed`), so a resume after the fix runs it again. The
+state is written to ``path`` (atomic JSON, fsync'ed) after every change, so a study killed at any
+point loads back with every completed trial; the trials that were running come back ``pending``
+(:meth:`Study.pending`) to be run again.
+
+One writer at a time
+--------------------
+A study file has one writer at a time, enforced with an exclusive ``flock`` on ``<path>.lock``
+(Linux/POSIX): :meth:`Study.locked` holds it for a whole session (the ``bo`` flow holds it for its
+run, so a second ``tiangou bo`` on the same study is refused with :class:`~tiangou.errors.InUseError`
+naming the holder, or waits up to ``timeout`` s and then loads what the first one left). A study
+used without :meth:`Study.locked` takes the lock for each save only, and refuses the save
+(``InUseError``) if the file changed since this object read or wrote it: every save stamps a new
+random ``revision`` into the file, so a load-modify-save of two processes cannot silently drop
+the other's observations. The writers are not merged: trial ids are positions in the trial list
+and each writer's pending trials are its own suggestions, so a merge would give two different
+trials the same id or suggest one configuration twice. Concurrent writers take turns instead
+(``Study.locked(path, timeout=...)`` around each load-modify-save).
+
+The lock file is left in place after use (removing it would race with a process about to lock
+it); a lock is released when its holder exits, however it exits, so a killed run leaves none.
 """
 
 from __future__ import annotations
@@ -12,6 +32,11 @@ from __future__ import annotations
 import json
 import math
 import os
+import socket
+import time
+import uuid
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,7 +50,11 @@ from tiangou.bo.hierarchical import HierarchicalSchedule
 from tiangou.bo.kernel import KernelParams
 from tiangou.bo.space import SearchSpace
 from tiangou.bo.thompson import thompson_batch
-from tiangou.errors import ConfigError, DataError
+from tiangou.errors import ConfigError, DataError, InUseError
+from tiangou.paths import atomic_write
+
+#: a save of a study opened without :meth:`Study.locked` waits this long [s] for another save to finish
+SAVE_LOCK_TIMEOUT_S = 10.0
 
 
 @dataclass
@@ -35,7 +64,7 @@ class Trial:
     id: int
     index: int
     config: dict[str, Any]
-    status: str = "pending"  # pending | complete | failed
+    status: str = "pending"  # pending | complete | failed (a pending trial with an error crashed the study)
     value: float | None = None
     phase: str = "full"
     error: str = ""
@@ -51,8 +80,97 @@ def _length_scales(space: SearchSpace, gp: GPConfig) -> np.ndarray:
     return np.full(len(space.factors), float(gp.length_scale))
 
 
+def lock_path(path: str | Path) -> Path:
+    """The lock file of study file ``path``: ``<path>.lock`` beside it."""
+    path = Path(path)
+    return path.with_name(path.name + ".lock")
+
+
+class StudyLock:
+    """An exclusive ``flock`` on ``<study>.lock``, held from :meth:`acquire` to :meth:`release`.
+
+    mode: ``"session"`` (a writer holding the study for a whole run) or ``"save"`` (one save). The
+    holder writes its pid, host, mode and start time into the lock file, for the message another
+    writer gets. A save never waits for a session (it would wait for the whole run).
+    """
+
+    def __init__(self, path: str | Path, mode: str = "session"):
+        self.path, self.mode = Path(path), mode
+        self.fd: int | None = None
+
+    def acquire(self, timeout: float = 0.0) -> StudyLock:
+        import fcntl  # POSIX only; the platform runs on Linux
+
+        lp = lock_path(self.path)
+        lp.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(lp, os.O_RDWR | os.O_CREAT, 0o644)
+        deadline = time.monotonic() + max(0.0, timeout)
+        while True:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                holder = _read_holder(fd)
+                if time.monotonic() >= deadline or (self.mode == "save" and holder.get("mode") == "session"):
+                    os.close(fd)
+                    raise InUseError(f"{self.path}: the study is open for writing by another process "
+                                     f"({_describe(holder)}); wait for it to finish, or give this run a study of "
+                                     f"its own (--set bo.study=NAME)") from None
+                time.sleep(0.05)
+        info = {"pid": os.getpid(), "host": socket.gethostname(), "mode": self.mode,
+                "since": time.strftime("%Y-%m-%d %H:%M:%S")}
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, json.dumps(info).encode(), 0)
+        self.fd = fd
+        return self
+
+    def release(self) -> None:
+        if self.fd is None:
+            return
+        import fcntl
+
+        fd, self.fd = self.fd, None
+        try:
+            os.ftruncate(fd, 0)  # no stale holder in the file while nobody holds it
+            fcntl.flock(fd, fcntl.LOCK_UN)
+        finally:
+            os.close(fd)
+
+    def __enter__(self) -> StudyLock:
+        return self if self.fd is not None else self.acquire()
+
+    def __exit__(self, *exc: Any) -> None:
+        self.release()
+
+
+def _read_holder(fd: int) -> dict[str, Any]:
+    try:
+        return json.loads(os.pread(fd, 4096, 0).decode() or "{}")
+    except (OSError, ValueError):
+        return {}
+
+
+def _describe(holder: dict[str, Any]) -> str:
+    if not holder:
+        return "holder unknown"
+    return f"pid {holder.get('pid')} on {holder.get('host')}, {holder.get('mode')} since {holder.get('since')}"
+
+
+def _disk_revision(path: Path) -> str | None:
+    """The ``revision`` stamp of the study file at ``path`` (None: no file, or a file without one)."""
+    try:
+        return json.loads(path.read_text()).get("revision")
+    except FileNotFoundError:
+        return None
+    except (OSError, ValueError) as exc:
+        raise DataError(f"{path}: not a readable study state ({exc})") from None
+
+
 class Study:
-    """Thompson-sampling BO over ``space`` (all of it in ``mode="full"``, phased in ``"hierarchical"``)."""
+    """Thompson-sampling BO over ``space`` (all of it in ``mode="full"``, phased in ``"hierarchical"``).
+
+    ``path``: the state file, rewritten after every change (module docstring: one writer at a time).
+    """
 
     def __init__(self, space: SearchSpace, gp: GPConfig | None = None, mode: str = "full",
                  hierarchical: HierarchicalConfig | None = None, seed: int = 0, path: str | Path | None = None):
@@ -67,6 +185,11 @@ class Study:
         self.gp = GridGP(space, KernelParams(signal, _length_scales(space, c)), c.noise_var, c.prior, c.prior_mean)
         self.trials: list[Trial] = []
         self.schedule = HierarchicalSchedule(space, self.hier_config) if mode == "hierarchical" else None
+        self._lock: StudyLock | None = None  # the session lock of Study.locked, while it holds one
+        # the revision this object last read from or wrote to ``path``; None until it has done either
+        # (a new study overwrites what is there, as a fresh study should)
+        self._revision: str | None = None
+        self._bound = False
 
     # ---- queries --------------------------------------------------------------------------------
     def completed(self) -> list[Trial]:
@@ -126,6 +249,7 @@ class Study:
             return self.fail(config, f"non-finite value {value!r}")
         trial = self._find_pending(index) or self._new_trial(index)
         trial.status, trial.value, trial.extra = "complete", float(value), dict(extra)
+        trial.error = ""  # a crash of an earlier attempt (Study.crashed) is history: its MLflow run keeps it
         self.gp.add(index, float(value))
         self._maybe_refit()
         self.save()
@@ -137,6 +261,17 @@ class Study:
         trial = self._find_pending(index) or self._new_trial(index)
         trial.status, trial.error = "failed", str(error)[:2000]
         self.save()
+        return trial
+
+    def crashed(self, trial_id: int, error: str) -> Trial:
+        """Record that trial ``trial_id``'s objective crashed (a bug, not a verdict on its configuration).
+
+        The trial stays ``pending`` (a resume runs it again, first) with the crash in its ``error``.
+        """
+        trial = self.trials[int(trial_id)]
+        if trial.status == "pending":
+            trial.error = f"crashed (rerun on resume): {error}"[:8000]
+            self.save()
         return trial
 
     def _new_trial(self, index: int) -> Trial:
@@ -194,14 +329,39 @@ class Study:
                 "trials": [asdict(t) for t in self.trials]}
 
     def save(self, path: str | Path | None = None) -> None:
-        """Write the state atomically (a temp file renamed over the old one)."""
-        path = Path(path) if path else self.path
-        if path is None:
+        """Write the state atomically (:func:`~tiangou.paths.atomic_write`: temp file, fsync, rename).
+
+        To its own ``path``: under the writer lock (held by :meth:`locked`, else taken for this save),
+        refused with :class:`InUseError` when another process holds the study or changed the file
+        since this object read or wrote it. ``path`` elsewhere: a plain copy (an artifact), no lock.
+        """
+        own = self.path is not None and (path is None or Path(path) == self.path)
+        target = self.path if own else (Path(path) if path else None)
+        if target is None:
             return
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(json.dumps(self.state(), indent=1, default=float))
-        os.replace(tmp, path)
+        if not own:
+            self._write(target, self.state())
+            return
+        if self._lock is not None:  # this object holds the study: nobody else can have written it
+            self._write_own()
+            return
+        with StudyLock(target, "save").acquire(SAVE_LOCK_TIMEOUT_S):
+            if self._bound and _disk_revision(target) != self._revision:
+                raise InUseError(
+                    f"{target}: the study file was changed by another process since this one read it; saving "
+                    f"would drop that process's trials. Load it again (Study.load), or open it with Study.locked "
+                    f"so that writers take turns")
+            self._write_own()
+
+    def _write_own(self) -> None:
+        assert self.path is not None
+        self._revision = uuid.uuid4().hex
+        self._write(self.path, self.state())
+        self._bound = True
+
+    def _write(self, target: Path, state: dict[str, Any]) -> None:
+        with atomic_write(target) as tmp:
+            tmp.write_text(json.dumps({**state, "revision": self._revision}, indent=1, default=float))
 
     @classmethod
     def load(cls, path: str | Path) -> Study:
@@ -221,4 +381,35 @@ class Study:
                 study.gp.add(t.index, t.value)
         if study.schedule is not None:
             study.schedule.load_state(data.get("phases", {}))
+        study._revision, study._bound = data.get("revision"), True
         return study
+
+    @classmethod
+    @contextmanager
+    def locked(cls, path: str | Path, new: Callable[[], Study] | None = None, resume: bool = True,
+               timeout: float = 0.0) -> Iterator[Study]:
+        """The study at ``path``, open for writing by this process alone for the ``with`` block.
+
+        Takes the writer lock (waiting up to ``timeout`` s, then :class:`InUseError` naming the
+        holder), then loads the file, or calls ``new()`` for a study when there is no file or
+        ``resume`` is false (a fresh study replaces the old one at its first save). Saves in the
+        block skip the revision check: the lock keeps every other writer out. Released on exit,
+        however the block exits.
+        """
+        path = Path(path)
+        lock = StudyLock(path, "session").acquire(timeout)
+        try:
+            if resume and path.exists():
+                study = cls.load(path)
+            elif new is None:
+                raise DataError(f"{path}: no study state to resume, and no new study given")
+            else:
+                study = new()
+                study.path = path
+            study._lock = lock
+            try:
+                yield study
+            finally:
+                study._lock = None
+        finally:
+            lock.release()

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from tiangou.config import Config, load_config
+from tiangou.errors import Fell  # re-exported: a TiangouError, so the CLI prints a fall without a traceback
 from tiangou.go1.config import GaitsConfig
 from tiangou.go1.controller import Go1Controller
 from tiangou.go1.scheduler import GaitProgramme
@@ -19,8 +20,9 @@ from tiangou.transforms import quat_to_matrix, rpy_of
 Progress = Callable[[float, float], None]
 
 
-class Fell(Exception):
-    """The simulated robot fell (base too low or tilted); carries the partial log."""
+#: the fall test: base below this height [m], or |roll| or |pitch| above this [rad]
+FALL_HEIGHT_M = 0.12
+FALL_TILT_RAD = 1.0
 
 
 def _gaits_config(config: Config | GaitsConfig | None) -> GaitsConfig:
@@ -40,6 +42,9 @@ def simulate_go1(gaits: list[str] | None = None, seconds: float | None = None, c
     called about every 0.1 simulated seconds. Returns the log at ``physics.log_hz`` (one row per
     sample, columns :data:`tiangou.motion.go1_log.ALL`); ``df.attrs`` carries the MPC solve times
     [s], the wall time, the fall time (None if it did not fall) and the resolved settings.
+
+    Raises :class:`~tiangou.errors.Fell` (gait, time, base height; the partial log as ``.log``)
+    when the base drops below :data:`FALL_HEIGHT_M` or tilts past :data:`FALL_TILT_RAD`.
     """
     import time
 
@@ -58,7 +63,7 @@ def simulate_go1(gaits: list[str] | None = None, seconds: float | None = None, c
         rows: list[list] = []
         forces = np.zeros(4)
         vel_prev = np.zeros(3)
-        fell_at = None
+        fell_at, fall_why = None, ""
         wall0 = time.perf_counter()
         limits = threadpool_limits(1)  # the QP's small matrices run slower on a shared multi-threaded BLAS
         for k in range(n_steps):
@@ -73,8 +78,10 @@ def simulate_go1(gaits: list[str] | None = None, seconds: float | None = None, c
                              *forces, *st.pos, *st.vel, *out.feet_world.reshape(-1), *st.touching, out.gait,
                              *out.command])
                 roll, pitch, _ = rpy_of(st.quat)
-                if st.pos[2] < 0.12 or abs(roll) > 1.0 or abs(pitch) > 1.0:
-                    fell_at = t
+                if st.pos[2] < FALL_HEIGHT_M or abs(roll) > FALL_TILT_RAD or abs(pitch) > FALL_TILT_RAD:
+                    fell_at, fall_height = t, float(st.pos[2])
+                    fall_why = (f"base below {FALL_HEIGHT_M} m" if st.pos[2] < FALL_HEIGHT_M else
+                                f"tilted: roll {roll:.2f} rad, pitch {pitch:.2f} rad (limit {FALL_TILT_RAD})")
                     break
             vel_prev = st.vel
             world.step(out.tau)
@@ -95,5 +102,5 @@ def simulate_go1(gaits: list[str] | None = None, seconds: float | None = None, c
                      "segments": [(s.name, s.start, s.end) for s in programme.segments],
                      "physics_hz": hz, "log_hz": hz / every})
     if fell_at is not None:
-        raise Fell(f"simulated Go1 fell at t={fell_at:.2f}s in gait {rows[-1][S.ALL.index('gait')]!r}", df)
+        raise Fell(rows[-1][S.ALL.index("gait")], fell_at, fall_height, df, fall_why)
     return df

@@ -22,6 +22,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from tiangou.paths import atomic_write
+
 
 class ExportMismatch(RuntimeError):
     """An exported policy disagrees with the PyTorch actor beyond the tolerance."""
@@ -75,16 +77,19 @@ def export_policy(actor: nn.Module, out_dir: str | Path, samples: int = 256, ato
     actor = copy.deepcopy(actor).cpu().eval()
     obs_dim = int(actor.obs_dim)
 
+    # each file whole or not at all (atomic_write): the bundle, the registry and the robot read them
     jit_path = out / f"{stem}.pt"
     scripted = torch.jit.script(actor.as_jit().cpu().eval())
-    scripted.save(str(jit_path))
+    with atomic_write(jit_path) as tmp:
+        scripted.save(str(tmp))
 
     onnx_path = out / f"{stem}.onnx"
     onnx_module = _onnx_module(actor).cpu().eval()
     # the TorchScript-based exporter: no extra graph rewrites, and a named dynamic batch axis
-    torch.onnx.export(onnx_module, (torch.zeros(1, obs_dim),), str(onnx_path), dynamo=False,
-                      export_params=True, opset_version=18, input_names=["obs"], output_names=["actions"],
-                      dynamic_axes={"obs": {0: "batch"}, "actions": {0: "batch"}})
+    with atomic_write(onnx_path) as tmp:
+        torch.onnx.export(onnx_module, (torch.zeros(1, obs_dim),), str(tmp), dynamo=False,
+                          export_params=True, opset_version=18, input_names=["obs"], output_names=["actions"],
+                          dynamic_axes={"obs": {0: "batch"}, "actions": {0: "batch"}})
 
     x = _probe_observations(actor, obs_dim, samples, seed)
     with torch.no_grad():
@@ -95,7 +100,8 @@ def export_policy(actor: nn.Module, out_dir: str | Path, samples: int = 256, ato
     d_jit = float(np.max(np.abs(from_jit - reference)))
     d_onnx = float(np.max(np.abs(from_onnx - reference)))
     result = ExportResult(str(jit_path), str(onnx_path), obs_dim, int(reference.shape[1]), d_jit, d_onnx, samples)
-    (out / f"{stem}.json").write_text(json.dumps(result.to_dict(), indent=2))
+    with atomic_write(out / f"{stem}.json") as tmp:
+        tmp.write_text(json.dumps(result.to_dict(), indent=2))
     if not (d_jit <= atol and d_onnx <= atol):
         raise ExportMismatch(f"exported policy differs from the actor: TorchScript {d_jit:.3g}, "
                              f"ONNX {d_onnx:.3g} (tolerance {atol:g}) on {samples} random observations")

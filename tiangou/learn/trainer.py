@@ -9,7 +9,14 @@ progress bar, early stopping by the caller), and (c) keep the step counter acros
 Checkpoints are rsl-rl's own format (actor, critic, optimizer state, ``iter``) with ``infos``
 holding the env-step counter. ``iter`` here is the number of *completed* iterations, so a resumed
 run continues at the next one; the optimizer state carries the learning rate (under the adaptive
-schedule it has moved away from the configured one and is kept as it was).
+schedule it has moved away from the configured one and is kept as it was). The observation
+normalisers are buffers of the actor and critic, so their state dicts carry them.
+
+Saving and loading do what ``OnPolicyRunner.save``/``load`` do, with two differences: the file is
+written atomically (:func:`~tiangou.paths.atomic_write`: a reader such as the evaluation or the
+MLflow upload never sees half a checkpoint), and it is read with ``weights_only=True``
+(:func:`~tiangou.learn.checkpoint.read_checkpoint`: a resumed checkpoint may come from a user or
+an MLflow store, and rsl-rl's own ``load`` unpickles freely).
 """
 
 from __future__ import annotations
@@ -25,6 +32,8 @@ from typing import Any
 
 import torch
 
+from tiangou.errors import DataError
+from tiangou.learn.checkpoint import RESUME_KEYS, read_checkpoint
 from tiangou.learn.config import PPOConfig, TrainConfig
 from tiangou.learn.divergence import check_losses, check_observations, check_tensor
 from tiangou.learn.rsl_config import minibatch_plan, train_cfg
@@ -105,16 +114,40 @@ class PolicyTrainer:
         return float(self.runner.alg.learning_rate)
 
     def save(self, path: str) -> str:
-        """Write a checkpoint (and upload it through the writer, if any)."""
+        """Write a checkpoint atomically (and upload it through the writer, if any).
+
+        The same dict as ``OnPolicyRunner.save`` (``PPO.save()``'s state dicts, ``iter``, ``infos``),
+        all plain data, so :meth:`load` reads it back with ``weights_only=True``.
+        """
+        from tiangou.paths import atomic_write
+
         self._ensure_writer()
-        self.runner.current_learning_iteration = self.iteration
+        runner = self.runner
+        runner.current_learning_iteration = self.iteration
+        saved = runner.alg.save()
+        saved["iter"] = runner.current_learning_iteration
+        saved["infos"] = {"env_steps": int(self.env_steps), "iterations": int(self.iteration)}
+        with atomic_write(path) as tmp:
+            torch.save(saved, tmp)
         with _quiet(self.quiet):
-            self.runner.save(path, infos={"env_steps": self.env_steps, "iterations": self.iteration})
+            runner.logger.save_model(path, runner.current_learning_iteration)  # the upload, as runner.save does
         return path
 
     def load(self, path: str) -> None:
-        """Resume from a checkpoint: weights, optimizer (and its learning rate), counters."""
-        infos = self.runner.load(path, map_location=self.train.device) or {}
+        """Resume from a checkpoint: weights and normalisers, optimizer (and its learning rate), counters.
+
+        Read with ``weights_only=True``; a checkpoint holding pickled objects is refused with
+        :class:`~tiangou.errors.UnsafeCheckpoint`, one of another architecture with :class:`DataError`.
+        """
+        loaded = read_checkpoint(path, RESUME_KEYS, map_location=self.train.device)
+        # what OnPolicyRunner.load does after its torch.load: every model and state, strictly
+        try:
+            if self.runner.alg.load(loaded, None, True):
+                self.runner.current_learning_iteration = loaded["iter"]
+        except (RuntimeError, KeyError, ValueError) as exc:  # state dicts of another network
+            raise DataError(f"{path}: does not fit this run's networks or optimizer "
+                            f"(other ppo sizes or activation?): {str(exc).splitlines()[0]}") from None
+        infos = loaded.get("infos") or {}
         self.iteration = int(self.runner.current_learning_iteration)
         self.env_steps = int(infos.get("env_steps", self.iteration * self.plan.rollout))
         self.runner.logger.tot_timesteps = self.env_steps

@@ -18,6 +18,7 @@ import numpy as np
 from tiangou.errors import DataError
 from tiangou.motion.clip import MotionClip
 from tiangou.motion.validate import check_finite, check_joints, check_quaternions
+from tiangou.paths import atomic_write
 from tiangou.robots import Kinematics, load_robot
 
 #: permutation of the 12 joints between FR-first (platform) and FL-first leg order (its own inverse)
@@ -88,6 +89,6 @@ def write_motion_imitation(clip: MotionClip, path: str | Path, loop_mode: str = 
     data = {"LoopMode": loop_mode, "FrameDuration": clip.dt, "EnableCycleOffsetPosition": True,
             "EnableCycleOffsetRotation": True, "MotionWeight": 1.0, "Frames": np.round(frames, 6).tolist()}
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data))
+    with atomic_write(path) as tmp:
+        tmp.write_text(json.dumps(data))
     return path

@@ -45,9 +45,13 @@ def bar_chart(table: pd.DataFrame, column: str, ylabel: str, path: Path, scale: 
     ax.legend(fontsize=7, ncol=min(len(variants), 7), loc="upper center", bbox_to_anchor=(0.5, 1.18), frameon=False)
     ax.grid(axis="y", alpha=0.3)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    from tiangou.paths import atomic_write
+
+    try:
+        with atomic_write(path) as tmp:  # whole or not at all; the temp name has no .png, so name the format
+            fig.savefig(tmp, format="png", dpi=120)
+    finally:
+        plt.close(fig)
     return path
 
 
