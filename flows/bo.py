@@ -6,6 +6,14 @@ Dask LocalCluster with ``bo.workers > 1`` or on an existing scheduler with ``bo.
 Up to ``workers`` trials run at once; each result is observed as it arrives and the freed worker
 gets a new Thompson suggestion at once. The study file is rewritten after every observation, so
 running the same command again resumes: interrupted trials run first, completed ones never rerun.
+The flow holds the study's writer lock while it runs (:meth:`tiangou.bo.Study.locked`): a second
+run of the same study is refused with a message naming the first.
+
+A failed trial (a NaN return, a diverged training) is recorded and the study goes on. Any other
+exception from a trial is a bug or a bad setup and stops the study: the trials still running are
+collected, the crashed trial stays pending with the traceback in its ``error`` (so a resume runs
+it again), the parent run gets the ``bo.crash`` tag and ``crash/trial-NNN.txt``, and the exception
+is re-raised.
 
 Runs: the study's run (the flow's parent, or the ``bo`` stage's run under another flow's parent
 when ``parent_run_id`` is given) → one run per trial; the study's summary (counts, the best
@@ -17,19 +25,21 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Sequence
+import traceback
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from prefect import flow
 from prefect.futures import as_completed
 
-from tasks.bo import bo_trial
+from tasks.bo import TRACEBACK_ATTR, bo_trial, check_objective, ppo_overrides
 from tasks.tracking import flow_experiment, markdown_table, tracked_run
 from tiangou.bo import SearchSpace, Study
 from tiangou.bo.report import convergence_plot, sampling_heatmap, write_posterior_table
 from tiangou.config import load_config, stable_hash
-from tiangou.paths import state_dir
+from tiangou.paths import conf_dir, state_dir
 
 #: bo keys that do not change what a study is (so changing them continues the same study)
 RUN_ONLY_KEYS = ("trials", "workers", "dask_address", "resume", "retrain_best")
@@ -51,11 +61,29 @@ def study_path(cfg: Any, settings: dict[str, Any]) -> Path:
     return state_dir() / "bo" / f"{cfg.bo.study}-{stable_hash({'bo': key, 'objective': settings})}.json"
 
 
-def open_study(cfg: Any, space: SearchSpace, path: Path) -> Study:
+@contextmanager
+def open_study(cfg: Any, space: SearchSpace, path: Path, timeout: float = 0.0) -> Iterator[Study]:
+    """The study at ``path`` (resumed when ``bo.resume`` and it exists, else new), locked for this run.
+
+    Another process holding it: :class:`~tiangou.errors.InUseError` after ``timeout`` s.
+    """
     bo = cfg.bo
-    if bo.resume and path.exists():
-        return Study.load(path)
-    return Study(space, bo.gp, bo.mode, bo.hierarchical, bo.seed, path)
+    with Study.locked(path, lambda: Study(space, bo.gp, bo.mode, bo.hierarchical, bo.seed, path),
+                      resume=bo.resume, timeout=timeout) as study:
+        yield study
+
+
+def space_file(cfg: Any) -> Path:
+    """The search-space file ``bo.space`` names (as :meth:`SearchSpace.from_yaml` resolves it)."""
+    p = Path(cfg.bo.space)
+    return p if p.is_absolute() or p.exists() else conf_dir() / p
+
+
+def check_study_config(cfg: Any, space: SearchSpace) -> None:
+    """Errors every trial would hit, before any runs: the objective's name, the space's PPO keys."""
+    check_objective(cfg.bo.objective)
+    if cfg.bo.objective == "train":
+        ppo_overrides(space.config(0), source=str(space_file(cfg)))  # every grid point has the same keys
 
 
 def _log_artifacts(parent: Any, study: Study) -> None:
@@ -71,16 +99,17 @@ def _log_artifacts(parent: Any, study: Study) -> None:
 def run_trials(study: Study, target: int, workers: int, objective: str, settings: dict[str, Any],
                experiment: str, parent: Any) -> None:
     """Keep ``workers`` trials in flight until ``target`` trials exist and none is running."""
-    queue = list(study.pending())  # interrupted by a previous kill: these run first
+    queue = list(study.pending())  # interrupted by a previous kill (or a crash): these run first
     running: dict[Any, Any] = {}
     best = max((t.value for t in study.completed()), default=float("-inf"))
+    crash: Exception | None = None
 
     def submit(trial: Any) -> None:
         fut = bo_trial.submit(trial.id, trial.config, objective, settings, experiment, parent.run_id)
         running[fut] = trial
 
     while True:
-        while len(running) < workers:
+        while crash is None and len(running) < workers:
             if queue:
                 submit(queue.pop(0))
                 continue
@@ -91,10 +120,15 @@ def run_trials(study: Study, target: int, workers: int, objective: str, settings
             for trial in new:
                 submit(trial)
         if not running:
-            return
+            break
         fut = next(as_completed(list(running)))
         trial = running.pop(fut)
-        res = fut.result()
+        try:
+            res = fut.result()
+        except Exception as exc:  # not a failed trial (bo_trial returns those): stop submitting, drain, raise
+            record_crash(study, trial, exc, parent)
+            crash = crash or exc
+            continue
         if res["status"] == "ok":
             study.observe(trial.config, res["value"], seconds=res["seconds"], mlflow_run_id=res.get("mlflow_run_id"))
             best = max(best, res["value"])
@@ -102,6 +136,21 @@ def run_trials(study: Study, target: int, workers: int, objective: str, settings
         else:
             study.fail(trial.config, res.get("error", "failed"))
             parent.log_metrics({"trial_failed": 1.0}, step=trial.id)
+    if crash is not None:
+        raise crash
+
+
+def record_crash(study: Study, trial: Any, exc: BaseException, parent: Any) -> None:
+    """Keep a trial's crash: in the study (the trial stays pending) and on the study's MLflow run."""
+    tb = getattr(exc, TRACEBACK_ATTR, None) or "".join(traceback.format_exception(exc))
+    head = f"{type(exc).__name__}: {exc}"
+    study.crashed(trial.id, f"{head}\n{tb}")
+    try:  # the tracking store failing too must not hide the crash itself
+        parent.set_tags({"bo.crash": f"trial {trial.id}: {head}"[:5000], "bo.crash_trial": trial.id})
+        parent.log_text(tb, f"crash/trial-{trial.id:03d}.txt")
+        parent.log_metrics({"trial_crashed": 1.0}, step=trial.id)
+    except Exception:
+        pass
 
 
 def study_markdown(study: Study, summary: dict[str, Any], title: str, top: int = 5) -> str:
@@ -127,9 +176,16 @@ def bo_flow(preset: str | None = None, overrides: Sequence[str] = (), experiment
     cfg = load_config(preset, overrides)
     bo = cfg.bo
     space = SearchSpace.from_yaml(bo.space)
+    check_study_config(cfg, space)
     settings = trial_settings(cfg, space)
     path = study_path(cfg, settings)
-    study = open_study(cfg, space, path)
+    with open_study(cfg, space, path) as study:  # locked until the flow ends: one writer per study
+        return _run_study(cfg, preset, overrides, study, path, settings, experiment, parent_run_id)
+
+
+def _run_study(cfg: Any, preset: str | None, overrides: Sequence[str], study: Study, path: Path,
+               settings: dict[str, Any], experiment: str | None, parent_run_id: str | None) -> dict[str, Any]:
+    bo = cfg.bo
     experiment = experiment or flow_experiment("bo", cfg.run.experiment_prefix)
     sections = ["run", "bo"] + (["ppo", "train", "env"] if bo.objective == "train" else [])
     stage_tags = {"stage": "bo"} if parent_run_id else {}
@@ -154,7 +210,6 @@ def bo_flow(preset: str | None = None, overrides: Sequence[str] = (), experiment
         parent.set_description(study_markdown(study, summary, f"Study {bo.study} ({bo.mode}, {bo.objective})"))
         if bo.retrain_best and bo.objective == "train" and study.completed():
             from flows.train import train_flow
-            from tasks.bo import ppo_overrides
 
             sets = retrain_overrides(ppo_overrides(summary["best"]))
             summary["retrain"] = {"parent_run_id": train_flow(preset, [*overrides, *sets])["parent_run_id"]}
@@ -204,9 +259,14 @@ def shared_prefect_api() -> None:
 def run_bo(preset: str | None = None, overrides: Sequence[str] = (), experiment: str | None = None,
            parent_run_id: str | None = None) -> dict[str, Any]:
     """``bo_flow`` on the task runner that ``bo.workers`` / ``bo.dask_address`` ask for."""
-    from flows.runners import make_task_runner
+    from flows.runners import default_dask_address, make_task_runner
 
     cfg = load_config(preset, overrides)
+    address = default_dask_address(cfg.bo.dask_address, cfg.bo.workers)  # $TIANGOU_DASK_ADDRESS on the stack
+    if address and address != cfg.bo.dask_address:
+        overrides = [*overrides, f"bo.dask_address={address}"]
+        cfg = load_config(preset, overrides)
+    check_study_config(cfg, SearchSpace.from_yaml(cfg.bo.space))  # a bad setup fails before any server starts
     shared_prefect_api()
     if make_task_runner(cfg.bo.workers, cfg.bo.dask_address) is None:
         return bo_flow(preset, list(overrides), experiment, parent_run_id)

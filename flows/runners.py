@@ -2,7 +2,9 @@
 
 - ``workers <= 1`` and no address: Prefect's default thread-pool runner (in-process).
 - ``workers > 1``: a Dask ``LocalCluster`` of that many single-threaded worker *processes*.
-- ``dask_address="tcp://host:8786"``: an existing Dask scheduler (e.g. the one in docker/compose.yaml).
+- ``dask_address="tcp://host:8786"``: an existing Dask scheduler (the one ``tiangou services up`` or
+  docker/compose.yaml starts). Without one, ``$TIANGOU_DASK_ADDRESS`` (set by ``tiangou services env``)
+  is the default whenever a flow scales out (``workers > 1``).
 
 Dask workers are separate processes: each would start its own ephemeral Prefect server and its own
 MLflow default unless told otherwise, so the environment they need (``PREFECT_API_URL`` when set,
@@ -16,7 +18,9 @@ import os
 from typing import Any
 
 FORWARDED_ENV = ("PREFECT_API_URL", "MLFLOW_TRACKING_URI", "PREFECT_HOME", "TIANGOU_HOME", "TIANGOU_CONF",
-                 "PREFECT_LOCAL_STORAGE_PATH", "PREFECT_RESULTS_PERSIST_BY_DEFAULT", "PREFECT_LOGGING_LEVEL")
+                 "PREFECT_LOCAL_STORAGE_PATH", "PREFECT_RESULTS_PERSIST_BY_DEFAULT", "PREFECT_LOGGING_LEVEL",
+                 "MLFLOW_HTTP_REQUEST_MAX_RETRIES", "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR",
+                 "MLFLOW_HTTP_REQUEST_BACKOFF_JITTER", "MLFLOW_SUPPRESS_PRINTING_URL_TO_STDOUT")
 
 
 def worker_env() -> dict[str, str]:
@@ -24,8 +28,16 @@ def worker_env() -> dict[str, str]:
     return {k: os.environ[k] for k in FORWARDED_ENV if k in os.environ}
 
 
+def default_dask_address(dask_address: str | None, workers: int) -> str | None:
+    """``dask_address``, else ``$TIANGOU_DASK_ADDRESS`` when the flow scales out (``workers > 1``), else None."""
+    if dask_address:
+        return dask_address
+    return (os.environ.get("TIANGOU_DASK_ADDRESS") or None) if workers > 1 else None
+
+
 def make_task_runner(workers: int = 1, dask_address: str | None = None) -> Any:
     """A Prefect task runner for ``workers`` local Dask workers or an existing scheduler, else None."""
+    dask_address = default_dask_address(dask_address, workers)
     if dask_address is None and workers <= 1:
         return None
     from prefect_dask import DaskTaskRunner

@@ -258,4 +258,9 @@ def task_key(task: Any, parameters: dict[str, Any]) -> str:
         from tasks.tracking import tracking_uri
 
         store = tracking_uri()
-    return stage_key(task.name, parameters, store, fn=_task_fn(task))
+    fn = _task_fn(task)
+    if fn is not None:  # Prefect keys a call with its defaults filled in: so must this
+        bound = inspect.signature(fn).bind_partial(**parameters)
+        bound.apply_defaults()
+        parameters = dict(bound.arguments)
+    return stage_key(task.name, parameters, store, fn=fn)

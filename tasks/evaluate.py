@@ -219,5 +219,7 @@ def _download_report(run_id: str, dest: str) -> None:
     mlflow.set_tracking_uri(tracking_uri())
     with tempfile.TemporaryDirectory(prefix="tiangou-report-") as tmp:
         local = mlflow.artifacts.download_artifacts(run_id=run_id, artifact_path="report.html", dst_path=tmp)
-        Path(dest).parent.mkdir(parents=True, exist_ok=True)
-        Path(dest).write_bytes(Path(local).read_bytes())
+        from tiangou.paths import atomic_write
+
+        with atomic_write(dest) as part:
+            part.write_bytes(Path(local).read_bytes())

@@ -11,7 +11,7 @@ from tasks.caching import file_hash
 from tasks.stage_store import stage_task
 from tasks.tracking import tracked_run
 from tiangou.config import stable_hash
-from tiangou.paths import state_dir
+from tiangou.paths import atomic_write, state_dir
 from tiangou.retarget import RetargetConfig, retarget
 from tiangou.retarget.ablation import ablation_table, cell_row, summary
 from tiangou.retarget.figures import ablation_figures
@@ -46,10 +46,13 @@ def ablation_report(rows: list[dict[str, Any]], out_dir: str, _experiment: str, 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     table = ablation_table([{k: v for k, v in r.items() if k not in ("checks", "clip", "mlflow_run_id")} for r in rows])
-    table.to_parquet(out / "ablation.parquet", index=False)
-    table.to_csv(out / "ablation.csv", index=False, float_format="%.6g")
+    with atomic_write(out / "ablation.parquet") as tmp:
+        table.to_parquet(tmp, index=False)
+    with atomic_write(out / "ablation.csv") as tmp:
+        table.to_csv(tmp, index=False, float_format="%.6g")
     avg = summary(table)
-    avg.to_csv(out / "ablation_summary.csv", float_format="%.4g")
+    with atomic_write(out / "ablation_summary.csv") as tmp:
+        avg.to_csv(tmp, float_format="%.4g")
     figures = ablation_figures(table, out / "figures")
     run = TrackedRun(_run_id)
     for name in ("ablation.parquet", "ablation.csv", "ablation_summary.csv"):

@@ -39,6 +39,13 @@ def configure_environment() -> None:
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
     # the ephemeral server needs more than its default 20 s to start on a loaded 2-core machine
     os.environ.setdefault("PREFECT_SERVER_EPHEMERAL_STARTUP_TIMEOUT_SECONDS", "120")
+    # a tracking server that restarts or drops a request mid-flow: MLflow's client retries every call
+    # (connection refused included), backing off 1, 2, 4 ... 64 s — at most ~2 min, then the stage fails
+    os.environ.setdefault("MLFLOW_HTTP_REQUEST_MAX_RETRIES", "7")
+    os.environ.setdefault("MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR", "1")
+    os.environ.setdefault("MLFLOW_HTTP_REQUEST_BACKOFF_JITTER", "0.5")
+    # the CLI prints its own links (tiangou ui); MLflow's "View run at" line per run is noise
+    os.environ.setdefault("MLFLOW_SUPPRESS_PRINTING_URL_TO_STDOUT", "true")
     # mlflow's sqlite store logs alembic migrations at INFO on first use; keep the CLI quiet
     os.environ.setdefault("MLFLOW_LOGGING_LEVEL", "WARNING")
 

@@ -54,6 +54,8 @@ class UnsafeRecord(TiangouError):
 
 
 def _plain(obj: Any) -> Any:
+    if isinstance(obj, BaseException):  # a failed stage's record (never a cache hit): its error as text
+        return {"error": type(obj).__name__, "message": str(obj)}
     if isinstance(obj, Path):
         return str(obj)
     if isinstance(obj, np.generic):

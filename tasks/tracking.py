@@ -99,9 +99,18 @@ def mark_experiments(prefix: str = "tiangou-") -> list[str]:
     return marked
 
 
-def ui_link(experiment_id: str, run_id: str | None = None, base: str = "http://127.0.0.1:5000",
+def ui_base() -> str | None:
+    """The UI of the tracking server when the store is one (``http…``), else None (``tiangou ui`` serves it)."""
+    uri = tracking_uri()
+    return uri.rstrip("/") if uri.startswith(("http://", "https://")) else None
+
+
+def ui_link(experiment_id: str, run_id: str | None = None, base: str | None = None,
             tab: str | None = None) -> str:
-    """A link into the MLflow UI: an experiment's runs table, or a run's page (``tab``: e.g. ``artifacts``)."""
+    """A link into the MLflow UI: an experiment's runs table, or a run's page (``tab``: e.g. ``artifacts``).
+
+    ``base``: the UI's address; by default the tracking server's, or ``tiangou ui``'s 127.0.0.1:5000."""
+    base = base or ui_base() or "http://127.0.0.1:5000"
     path = f"{base.rstrip('/')}/#/experiments/{experiment_id}/runs"
     if run_id:
         path += f"/{run_id}" + (f"/{tab}" if tab else "")

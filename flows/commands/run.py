@@ -23,9 +23,10 @@ def print_summary(result: dict[str, Any], title: str) -> None:
         table.add_row(row["stage"], state, f"{row['seconds']:.1f}", figures)
     console.print(table)
     info = client().get_run(result["parent_run_id"]).info
-    from tasks.tracking import ui_link
+    from tasks.tracking import ui_base, ui_link
 
-    console.print(f"MLflow: experiment {result['experiment']}, parent run {info.run_id} — `make ui`, then "
+    where = "" if ui_base() else "`make ui`, then "
+    console.print(f"MLflow: experiment {result['experiment']}, parent run {info.run_id} — {where}"
                   f"{ui_link(info.experiment_id, info.run_id)}", highlight=False)
 
 

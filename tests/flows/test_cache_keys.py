@@ -9,7 +9,6 @@ import os
 import subprocess
 import sys
 import textwrap
-import threading
 import time
 from pathlib import Path
 
@@ -129,13 +128,10 @@ def test_real_stage_closures_are_separate():
 
 # --- the stage store: locks, JSON records ---------------------------------------------------------------------
 
-COUNTER: list[Path] = []
-
-
-def _slow_stage_body(x: int, marker: str) -> dict:
+def _slow_stage_body(x: int, marker: str, seconds: float = 0.0) -> dict:
     with open(marker, "a") as fh:
         fh.write("computed\n")
-    time.sleep(1.5)
+    time.sleep(seconds)
     return {"x": x, "path": Path(marker), "pid": os.getpid()}
 
 
@@ -157,40 +153,45 @@ def prefect_home(tmp_path, monkeypatch):
     return tmp_path
 
 
-def test_two_flows_asking_for_one_cell_at_once_compute_it_once(prefect_home):
+FLOW_SCRIPT = textwrap.dedent("""
+    import json, sys
+    from tasks.settings import configure_environment
+    configure_environment()
     from prefect import flow
-
+    from tests.flows.test_cache_keys import _make_stage
     stage = _make_stage()
-    marker = prefect_home / "computations.txt"
 
     @flow
-    def one_flow(x: int):
-        return stage(x, str(marker), return_state=True)
+    def one_flow(x: int, marker: str):
+        return stage(x, marker, 8.0, return_state=True)
 
-    states: list = []
-    errors: list = []
+    state = one_flow(7, sys.argv[1])
+    print(json.dumps({"state": state.name, "result": state.result()}))
+""")
 
-    def run():
-        try:
-            states.append(one_flow(7))
-        except BaseException as exc:  # noqa: BLE001 - reported below
-            errors.append(exc)
 
-    one_flow(6)  # the ephemeral API up before two threads race to start it
-    marker.write_text("")
-    threads = [threading.Thread(target=run) for _ in range(2)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join(timeout=300)
-    assert not errors, errors
-    assert marker.read_text().count("computed") == 1
-    assert sorted(s.name for s in states) == ["Cached", "Completed"]
-    assert [s.result() for s in states][0] == [s.result() for s in states][1]
-    assert states[0].result()["path"] == str(marker)  # a path comes back as a string: JSON, not a pickle
-    record = _record("test-slow-stage-")
-    assert json.loads(record.read_text())["metadata"]["serializer"]["type"] == "tiangou-json"
-    assert not list((prefect_home / "home" / "prefect" / "locks").glob("*.lock"))  # released
+def test_two_processes_asking_for_one_cell_at_once_compute_it_once(tmp_path):
+    home = tmp_path / "home"
+    marker = tmp_path / "computations.txt"
+    env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT), "TIANGOU_HOME": str(home)}
+    for k in ("PREFECT_HOME", "PREFECT_LOCAL_STORAGE_PATH", "MLFLOW_TRACKING_URI", "PREFECT_API_URL"):
+        env.pop(k, None)
+    # the embedded stores made once (as the CLI does), then two flows at once on one state folder
+    subprocess.run([sys.executable, "-c", "from tasks.settings import configure_environment, initialise_stores; "
+                    "configure_environment(); initialise_stores()"], env=env, check=True, timeout=300)
+    procs = [subprocess.Popen([sys.executable, "-c", FLOW_SCRIPT, str(marker)], env=env, cwd=PROJECT_ROOT,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [o[1][-2000:] for o in outs]
+    results = [json.loads(o[0].strip().splitlines()[-1]) for o in outs]
+    assert marker.read_text().count("computed") == 1  # the second waited for the first's lock, then read it
+    assert sorted(r["state"] for r in results) == ["Cached", "Completed"]
+    assert results[0]["result"] == results[1]["result"]  # a fresh result is what the cache returns
+    assert results[0]["result"]["path"] == str(marker)
+    records = list((home / "prefect" / "storage").glob("test-slow-stage-*"))
+    assert len(records) == 1
+    assert json.loads(records[0].read_text())["metadata"]["serializer"]["type"] == "tiangou-json"
+    assert not list((home / "prefect" / "locks").glob("*.lock"))  # released
 
 
 def test_a_pickle_in_the_shared_folder_is_refused_not_unpickled(prefect_home):
