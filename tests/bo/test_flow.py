@@ -3,10 +3,32 @@
 from __future__ import annotations
 
 import json
+import math
+import re
+from pathlib import Path
 
 import pytest
+import yaml
 
 SYN = ["bo.objective=synthetic", "bo.gp.fit=false", "bo.study=flowtest"]
+#: the CLI's summary line (flows.commands.bo.print_summary)
+SUMMARY_LINE = re.compile(r"trials: (\d+) \((\d+) complete, (\d+) failed\)")
+
+
+def _expected_outcomes(cfg, path):
+    """The saved study's trials, checked against the synthetic objective of ``cfg``: a trial failed
+    exactly where the objective diverges (NaN). Returns (trials, complete, failed)."""
+    from tiangou.bo import SearchSpace, SyntheticObjective
+
+    s = cfg.bo.synthetic
+    space = SearchSpace.from_yaml(cfg.bo.space)
+    obj = SyntheticObjective(space, s.name, s.seed, s.noise_sd, 0.0, s.divergence)
+    trials = json.loads(Path(path).read_text())["trials"]
+    for t in trials:
+        assert t["status"] == ("failed" if obj.diverges[t["index"]] else "complete"), t
+        assert (t["value"] is None) == (t["status"] == "failed"), t
+    complete = [t for t in trials if t["status"] == "complete"]
+    return trials, complete, [t for t in trials if t["status"] == "failed"]
 
 
 def _runs(parent_run_id):
@@ -22,9 +44,13 @@ def _runs(parent_run_id):
 def test_flow_runs_trials_logs_figures_and_resumes(tmp_path):
     from flows.bo import run_bo
     from tiangou.bo import Study
+    from tiangou.config import load_config
 
     first = run_bo(None, [*SYN, "bo.trials=5"])
-    assert first["trials"] == 5 and first["complete"] + first["failed"] == 5
+    trials, complete, failed = _expected_outcomes(load_config(None, [*SYN, "bo.trials=5"]), first["study_path"])
+    assert len(trials) == first["trials"] == 5
+    assert (first["complete"], first["failed"]) == (len(complete), len(failed))
+    assert first["best_observed"] == max(t["value"] for t in complete)
     c, parent, children = _runs(first["parent_run_id"])
     assert len(children) == 5
     assert {r.data.tags["stage"] for r in children} == {"bo-trial"}
@@ -34,12 +60,12 @@ def test_flow_runs_trials_logs_figures_and_resumes(tmp_path):
     note = parent.data.tags["mlflow.note.content"]  # the study's summary is the run's description
     assert note.startswith("### Study flowtest") and "| trials | complete | failed |" in note
     assert f"| 5 | {first['complete']} | {first['failed']} |" in note and "**Top 5 by posterior mean**" in note
-    before = json.loads(open(first["study_path"]).read())["trials"]
+    before = json.loads(Path(first["study_path"]).read_text())["trials"]
 
     # the same command with a larger budget continues the same study: nothing rerun
     second = run_bo(None, [*SYN, "bo.trials=8"])
     assert second["study_path"] == first["study_path"] and second["trials"] == 8
-    after = json.loads(open(second["study_path"]).read())["trials"]
+    after = json.loads(Path(second["study_path"]).read_text())["trials"]
     assert after[:5] == before
     assert len({t["index"] for t in after}) == 8
     assert len(_runs(second["parent_run_id"])[2]) == 3
@@ -76,17 +102,61 @@ def test_flow_on_two_dask_workers():
     assert all(r.data.tags.get("mlflow.parentRunId") == out["parent_run_id"] for r in children)
 
 
-def test_cli_bo_synthetic():
+def _cli_bo(trials, mode, sets):
+    """``tiangou bo --objective synthetic --trials N --mode M --set ...``: (output, config, study path)."""
     from typer.testing import CliRunner
 
+    from flows.bo import study_path, trial_settings
     from flows.cli import app
+    from flows.commands.bo import bo_overrides
+    from tiangou.bo import SearchSpace
+    from tiangou.config import load_config
 
-    res = CliRunner().invoke(app, ["bo", "--trials", "3", "--mode", "hierarchical", "--objective", "synthetic",
-                                   "--set", "bo.gp.fit=false", "--set", "bo.study=cli",
-                                   "--set", "bo.hierarchical.arch_trials=2", "--set", "bo.hierarchical.ppo_trials=1"])
+    res = CliRunner().invoke(app, ["bo", "--trials", str(trials), "--mode", mode, "--objective", "synthetic",
+                                   *(a for s in sets for a in ("--set", s))])
     assert res.exit_code == 0, res.output
-    assert "3 complete" in res.output or "failed" in res.output
-    assert "h* (highest posterior mean)" in res.output
+    # the study the command ran (rich may wrap the printed path): the same overrides give the same file
+    cfg = load_config(None, [*bo_overrides(trials, mode, None, None, "synthetic", False), *sets])
+    return res.output, cfg, study_path(cfg, trial_settings(cfg, SearchSpace.from_yaml(cfg.bo.space)))
+
+
+def _printed_best_observed(out):
+    found = re.search(r"best observed[\s│]+(-?\d+\.\d{4})\b", out)
+    assert found, out
+    return found.group(1)
+
+
+def test_cli_bo_synthetic():
+    from tiangou.bo import Study
+
+    out, cfg, path = _cli_bo(3, "hierarchical", ["bo.gp.fit=false", "bo.study=cli", "bo.hierarchical.arch_trials=2",
+                                                "bo.hierarchical.ppo_trials=1"])
+    trials, complete, failed = _expected_outcomes(cfg, path)
+    assert len(trials) == 3
+    assert SUMMARY_LINE.findall(out) == [("3", str(len(complete)), str(len(failed)))], out
+    assert "h* (highest posterior mean)" in out
+    assert _printed_best_observed(out) == f"{max(t['value'] for t in complete):.4f}"
+    for key, value in Study.load(path).best().items():  # the h* rows: the saved study's best configuration
+        assert re.search(rf"\b{key}[\s│]+{re.escape(str(value))}\s", out), (key, value, out)
+
+
+def test_cli_bo_counts_the_diverged_corner_as_failed(tmp_path):
+    """A 2 x 2 grid where one corner (the largest learning rate with the largest clip) diverges: 4
+    trials try every point once, so exactly 3 complete and 1 fails, whatever order Thompson sampling picks."""
+    space = tmp_path / "space.yaml"
+    space.write_text(yaml.safe_dump({"factors": [
+        {"name": "learning_rate", "kind": "log", "values": [1.0e-5, 5.0e-4]},
+        {"name": "clip", "kind": "ordinal", "values": [0.1, 0.4]},
+        {"name": "batch_size", "kind": "log2", "values": [64]},  # Fig. 8's rows are (lr, clip, batch size)
+    ]}))
+    out, cfg, path = _cli_bo(4, "full", ["bo.gp.fit=false", "bo.study=corner", f"bo.space={space}"])
+    assert cfg.bo.synthetic.divergence
+    trials, complete, failed = _expected_outcomes(cfg, path)
+    assert SUMMARY_LINE.findall(out) == [("4", "3", "1")], out
+    assert sorted(t["index"] for t in trials) == [0, 1, 2, 3]
+    assert [(t["config"]["learning_rate"], t["config"]["clip"]) for t in failed] == [(5.0e-4, 0.4)]
+    assert all(math.isfinite(t["value"]) for t in complete)
+    assert _printed_best_observed(out) == f"{max(t['value'] for t in complete):.4f}"
 
 
 def test_retrain_overrides_load_back_as_h_star(paper_space):

@@ -45,15 +45,38 @@ def test_stage_alone_needs_cached_upstream():
 
 def test_sweep_table_compares_against_baseline():
     from flows.sweep import sweep_flow
+    from tiangou.config import load_config
+    from tiangou.sweep import METRICS
 
-    result = sweep_flow("quick", [f"retarget.ablation.source={SAMPLE}", "sweep.gaits=[Trot]",
-                                  "sweep.grids={}", "sweep.grids.eta=[0.3]"])
+    cfg = load_config("quick")
+    configured = {k: getattr(cfg.retarget, k) for k in cfg.section("sweep").grids}
+    assert "eta" in configured and configured["eta"] != 0.3
+    # an override merges into conf/sweep.yaml's grids (it cannot drop one): every parameter gets its
+    # configured value -- the baseline's configuration again, cached -- and eta one other value
+    grids = [f"sweep.grids.{k}=[{v}]" for k, v in configured.items() if k != "eta"]
+    result = sweep_flow("quick", [f"retarget.ablation.source={SAMPLE}", "sweep.gaits=[Trot]", *grids,
+                                  f"sweep.grids.eta=[0.3, {configured['eta']}]"])
     df = pd.read_csv(result["table"])
-    assert set(df["parameter"]) >= {"baseline", "eta"}
+    assert result["rows"] == len(df) == len(configured) + 2
+    assert set(df["parameter"]) == {"baseline", *configured}
     base = df[df["parameter"] == "baseline"].iloc[0]
-    eta = df[(df["parameter"] == "eta") & (df["value"] == 0.3)].iloc[0]
-    assert base["ee_pos_l2_vs_baseline_pct"] == 0.0
-    assert eta["joint_vel_l2"] != base["joint_vel_l2"]
+    changed = df[(df["parameter"] == "eta") & (df["value"] == 0.3)].iloc[0]
+    # a different configuration retargets differently; its change [%] is measured against the baseline
+    assert changed["joint_vel_l2"] != pytest.approx(base["joint_vel_l2"], rel=1e-4)
+    assert changed["joint_vel_l2_vs_baseline_pct"] != pytest.approx(0.0, abs=1e-3)
+    for m in METRICS:
+        if base[m] != 0:
+            expected = 100.0 * (changed[m] - base[m]) / base[m]
+            assert changed[f"{m}_vs_baseline_pct"] == pytest.approx(expected, rel=1e-4, abs=1e-4), m
+    # the baseline's configuration reached through any parameter's grid gives the baseline's numbers
+    same = df[(df["parameter"] != "baseline") & ~((df["parameter"] == "eta") & (df["value"] == 0.3))]
+    assert len(same) == len(configured)
+    for _, row in same.iterrows():
+        assert row["value"] == pytest.approx(configured[row["parameter"]])
+        for m in METRICS:
+            assert row[m] == pytest.approx(base[m], rel=1e-9), (row["parameter"], m)
+            if base[m] != 0:
+                assert row[f"{m}_vs_baseline_pct"] == pytest.approx(0.0, abs=1e-9), (row["parameter"], m)
 
 
 def test_sweep_rejects_unknown_parameter():

@@ -2,20 +2,72 @@
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
+
+import numpy as np
 import pytest
 import torch
 
 from tasks.tracking import client
 from tasks.train import train_and_evaluate
 from tiangou.errors import TrainingDiverged
-from tiangou.learn import EnvConfig, PolicyTrainer, PPOConfig, TrainConfig, make_env
+from tiangou.learn import (
+    EnvConfig,
+    PolicyTrainer,
+    PPOConfig,
+    TrainConfig,
+    evaluate_checkpoint,
+    evaluate_policy,
+    load_actor,
+    make_env,
+)
 
 
-def test_tiny_training_end_to_end_into_mlflow(tiny):
+class RandomPolicy(torch.nn.Module):
+    """N(0, 1) actions (0.25 rad offsets from the reference pose) from a seeded generator."""
+
+    def __init__(self, seed: int = 0):
+        super().__init__()
+        self.gen = torch.Generator().manual_seed(seed)
+
+    def forward(self, obs):
+        return torch.randn(obs["policy"].shape[0], 12, generator=self.gen)
+
+
+def test_tiny_training_end_to_end_into_mlflow(tiny, trot_clips):
     ppo, train, env = tiny
     out = train_and_evaluate(ppo, train, env, [], _experiment="tiangou-test-train")
     assert out["status"] == "ok" and out["env_steps"] == 32  # 2 iterations of 2 envs x 8 steps
-    assert isinstance(out["average_return"], float) and out["average_return"] > 0
+    p, t, e = PPOConfig(**ppo), TrainConfig(**train), EnvConfig(**env)
+    checkpoint = Path(out["checkpoint"])
+    assert checkpoint.name == "model_2.pt"
+
+    # the reported return is the deterministic evaluation of the final checkpoint: it reproduces
+    final = evaluate_checkpoint(str(checkpoint), p, t, e, trot_clips)
+    assert out["average_return"] == pytest.approx(float(np.mean(final.returns)), rel=1e-9)
+    # Eq. 13 per step is Σ w_j kernel_j ≤ Σ w_j = 1: each episode's return is its length times the
+    # weighted mean kernels, so at most its length (≤ eval_max_steps)
+    w = e.reward
+    weights = {"pose": w.w_pose, "velocity": w.w_velocity, "root_pose": w.w_root_pose,
+               "root_velocity": w.w_root_velocity}
+    assert sum(weights.values()) == pytest.approx(1.0)
+    for i, (ret, length) in enumerate(zip(final.returns, final.lengths, strict=True)):
+        assert 1 <= length <= t.eval_max_steps
+        assert ret == pytest.approx(length * sum(wj * final.terms[k][i] for k, wj in weights.items()), rel=1e-6)
+        assert ret < length
+    # ... and well above a random policy's on the same starts (same seed), far from the ceiling
+    rand = evaluate_policy(RandomPolicy(0), trot_clips, e, t.eval_episodes, seed=t.seed, max_steps=t.eval_max_steps)
+    assert np.mean(rand.returns) + 0.5 < out["average_return"] < t.eval_max_steps
+
+    # training moved every actor layer, and the evaluation used those weights, not the untrained ones
+    untrained, trained = (load_actor(str(checkpoint.with_name(n)), p).state_dict() for n in ("model_0.pt", "model_2.pt"))
+    for key in (k for k in trained if k.startswith("mlp.")):
+        assert not torch.equal(untrained[key], trained[key]), key
+        assert torch.isfinite(trained[key]).all(), key
+    before = evaluate_checkpoint(str(checkpoint.with_name("model_0.pt")), p, t, e, trot_clips)
+    assert abs(float(np.mean(before.returns)) - out["average_return"]) > 1e-6
+
     c = client()
     run = c.get_run(out["mlflow_run_id"])
     assert run.info.status == "FINISHED"
@@ -26,6 +78,10 @@ def test_tiny_training_end_to_end_into_mlflow(tiny):
                 "Loss/learning_rate", "Perf/total_fps"):
         assert key in metrics, key
     assert [m.step for m in c.get_metric_history(run.info.run_id, "Loss/surrogate")] == [0, 1]
+    for key in ("Loss/surrogate", "Loss/value", "Loss/entropy"):
+        history = c.get_metric_history(run.info.run_id, key)
+        assert len(history) == 2 and all(math.isfinite(m.value) for m in history), (key, history)
+    assert metrics["eval.average_return"] == pytest.approx(out["average_return"])
     assert run.data.params["ppo.learning_rate"] == "0.001"
     ckpts = {f.path for f in c.list_artifacts(run.info.run_id, "checkpoints")}
     assert {"checkpoints/model_0.pt", "checkpoints/model_2.pt"} <= ckpts

@@ -6,10 +6,9 @@ import numpy as np
 import pytest
 
 from tiangou.paths import PROJECT_ROOT
+from tiangou.retarget.pipeline import retarget
 from tiangou.sim.batch import ImitationBatch
 from tiangou.sim.config import EnvConfig
-
-retarget = pytest.importorskip("tiangou.retarget.pipeline")
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +16,7 @@ def car_trot(go1, tiangou_spec):
     from tiangou.retarget.sources import load_source
 
     log = load_source(PROJECT_ROOT / "data" / "sample_go1_log.parquet", go1)
-    return retarget.retarget(log.select_gait("Trot"), go1, tiangou_spec).clip
+    return retarget(log.select_gait("Trot"), go1, tiangou_spec).clip
 
 
 def test_reference_state_of_a_car_clip_scores_one_and_pd_tracks_it(car_trot, tiangou_spec):

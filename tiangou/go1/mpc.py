@@ -140,7 +140,7 @@ class ConvexMPC:
                                eps_abs=1e-4, eps_rel=1e-4, max_iter=400, adaptive_rho=True)
         else:
             self._solver.update(Px=px, q=g, l=lo, u=hi)
-        res = self._solver.solve()
+        res = self._solver.solve(raise_error=False)  # an unsolved step falls back below, it does not raise
         self.solve_times.append(time.perf_counter() - t0)
         u = res.x
         if u is None or not np.all(np.isfinite(u)):
