@@ -19,7 +19,7 @@ TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
 LATEST_VENV ?= .tiangou/venv-latest
 LOCK_TOOLS := .tiangou/venv-lock
 
-.PHONY: setup run test test-latest lock lcm-types bench ui lint clean
+.PHONY: setup run test test-latest lock lcm-types bench ui lint clean services services-down
 
 setup: $(STAMP)
 
@@ -67,6 +67,14 @@ test-latest:
 	$(LATEST_VENV)/bin/python -m pip install -q --upgrade --upgrade-strategy eager -c $(LATEST_VENV)/torch.txt -e '.[dev]'
 	$(LATEST_VENV)/bin/python tools/lock_drift.py $(LOCK)
 	TIANGOU_LATEST=1 $(LATEST_VENV)/bin/python -m pytest -q
+
+# The lab's service stack on this machine (flows/services.py): MLflow and Prefect servers on PostgreSQL, a Prefect
+# worker, a Dask scheduler and two workers, on 127.0.0.1; `eval "$$(.venv/bin/tiangou services env)"` to use it.
+services: $(STAMP)
+	$(BIN)/tiangou services up
+
+services-down: $(STAMP)
+	$(BIN)/tiangou services down
 
 bench: $(STAMP)
 	@for f in bench/bench_*.py; do echo "== $$f"; $(BIN)/python $$f || exit 1; done

@@ -51,6 +51,19 @@ def clean_env(home: Path) -> dict[str, str]:
     return env
 
 
+def flow_runs(uri: str) -> set[tuple[str, str, int]]:
+    """(run name, status, how many) of every run of the transfer experiment on store ``uri``."""
+    from collections import Counter
+
+    from mlflow import MlflowClient
+
+    c = MlflowClient(uri)
+    exp = c.get_experiment_by_name("tiangou-transfer")
+    runs = c.search_runs([exp.experiment_id], max_results=5000)
+    counts = Counter((r.info.run_name, r.info.status) for r in runs)
+    return {(name, status, n) for (name, status), n in counts.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--postgres", default="postgresql://postgres@127.0.0.1:5432")
@@ -98,11 +111,20 @@ def main() -> None:
             print(f"BO speed-up, 2 workers / 1: {rates[2] / rates[1]:.2f}x (goal >= 1.7x)")
         if not args.skip_flow:
             flow = [tiangou, "run", "transfer", "--preset", "quick"]
+            recorded = {}
             for label, env in (("stack", stack_env), ("embedded", clean_env(tmp / "embedded"))):
                 cold = timed(flow, env)
                 cached = timed(flow, env)
                 print(f"quick flow, {label}: cold {cold:.1f} s, cached rerun {cached:.1f} s"
                       + (" (goal <= 5 s)" if label == "stack" else ""))
+                uri = env.get("MLFLOW_TRACKING_URI") or f"sqlite:///{tmp / 'embedded' / 'mlflow.db'}"
+                recorded[label] = flow_runs(uri)
+            same = recorded["stack"] == recorded["embedded"]
+            print(f"runs recorded per flow (name, status), stack vs embedded: {'identical' if same else 'DIFFERENT'}"
+                  f" ({len(recorded['stack'])} runs over both flows)")
+            if not same:
+                print(f"  stack only: {sorted(recorded['stack'] - recorded['embedded'])}\n"
+                      f"  embedded only: {sorted(recorded['embedded'] - recorded['stack'])}")
     finally:
         down(cfg, echo=lambda m: None)
         for db in (cfg.mlflow_db, cfg.prefect_db):

@@ -148,13 +148,32 @@ def stop_pid(pid: int, timeout: float = 20.0) -> None:
                 os.waitpid(pid, os.WNOHANG)  # reap it if it is our child
             except ChildProcessError:
                 pass
-            if not alive(pid):
+            if not _group_alive(pid):  # the leader and its children (a server's workers hold its port)
                 return
             time.sleep(0.2)
 
 
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    members = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid:  # field 5 of /proc/PID/stat: the process group
+            members.append(fields[0])
+    return any(state != "Z" for state in members) if members else False
+
+
 def _port_free(port: int) -> bool:
     with socket.socket() as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as servers bind: old connections do not count
         try:
             s.bind((HOST, port))
         except OSError:

@@ -77,8 +77,11 @@ def test_concurrent_flows_and_a_study_on_one_store(stack):
     for r in trains:  # artifacts readable: the learning curve of each training parses
         listing = rest(base, f"/api/2.0/mlflow/artifacts/list?run_id={r['info']['run_id']}")
         assert any(f["path"] == "learning_curve.json" for f in listing.get("files", []))
-    versions = rest(base, "/api/2.0/mlflow/registered-models/search", {"max_results": 50})
-    assert versions.get("registered_models"), versions
+    import urllib.parse
+
+    query = urllib.parse.quote("name='tiangou-policy'")
+    versions = rest(base, f"/api/2.0/mlflow/model-versions/search?filter={query}&max_results=100")["model_versions"]
+    assert len(versions) == 2, [v["version"] for v in versions]  # a's export once (a1 or a2), b's once
 
     bo_runs = runs_of(base, "tiangou-bo")
     study = next(r for r in bo_runs if r["info"]["run_name"].startswith("study:concurrent:"))
@@ -89,7 +92,7 @@ def test_concurrent_flows_and_a_study_on_one_store(stack):
     summary = next((line for line in outs["bo"].splitlines() if line.startswith("trials:")), "")
     print(f"\n[stack] 3 transfer flows + a 6-trial BO study at once: {wall:.1f} s; transfer runs {len(runs)} "
           f"({len(parents)} parents), computed stages {dict(computed)}, cells {len(cells)} each once, trainings "
-          f"{len(trains)}, BO trial runs {sum(trials.values())} for {len(trials)} trials; summary {summary}")
+          f"{len(trains)}, registered versions {len(versions)}, BO trial runs {sum(trials.values())} for {len(trials)} trials; summary {summary}")
 
 
 def _worker_processing(address: str, timeout: float = 120.0) -> tuple[str, int]:
@@ -102,7 +105,7 @@ def _worker_processing(address: str, timeout: float = 120.0) -> tuple[str, int]:
             busy = {w: tasks for w, tasks in c.processing().items() if tasks}
             if busy:
                 w = sorted(busy)[0]
-                return w, c.scheduler_info(n_workers=-1)["workers"][w]["pid"]
+                return w, c.run(os.getpid, workers=[w])[w]
             time.sleep(0.2)
     raise AssertionError("no Dask worker picked up a trial")
 

@@ -38,9 +38,21 @@ def write_key(path: str | Path) -> Path:
     if path.exists():
         raise DeployError(f"{path}: exists; refusing to overwrite a key (remove it first)")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-    with os.fdopen(fd, "w") as f:
-        f.write(generate_key() + "\n")
+    # written whole under a private name, then linked onto the target: a reader never sees a half-written key,
+    # and the link fails (instead of overwriting) if another process made the file meanwhile
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{os.urandom(4).hex()}.partial")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(generate_key() + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            raise DeployError(f"{path}: exists; refusing to overwrite a key (remove it first)") from None
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
 
 
