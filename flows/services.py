@@ -83,6 +83,13 @@ class StackConfig:
 class Stack:
     config: StackConfig
     pids: dict[str, int] = field(default_factory=dict)
+    #: each PID's identity when started (boot id and start time): a PID reused after a reboot or a crash is
+    #: not ours, and is neither reported running nor signalled
+    starts: dict[str, str] = field(default_factory=dict)
+
+    def running(self, name: str) -> bool:
+        pid = self.pids.get(name)
+        return bool(pid) and alive(pid) and process_identity(pid) == self.starts.get(name)
 
     @property
     def state_file(self) -> Path:
@@ -92,7 +99,8 @@ class Stack:
         from tiangou.paths import atomic_write
 
         with atomic_write(self.state_file) as tmp:
-            tmp.write_text(json.dumps({"config": asdict(self.config), "pids": self.pids}, indent=2))
+            tmp.write_text(json.dumps({"config": asdict(self.config), "pids": self.pids, "starts": self.starts},
+                                      indent=2))
 
     @classmethod
     def load(cls, config: StackConfig) -> Stack:
@@ -100,7 +108,8 @@ class Stack:
         if not path.exists():
             return cls(config)
         data = json.loads(path.read_text())
-        return cls(StackConfig(**data["config"]), {k: int(v) for k, v in data["pids"].items()})
+        return cls(StackConfig(**data["config"]), {k: int(v) for k, v in data["pids"].items()},
+                   dict(data.get("starts", {})))
 
 
 # --- processes ---------------------------------------------------------------------------------------------
@@ -118,6 +127,19 @@ def alive(pid: int) -> bool:
             return fh.read().split(")")[-1].split()[0] != "Z"
     except OSError:
         return True
+
+
+def process_identity(pid: int) -> str | None:
+    """``boot id:start time`` of process ``pid`` (None if it is gone): stable for a process's life, different for
+    a later process that reuses the PID."""
+    try:
+        with open("/proc/sys/kernel/random/boot_id") as fh:
+            boot = fh.read().strip()
+        with open(f"/proc/{pid}/stat") as fh:
+            start = fh.read().rsplit(")", 1)[1].split()[19]  # field 22: start time in clock ticks since boot
+    except (OSError, IndexError):
+        return None
+    return f"{boot}:{start}"
 
 
 def _bin(name: str) -> str:
@@ -267,7 +289,7 @@ def _commands(cfg: StackConfig) -> dict[str, tuple[list[str], dict[str, str], An
     flow_env = {**cfg.env(), "TIANGOU_PROJECT": str(PROJECT_ROOT), "TIANGOU_HOME": str(state_dir()),
                 "PREFECT_HOME": str(folder / "prefect-home")}
     worker = ([_bin("prefect"), "worker", "start", "--pool", cfg.work_pool, "--type", "process"], flow_env,
-              lambda: True, 30.0)
+              _polling(folder / "prefect-worker.log"), 90.0)
     scheduler = ([_bin("dask"), "scheduler", "--host", HOST, "--port", str(cfg.dask_port),
                   "--dashboard-address", f"{HOST}:{cfg.dask_dashboard_port}"], {},
                  lambda: not _port_free(cfg.dask_port), 60.0)
@@ -277,6 +299,21 @@ def _commands(cfg: StackConfig) -> dict[str, tuple[list[str], dict[str, str], An
                120.0)
     return {"mlflow": mlflow, "prefect-server": prefect_server, "prefect-worker": worker,
             "dask-scheduler": scheduler, "dask-workers": workers}
+
+
+def _polling(log: Path) -> Any:
+    """Ready once the worker's log says it polls its pool (it exits, and _wait reports it, if it cannot)."""
+    size = log.stat().st_size if log.exists() else 0
+
+    def ready() -> bool:
+        if not log.exists():
+            return False
+        with open(log, "rb") as fh:
+            fh.seek(size)
+            text = fh.read().decode(errors="replace")
+        return "started!" in text or "polling" in text.lower()
+
+    return ready
 
 
 def _dask_workers(address: str) -> int:
@@ -296,6 +333,10 @@ def up(cfg: StackConfig, only: list[str] | None = None, echo: Any = print) -> St
     if unknown:
         raise ConfigError(f"unknown service(s) {sorted(unknown)} (known: {', '.join(SERVICES)})")
     stack = Stack.load(cfg)
+    live = [n for n in SERVICES if stack.running(n)]
+    if live and asdict(stack.config) != asdict(cfg):
+        raise ServiceError(f"the stack under {cfg.folder} already runs ({', '.join(live)}) with other settings "
+                           f"({stack.config.env()}): `tiangou services down` first")
     stack.config = cfg
     ensure_database(cfg.postgres, cfg.mlflow_db)
     ensure_database(cfg.postgres, cfg.prefect_db)
@@ -304,16 +345,15 @@ def up(cfg: StackConfig, only: list[str] | None = None, echo: Any = print) -> St
     for name in SERVICES:
         if name not in names:
             continue
-        pid = stack.pids.get(name)
-        if pid and alive(pid):
-            echo(f"{name}: running (pid {pid})")
+        if stack.running(name):
+            echo(f"{name}: running (pid {stack.pids[name]})")
             continue
         if name in ports and not _port_free(ports[name]):
             raise ServiceError(f"{name}: port {ports[name]} on {HOST} is taken by another process; choose another "
                                f"(--{name.split('-')[0]}-port) or stop it")
         cmd, env, ready, timeout = commands[name]
         pid = _start(name, cmd, env, cfg.folder)
-        stack.pids[name] = pid
+        stack.pids[name], stack.starts[name] = pid, process_identity(pid) or ""
         stack.save()
         _wait(name, ready, pid, cfg.folder / f"{name}.log", timeout)
         echo(f"{name}: started (pid {pid}, log {cfg.folder / f'{name}.log'})")
@@ -326,17 +366,21 @@ def down(cfg: StackConfig, only: list[str] | None = None, echo: Any = print) -> 
     for name in reversed(SERVICES):
         if only and name not in only:
             continue
+        ours = stack.running(name)
         pid = stack.pids.pop(name, None)
-        if pid and alive(pid):
+        stack.starts.pop(name, None)
+        if pid and ours:
             stop_pid(pid)
             echo(f"{name}: stopped (pid {pid})")
+        elif pid:
+            echo(f"{name}: not running (pid {pid} is gone or now another process's; left alone)")
     stack.save()
     return stack
 
 
 def status(cfg: StackConfig) -> dict[str, Any]:
     stack = Stack.load(cfg)
-    return {name: {"pid": stack.pids.get(name), "running": bool(stack.pids.get(name) and alive(stack.pids[name]))}
+    return {name: {"pid": stack.pids.get(name), "running": stack.running(name)}
             for name in SERVICES} | {"env": stack.config.env()}
 
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from tasks.caching import task_key
-from tasks.stage_store import check_record, storage_path
+from tasks.stage_store import LOCKS, check_record, storage_path
 from tiangou.errors import ConfigError
 
 
@@ -45,14 +45,18 @@ def run_stage(name: str, task: Any, refresh: bool = False, require_cached: bool 
     ``require_cached``: the stage must come from the cache (used for upstream stages of
     ``tiangou stage``); if it is not stored, raise :class:`ConfigError` naming the stage.
     """
-    check_record(task_key(task, params))  # a record another serializer wrote stops the flow, named
+    key = task_key(task, params)
+    check_record(key)  # a record another serializer wrote stops the flow, named
     if require_cached and not is_cached(task, **params):
         raise ConfigError(
             f"stage {name!r} has no cached result for this configuration: run `tiangou run transfer` "
             f"(same --preset/--set) or `tiangou stage {name}` first")
     runnable = task.with_options(refresh_cache=True) if refresh else task
     start = time.perf_counter()
-    state = runnable(**params, return_state=True)
+    try:
+        state = runnable(**params, return_state=True)
+    finally:  # the transaction is over: a lock Prefect left (a cache hit that failed after locking) goes too
+        LOCKS.release_all(key)
     result = state.result()  # re-raises the task's exception if it failed
     return StageOutcome(name, result, cached=state.name == "Cached", seconds=time.perf_counter() - start)
 

@@ -17,7 +17,9 @@ that depends on where or by whom the stage was launched:
   whose code loads robot descriptions also covers the shipped ones (``conf/robots/*.yaml`` and the
   URDF files they name): a robot given by a YAML *path* inside a config section is identified by
   that path only — pass ``--refresh`` after editing such a file.
-- the package version and the task's name.
+- the package version, the task's name, and the versions of the third-party packages whose numbers the
+  stages compute with (:data:`COMPUTE_PACKAGES`: torch, rsl-rl, PyBullet, numpy...): another install
+  recomputes rather than mixing results.
 
 Parameters whose name starts with ``_`` (run ids, progress callbacks) are left out of the key.
 A task whose result names an entry of the tracking store (a registry version, an evaluation run) uses
@@ -43,6 +45,9 @@ from tiangou.paths import PROJECT_ROOT
 
 #: top-level packages whose sources are part of a stage's code
 PLATFORM_PACKAGES = ("tiangou", "tasks", "flows")
+#: distributions whose versions are part of every key (they decide the numbers a stage produces)
+COMPUTE_PACKAGES = ("torch", "rsl-rl-lib", "pybullet", "numpy", "scipy", "pandas", "pyarrow", "gymnasium", "osqp",
+                    "onnx", "onnxruntime")
 #: a stage whose code closure includes this module also covers the shipped robot descriptions
 _ROBOT_LOADER = "tiangou.robots.spec"
 
@@ -166,6 +171,20 @@ def code_hash(module: str) -> str:
     return h.hexdigest()[:16]
 
 
+@cache
+def dependency_versions() -> dict[str, str]:
+    """Installed versions of :data:`COMPUTE_PACKAGES` (``"absent"`` for one not installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {}
+    for name in COMPUTE_PACKAGES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "absent"
+    return out
+
+
 # --- parameters by declared type -----------------------------------------------------------------------------
 
 
@@ -220,6 +239,7 @@ def stage_key(task_name: str, parameters: dict[str, Any], store: str | None = No
     payload: dict[str, Any] = {
         "task": task_name,
         "version": __version__,
+        "dependencies": dependency_versions(),
         "params": {k: _param_key(_is_path_type(hints.get(k)), v)
                    for k, v in sorted(parameters.items()) if not k.startswith("_")},
     }

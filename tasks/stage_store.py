@@ -12,25 +12,24 @@ Prefect server). Three rules keep that safe:
   and recomputes without caching.
 - **One computation per key** (``SERIALIZABLE`` isolation): a stage takes a lock on its cache key
   before it looks the key up, so two flows asking for the same cell at once compute it once — the
-  second waits and then reads the first one's record. The locks are files under
-  ``<state>/prefect/locks`` (:class:`StateLockManager`), so they hold across processes and across
-  Dask workers on one machine or one shared folder, with or without a Prefect server (Prefect's
-  servers keep no result locks; its Redis lock manager is the alternative for many machines).
-- **A dead holder's lock is broken.** A lock file records its holder's host and PID; a waiter on
-  the same host breaks a lock whose process is gone (a flow killed with SIGKILL would otherwise
-  block that cell forever). Locks of another host are waited for, up to their hold timeout.
+  second waits and then reads the first one's record. The locks are ``flock`` locks on files beside
+  the records (:class:`StateLockManager`), so they hold across processes and across Dask workers sharing
+  the folder, with or without a Prefect server (Prefect's servers keep no result locks; its Redis lock
+  manager is the alternative for many machines without a shared folder), and the kernel releases the
+  locks of a process that dies (a flow or worker killed with SIGKILL leaves nothing blocked).
 
 :func:`stage_task` is the decorator every cached stage uses.
 """
 
 from __future__ import annotations
 
+import fcntl
 import functools
 import json
 import os
 import socket
+import threading
 import time
-import uuid
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -43,7 +42,6 @@ from prefect.transactions import IsolationLevel
 from pydantic import Field
 
 from tiangou.errors import TiangouError
-from tiangou.paths import state_dir
 
 SERIALIZER_TYPE = "tiangou-json"
 _POLL_S = 0.1
@@ -123,74 +121,68 @@ def check_record(key: str, context: Any = None) -> None:
 # --- locks ------------------------------------------------------------------------------------------------
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # someone else's process: alive
-        return True
-    return True
-
-
 class StateLockManager(LockManager):
-    """File locks under ``<state>/prefect/locks`` (resolved at each call: ``TIANGOU_HOME`` may change).
+    """Advisory ``flock`` locks on ``<storage>/.locks/<key>.lock`` (beside the records they guard).
 
-    A lock file is created with its content in one step (written under a unique name, then hard-linked
-    onto the lock name, which fails if the lock exists), so a reader never sees an empty lock.
+    The kernel holds the lock for the open file, so a process that dies — SIGKILL, a lost Dask worker —
+    releases its locks with it: there is no stale lock to detect, on any host or container sharing the
+    folder (on a network file system, as far as its ``flock`` goes). Two transactions of one process
+    exclude each other too (each opens the file afresh). The files themselves stay (a few bytes each):
+    deleting a lock file another process is about to lock would break the exclusion.
+
+    Held locks are registered per process (shared by copies of the manager, which Prefect may make).
     """
 
-    host: ClassVar[str] = socket.gethostname()
+    _held: ClassVar[dict[str, tuple[str, int]]] = {}  #: lock path -> (holder, fd), this process
+    _guard: ClassVar[threading.Lock] = threading.Lock()
 
     def __init__(self, directory: Path | None = None) -> None:
         self._directory = directory
 
+    def __deepcopy__(self, memo: dict) -> StateLockManager:
+        return self
+
     @property
     def directory(self) -> Path:
-        path = self._directory or state_dir() / "prefect" / "locks"
+        path = self._directory or storage_path() / ".locks"
         path.mkdir(parents=True, exist_ok=True)
         return path
 
-    def _path(self, key: str) -> Path:
-        return self.directory / f"{key}.lock"
+    def _path(self, key: str) -> str:
+        return str(self.directory / f"{key}.lock")
 
-    def _info(self, key: str) -> dict[str, Any] | None:
-        """The live lock of ``key`` or None; expired locks and locks of dead local processes are removed."""
-        path = self._path(key)
+    def _try(self, path: str) -> int | None:
+        """An fd holding the exclusive lock of ``path``, or None if another holder has it."""
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
-            info = json.loads(path.read_text())
-        except FileNotFoundError:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
             return None
-        except ValueError:  # not ours or damaged: treat as held, until it is removed or expires by age
-            age = time.time() - path.stat().st_mtime if path.exists() else 0
-            return None if age > 3600 else {"holder": "?", "expires": None}
-        expired = info.get("expires") is not None and info["expires"] < time.time()
-        dead = info.get("host") == self.host and not _pid_alive(int(info.get("pid", -1)))
-        if expired or dead:
-            path.unlink(missing_ok=True)
-            return None
-        return info
+        return fd
 
     def acquire_lock(self, key: str, holder: str, acquire_timeout: float | None = None,
                      hold_timeout: float | None = None) -> bool:
+        path = self._path(key)
         deadline = None if acquire_timeout is None else time.monotonic() + acquire_timeout
         while True:
-            info = self._info(key)
-            if info is not None and info.get("holder") == holder:
-                return True
-            if info is None:
-                path = self._path(key)
-                tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}")
-                tmp.write_text(json.dumps({"holder": holder, "host": self.host, "pid": os.getpid(),
-                                           "expires": None if hold_timeout is None else time.time() + hold_timeout,
-                                           "since": time.time()}))
-                try:
-                    os.link(tmp, path)
+            with self._guard:
+                held = self._held.get(path)
+                if held is not None and held[0] == holder:
                     return True
-                except FileExistsError:
-                    pass  # somebody else won the race: wait for theirs
-                finally:
-                    tmp.unlink(missing_ok=True)
+                fd = self._try(path) if held is None else None
+                if fd is not None:
+                    os.ftruncate(fd, 0)
+                    os.write(fd, json.dumps({"holder": holder, "host": socket.gethostname(), "pid": os.getpid(),
+                                             "since": time.time()}).encode())
+                    self._held[path] = (holder, fd)
+            if fd is not None:
+                try:  # the record may have been swapped while we waited: check it now that nobody can write it
+                    check_record(key)
+                except UnsafeRecord:
+                    self.release_lock(key, holder)
+                    raise
+                return True
             if deadline is not None and time.monotonic() >= deadline:
                 return False
             time.sleep(_POLL_S)
@@ -202,19 +194,40 @@ class StateLockManager(LockManager):
         return await anyio.to_thread.run_sync(self.acquire_lock, key, holder, acquire_timeout, hold_timeout)
 
     def release_lock(self, key: str, holder: str) -> None:
-        info = self._info(key)
-        if info is None:
-            return  # released already or expired
-        if info.get("holder") != holder:
-            raise ValueError(f"No lock held by {holder} for transaction with key {key}")
-        self._path(key).unlink(missing_ok=True)
+        path = self._path(key)
+        with self._guard:
+            held = self._held.get(path)
+            if held is None or held[0] != holder:
+                return  # released already (Prefect may release twice), or not this holder's to release
+            del self._held[path]
+            fcntl.flock(held[1], fcntl.LOCK_UN)
+            os.close(held[1])
+
+    def release_all(self, key: str) -> None:
+        """Drop this process's lock on ``key`` whoever holds it here (a transaction that ended without
+        releasing: Prefect skips the release when a cache hit fails after its lock was taken)."""
+        path = self._path(key)
+        with self._guard:
+            held = self._held.pop(path, None)
+        if held is not None:
+            fcntl.flock(held[1], fcntl.LOCK_UN)
+            os.close(held[1])
 
     def is_locked(self, key: str, use_cache: bool = False) -> bool:
-        return self._info(key) is not None
+        path = self._path(key)
+        with self._guard:
+            if path in self._held:
+                return True
+            fd = self._try(path)
+        if fd is None:
+            return True
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        os.close(fd)
+        return False
 
     def is_lock_holder(self, key: str, holder: str) -> bool:
-        info = self._info(key)
-        return info is not None and info.get("holder") == holder
+        held = self._held.get(self._path(key))
+        return held is not None and held[0] == holder
 
     def wait_for_lock(self, key: str, timeout: float | None = None) -> bool:
         deadline = None if timeout is None else time.monotonic() + timeout

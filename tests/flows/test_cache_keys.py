@@ -6,6 +6,7 @@ from __future__ import annotations
 import base64
 import json
 import os
+import signal
 import subprocess
 import sys
 import textwrap
@@ -191,7 +192,11 @@ def test_two_processes_asking_for_one_cell_at_once_compute_it_once(tmp_path):
     records = list((home / "prefect" / "storage").glob("test-slow-stage-*"))
     assert len(records) == 1
     assert json.loads(records[0].read_text())["metadata"]["serializer"]["type"] == "tiangou-json"
-    assert not list((home / "prefect" / "locks").glob("*.lock"))  # released
+    from tasks.stage_store import StateLockManager
+
+    locks = StateLockManager(home / "prefect" / "storage" / ".locks")
+    assert [p.stem for p in locks.directory.glob("*.lock")] == [records[0].name]
+    assert not locks.is_locked(records[0].name)  # released
 
 
 def test_a_pickle_in_the_shared_folder_is_refused_not_unpickled(prefect_home):
@@ -246,26 +251,43 @@ def test_a_stage_result_that_is_not_json_is_refused_when_written():
         s.dumps({"obj": object()})
 
 
-def test_a_dead_holders_lock_is_broken_a_live_foreign_one_waited_for(tmp_path):
+LOCK_HOLDER = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+    from tasks.stage_store import StateLockManager
+    locks = StateLockManager(Path(sys.argv[1]))
+    assert locks.acquire_lock("k", "other-process", acquire_timeout=5)
+    print("held", flush=True)
+    time.sleep(600)
+""")
+
+
+def test_a_lock_excludes_other_holders_and_dies_with_its_process(tmp_path):
     from tasks.stage_store import StateLockManager
 
-    locks = StateLockManager(tmp_path)
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
-    (tmp_path / "k.lock").write_text(json.dumps({"holder": "gone", "host": locks.host, "pid": int(dead.stdout),
-                                                 "expires": None}))
-    assert locks.acquire_lock("k", "me", acquire_timeout=1.0)
+    env = {**os.environ, "PYTHONPATH": str(PROJECT_ROOT)}
+    holder = subprocess.Popen([sys.executable, "-c", LOCK_HOLDER, str(tmp_path)], env=env, stdout=subprocess.PIPE,
+                              text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        locks = StateLockManager(tmp_path)
+        assert locks.is_locked("k")
+        t0 = time.monotonic()
+        assert not locks.acquire_lock("k", "me", acquire_timeout=0.5)  # another live process holds it
+        assert time.monotonic() - t0 >= 0.5
+        holder.send_signal(signal.SIGKILL)  # no clean-up runs: the kernel drops the lock with the process
+        holder.wait(timeout=30)
+        assert locks.acquire_lock("k", "me", acquire_timeout=5.0)
+    finally:
+        holder.kill()
+        holder.wait()
     assert locks.is_lock_holder("k", "me")
-    other = StateLockManager(tmp_path)
-    t0 = time.monotonic()
-    assert not other.acquire_lock("k", "you", acquire_timeout=0.5)  # held by a live process (this one)
-    assert time.monotonic() - t0 >= 0.5
-    with pytest.raises(ValueError):
-        other.release_lock("k", "you")
+    # within one process, two transactions exclude each other too; a release by a non-holder is a no-op
+    assert not locks.acquire_lock("k", "you", acquire_timeout=0.3)
+    locks.release_lock("k", "you")
+    assert locks.is_lock_holder("k", "me")
     locks.release_lock("k", "me")
-    assert other.acquire_lock("k", "you", acquire_timeout=0.5)
-    (tmp_path / "f.lock").write_text(json.dumps({"holder": "x", "host": "another-host", "pid": 1,
-                                                 "expires": time.time() + 60}))
-    assert not other.acquire_lock("f", "you", acquire_timeout=0.3)  # another host's lock: waited for
-    (tmp_path / "g.lock").write_text(json.dumps({"holder": "x", "host": "another-host", "pid": 1,
-                                                 "expires": time.time() - 1}))
-    assert other.acquire_lock("g", "you", acquire_timeout=0.3)  # expired
+    assert not locks.is_locked("k")
+    assert locks.acquire_lock("k", "you", acquire_timeout=0.3)
+    locks.release_all("k")  # what run_stage does once a transaction is over
+    assert not locks.is_locked("k")

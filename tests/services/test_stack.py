@@ -169,5 +169,6 @@ def test_the_mlflow_server_restarted_mid_flow(stack):
     parents = [r for r in new if "mlflow.parentRunId" not in r["tags"]]
     assert len(parents) == 1 and parents[0]["info"]["status"] == "FINISHED"
     assert all(r["info"]["status"] == "FINISHED" for r in new), Counter(r["info"]["status"] for r in new)
+    retries = out.count("Retrying (")  # urllib3's warning for each retried tracking call
     print(f"\n[stack] MLflow server down {back:.1f} s mid-flow (stopped, 5 s, restarted): the flow finished "
-          f"{finished:.1f} s after the stop; {len(new)} runs, all FINISHED")
+          f"{finished:.1f} s after the stop; {len(new)} runs, all FINISHED; retried tracking calls logged: {retries}")
