@@ -39,6 +39,7 @@ from tasks.tracking import flow_experiment, markdown_table, tracked_run
 from tiangou.bo import SearchSpace, Study
 from tiangou.bo.report import convergence_plot, sampling_heatmap, write_posterior_table
 from tiangou.config import load_config, stable_hash
+from tiangou.errors import ConfigError
 from tiangou.paths import conf_dir, state_dir
 
 #: bo keys that do not change what a study is (so changing them continues the same study)
@@ -228,18 +229,42 @@ def retrain_overrides(ppo: dict[str, Any]) -> list[str]:
     return out
 
 
-def _set_env(env: dict[str, str]) -> None:
-    os.environ.update(env)
+#: where a trial's results go: a worker that has its own value must have the flow's (no silent mix-up)
+WORKER_ENV_MUST_MATCH = ("TIANGOU_HOME", "MLFLOW_TRACKING_URI", "PREFECT_API_URL", "PREFECT_LOCAL_STORAGE_PATH")
+
+
+def _env_of(keys: list[str]) -> dict[str, str | None]:
+    return {k: os.environ.get(k) for k in keys}
+
+
+def _set_missing(env: dict[str, str]) -> None:
+    for k, v in env.items():
+        os.environ.setdefault(k, v)
 
 
 def existing_cluster_workers(address: str) -> int:
-    """Forward the tracking environment to every worker of the scheduler at ``address``; its worker count."""
+    """The worker count of the scheduler at ``address``, after checking its workers' environment.
+
+    A worker that already has a value of :data:`WORKER_ENV_MUST_MATCH` (the stack's workers do) must have
+    this flow's: other values are refused, not overwritten, since shared workers serve other flows too.
+    What a worker lacks is set from this flow's environment (a bare ``dask worker``).
+    """
     from distributed import Client
 
     from flows.runners import worker_env
 
+    mine = worker_env()
     with Client(address, timeout=30) as client:
-        client.run(_set_env, worker_env())
+        theirs = client.run(_env_of, sorted(mine))
+        for worker, env in sorted(theirs.items()):
+            for key in WORKER_ENV_MUST_MATCH:
+                if env.get(key) and mine.get(key) and env[key] != mine[key]:
+                    raise ConfigError(
+                        f"the Dask worker {worker} of {address} runs with {key}={env[key]}, this flow with "
+                        f"{key}={mine[key]}: trials would be recorded elsewhere. Start the flow in the stack's "
+                        f"environment (eval \"$(tiangou services env)\", the same TIANGOU_HOME) or use workers of "
+                        f"your own (bo.dask_address=null, bo.workers=N)")
+        client.run(_set_missing, mine)
         return max(1, len(client.scheduler_info().get("workers", {})))
 
 

@@ -54,6 +54,7 @@ class StackConfig:
     dask_workers: int = 2
     work_pool: str = "local"
     home: str = ""  #: the stack's folder (default ``<state>/services``)
+    state: str = ""  #: the state folder its workers use (``TIANGOU_HOME`` at ``up``): flows must share it
 
     @property
     def folder(self) -> Path:
@@ -75,8 +76,9 @@ class StackConfig:
 
     def env(self) -> dict[str, str]:
         """What a flow needs to use this stack."""
-        return {"MLFLOW_TRACKING_URI": self.mlflow_uri, "PREFECT_API_URL": self.prefect_api,
-                "TIANGOU_DASK_ADDRESS": self.dask_address}
+        env = {"MLFLOW_TRACKING_URI": self.mlflow_uri, "PREFECT_API_URL": self.prefect_api,
+               "TIANGOU_DASK_ADDRESS": self.dask_address}
+        return env | ({"TIANGOU_HOME": self.state} if self.state else {})
 
 
 @dataclass
@@ -286,7 +288,10 @@ def _commands(cfg: StackConfig) -> dict[str, tuple[list[str], dict[str, str], An
                        f"{pg.replace('postgresql://', 'postgresql+asyncpg://', 1)}/{cfg.prefect_db}",
                        "PREFECT_UI_ENABLED": "true"},
                       lambda: _http_ok(f"{cfg.prefect_api}/health"), 180.0)
-    flow_env = {**cfg.env(), "TIANGOU_PROJECT": str(PROJECT_ROOT), "TIANGOU_HOME": str(state_dir()),
+    # the workers' state folder and record storage: the ones flows started with `tiangou services env` use
+    state = Path(cfg.state) if cfg.state else state_dir()
+    flow_env = {**cfg.env(), "TIANGOU_PROJECT": str(PROJECT_ROOT), "TIANGOU_HOME": str(state),
+                "PREFECT_LOCAL_STORAGE_PATH": str(state / "prefect" / "storage"),
                 "PREFECT_HOME": str(folder / "prefect-home")}
     worker = ([_bin("prefect"), "worker", "start", "--pool", cfg.work_pool, "--type", "process"], flow_env,
               _polling(folder / "prefect-worker.log"), 90.0)
@@ -332,6 +337,7 @@ def up(cfg: StackConfig, only: list[str] | None = None, echo: Any = print) -> St
     unknown = set(names) - set(SERVICES)
     if unknown:
         raise ConfigError(f"unknown service(s) {sorted(unknown)} (known: {', '.join(SERVICES)})")
+    cfg.state = cfg.state or str(state_dir())
     stack = Stack.load(cfg)
     live = [n for n in SERVICES if stack.running(n)]
     if live and asdict(stack.config) != asdict(cfg):
