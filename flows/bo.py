@@ -251,9 +251,10 @@ def existing_cluster_workers(address: str) -> int:
     """
     from distributed import Client
 
-    from flows.runners import worker_env
+    from flows.runners import check_worker_code, worker_env
 
     mine = worker_env()
+    check_worker_code(address)
     with Client(address, timeout=30) as client:
         theirs = client.run(_env_of, sorted(mine))
         for worker, env in sorted(theirs.items()):

@@ -44,6 +44,7 @@ def make_task_runner(workers: int = 1, dask_address: str | None = None) -> Any:
 
     env = worker_env()
     if dask_address:
+        check_worker_code(dask_address)
         return DaskTaskRunner(address=dask_address)
     return DaskTaskRunner(
         cluster_class="distributed.LocalCluster",
@@ -51,3 +52,42 @@ def make_task_runner(workers: int = 1, dask_address: str | None = None) -> Any:
                         "dashboard_address": None, "host": "127.0.0.1", "env": env,
                         "silence_logs": logging.WARNING},
     )
+
+
+def stale_modules() -> list[str]:
+    """Platform modules this process imported whose source changed on disk since the process started."""
+    import sys
+    import time
+    from pathlib import Path
+
+    with open("/proc/self/stat") as fh:
+        start_ticks = int(fh.read().rsplit(")", 1)[1].split()[19])
+    with open("/proc/uptime") as fh:
+        uptime = float(fh.read().split()[0])
+    started = time.time() - uptime + start_ticks / os.sysconf("SC_CLK_TCK")
+    out = []
+    for name, module in list(sys.modules.items()):
+        path = getattr(module, "__file__", None)
+        if name.split(".")[0] in ("tiangou", "tasks", "flows") and path:
+            try:
+                if Path(path).stat().st_mtime > started:
+                    out.append(name)
+            except OSError:
+                continue
+    return sorted(out)
+
+
+def check_worker_code(address: str) -> None:
+    """Refuse a scheduler whose workers run platform code edited since they started (long-lived workers, such
+    as the stack's, keep what they imported: their results would be cached under the new code's keys)."""
+    from distributed import Client
+
+    from tiangou.errors import ConfigError
+
+    with Client(address, timeout=30) as client:
+        stale = {w: mods for w, mods in client.run(stale_modules).items() if mods}
+    if stale:
+        worker, mods = sorted(stale.items())[0]
+        raise ConfigError(f"the Dask workers at {address} run platform code edited since they started ({worker}: "
+                          f"{', '.join(mods[:5])}{' ...' if len(mods) > 5 else ''}): restart them "
+                          f"(`tiangou services down --only dask-workers`, then `tiangou services up`)")

@@ -172,3 +172,26 @@ def test_the_mlflow_server_restarted_mid_flow(stack):
     retries = out.count("Retrying (")  # urllib3's warning for each retried tracking call
     print(f"\n[stack] MLflow server down {back:.1f} s mid-flow (stopped, 5 s, restarted): the flow finished "
           f"{finished:.1f} s after the stop; {len(new)} runs, all FINISHED; retried tracking calls logged: {retries}")
+
+
+def test_workers_running_edited_code_are_refused(stack):
+    """A long-lived Dask worker keeps the platform code it imported: after an edit, flows refuse it by name."""
+    from flows.runners import check_worker_code
+    from tiangou.errors import ConfigError
+    from tiangou.paths import PROJECT_ROOT
+
+    address = stack["config"].dask_address
+    check_worker_code(address)  # the earlier tests' workers: code unchanged since they started
+    module = PROJECT_ROOT / "tasks" / "bo.py"  # imported by the workers in the BO tests above
+    before = module.stat()
+    try:
+        os.utime(module, None)  # "edited" now, after the workers started (content untouched)
+        with pytest.raises(ConfigError, match=r"edited since they started .*tasks\.bo"):
+            check_worker_code(address)
+        proc = tiangou(["bo", "--trials", "2", *_sets([*SYN, "bo.study=stale"])], stack_env(stack))
+        out, _ = proc.communicate(timeout=300)
+        assert proc.returncode == 2, out[-3000:]
+        assert "edited since they started" in out and "Traceback" not in out
+    finally:
+        os.utime(module, ns=(before.st_atime_ns, before.st_mtime_ns))
+    check_worker_code(address)
