@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import os
+import time
 from typing import Any
 
 FORWARDED_ENV = ("PREFECT_API_URL", "MLFLOW_TRACKING_URI", "PREFECT_HOME", "TIANGOU_HOME", "TIANGOU_CONF",
@@ -55,12 +56,13 @@ def make_task_runner(workers: int = 1, dask_address: str | None = None) -> Any:
 
 
 def stale_modules() -> list[str]:
-    """Platform modules this process imported whose source changed on disk since the process started."""
+    """Platform modules this process imported whose source changed on disk after it imported them."""
     import sys
-    import time
     from pathlib import Path
 
-    with open("/proc/self/stat") as fh:
+    from tasks import IMPORTED_AT
+
+    with open("/proc/self/stat") as fh:  # modules imported before the record began: the process's start
         start_ticks = int(fh.read().rsplit(")", 1)[1].split()[19])
     with open("/proc/uptime") as fh:
         uptime = float(fh.read().split()[0])
@@ -70,7 +72,7 @@ def stale_modules() -> list[str]:
         path = getattr(module, "__file__", None)
         if name.split(".")[0] in ("tiangou", "tasks", "flows") and path:
             try:
-                if Path(path).stat().st_mtime > started:
+                if Path(path).stat().st_mtime > IMPORTED_AT.get(name, started):
                     out.append(name)
             except OSError:
                 continue

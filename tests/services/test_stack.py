@@ -176,13 +176,19 @@ def test_the_mlflow_server_restarted_mid_flow(stack):
 
 def test_workers_running_edited_code_are_refused(stack):
     """A long-lived Dask worker keeps the platform code it imported: after an edit, flows refuse it by name."""
+    import importlib
+
+    from distributed import Client
+
     from flows.runners import check_worker_code
     from tiangou.errors import ConfigError
     from tiangou.paths import PROJECT_ROOT
 
     address = stack["config"].dask_address
-    check_worker_code(address)  # the earlier tests' workers: code unchanged since they started
-    module = PROJECT_ROOT / "tasks" / "bo.py"  # imported by the workers in the BO tests above
+    with Client(address, timeout=30) as client:  # as a BO trial does
+        client.run(importlib.import_module, "tasks.bo")
+    check_worker_code(address)  # code unchanged since the workers imported it
+    module = PROJECT_ROOT / "tasks" / "bo.py"
     before = module.stat()
     try:
         os.utime(module, None)  # "edited" now, after the workers started (content untouched)
