@@ -72,6 +72,7 @@ def main() -> None:
     ap.add_argument("--trial-steps", type=int, default=4096, help="env steps of each training trial")
     ap.add_argument("--skip-flow", action="store_true")
     ap.add_argument("--skip-bo", action="store_true")
+    ap.add_argument("--flow-on", default="stack,embedded", help="where the quick flow runs (comma list)")
     args = ap.parse_args()
 
     from flows.services import StackConfig, down, drop_database, postgres_reachable, up
@@ -112,13 +113,16 @@ def main() -> None:
         if not args.skip_flow:
             flow = [tiangou, "run", "transfer", "--preset", "quick"]
             recorded = {}
-            for label, env in (("stack", stack_env), ("embedded", clean_env(tmp / "embedded"))):
+            where = {"stack": stack_env, "embedded": clean_env(tmp / "embedded")}
+            for label, env in ((k, where[k]) for k in args.flow_on.split(",")):
                 cold = timed(flow, env)
                 cached = timed(flow, env)
                 print(f"quick flow, {label}: cold {cold:.1f} s, cached rerun {cached:.1f} s"
                       + (" (goal <= 5 s)" if label == "stack" else ""))
                 uri = env.get("MLFLOW_TRACKING_URI") or f"sqlite:///{tmp / 'embedded' / 'mlflow.db'}"
                 recorded[label] = flow_runs(uri)
+            if len(recorded) < 2:
+                return
             same = recorded["stack"] == recorded["embedded"]
             print(f"runs recorded per flow (name, status), stack vs embedded: {'identical' if same else 'DIFFERENT'}"
                   f" ({len(recorded['stack'])} runs over both flows)")

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import uuid
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
 from prefect import task
 
 from tasks.caching import file_hash
@@ -40,20 +43,46 @@ def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: d
 
 @task(name="ablation-report")
 def ablation_report(rows: list[dict[str, Any]], out_dir: str, _experiment: str, _run_id: str) -> dict[str, Any]:
-    """The ablation table (parquet, CSV), its per-variant summary and Fig. 3–6, logged to run ``_run_id``."""
+    """The ablation table (parquet, CSV), its per-variant summary and Fig. 3–6 in ``out_dir``, logged to run
+    ``_run_id``.
+
+    The files are built once per content — the cells' figures and the code that draws them
+    (:func:`tasks.caching.code_hash`) — under ``<state>/ablation/built/<hash>``, and copied from there: a
+    fully cached ablation does not redraw its four figures (about 2 s on this kind of machine)."""
+    import shutil
+
+    from tasks.caching import code_hash, dependency_versions
     from tasks.tracking import TrackedRun
 
+    cells = [{k: v for k, v in r.items() if k not in ("checks", "clip", "mlflow_run_id")} for r in rows]
+    built = state_dir() / "ablation" / "built" / stable_hash([cells, code_hash(__name__), dependency_versions()], 24)
+    if not (built / "complete").exists():
+        part = built.with_name(f".{built.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.partial")
+        part.mkdir(parents=True)
+        try:
+            table = ablation_table(cells)
+            table.to_parquet(part / "ablation.parquet", index=False)
+            table.to_csv(part / "ablation.csv", index=False, float_format="%.6g")
+            summary(table).to_csv(part / "ablation_summary.csv", float_format="%.4g")
+            ablation_figures(table, part / "figures")
+            (part / "complete").write_text("")
+            try:
+                part.rename(built)
+            except OSError:  # another process built the same report meanwhile: theirs is identical
+                pass
+        finally:
+            shutil.rmtree(part, ignore_errors=True)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    table = ablation_table([{k: v for k, v in r.items() if k not in ("checks", "clip", "mlflow_run_id")} for r in rows])
-    with atomic_write(out / "ablation.parquet") as tmp:
-        table.to_parquet(tmp, index=False)
-    with atomic_write(out / "ablation.csv") as tmp:
-        table.to_csv(tmp, index=False, float_format="%.6g")
-    avg = summary(table)
-    with atomic_write(out / "ablation_summary.csv") as tmp:
-        avg.to_csv(tmp, float_format="%.4g")
-    figures = ablation_figures(table, out / "figures")
+    for name in ("ablation.parquet", "ablation.csv", "ablation_summary.csv"):
+        with atomic_write(out / name) as tmp:
+            shutil.copyfile(built / name, tmp)
+    figures = []
+    for fig in sorted((built / "figures").iterdir()):
+        with atomic_write(out / "figures" / fig.name) as tmp:
+            shutil.copyfile(fig, tmp)
+        figures.append(out / "figures" / fig.name)
+    avg = pd.read_csv(out / "ablation_summary.csv", index_col=0)
     run = TrackedRun(_run_id)
     for name in ("ablation.parquet", "ablation.csv", "ablation_summary.csv"):
         run.log_artifact(out / name, "ablation")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -28,7 +29,7 @@ def source_file(tmp_path_factory, go1):
     return clip.save(tmp_path_factory.mktemp("src") / "go1.parquet")
 
 
-def test_ablation_flow_table_figures_and_cache(source_file, tmp_path):
+def test_ablation_flow_table_figures_and_cache(source_file, tmp_path, monkeypatch):
     from mlflow import MlflowClient
 
     from flows.ablation import ablation_flow
@@ -65,6 +66,19 @@ def test_ablation_flow_table_figures_and_cache(source_file, tmp_path):
     again = ablation_flow(None, over, ["Trot"], ["car"], str(tmp_path / "out2"))
     first = next(r for r in res["rows"] if r["gait"] == "Trot" and r["variant"] == "car")
     assert again["rows"][0]["mlflow_run_id"] == first["mlflow_run_id"]  # the cell came from the cache
+    # the same cells again: the report's files are copied from the first build, the figures not redrawn
+    import tasks.retarget
+
+    drawn: list = []
+    real = tasks.retarget.ablation_figures
+    monkeypatch.setattr(tasks.retarget, "ablation_figures", lambda *a, **k: drawn.append(a) or real(*a, **k))
+    third = ablation_flow(None, over, ["Trot", "Turn Left"], ["ik", "car", "car-cc"], str(tmp_path / "out3"))
+    assert drawn == []
+    for one, two in zip(res["report"]["figures"], third["report"]["figures"], strict=True):
+        assert Path(one).read_bytes() == Path(two).read_bytes() and Path(two).parent == tmp_path / "out3" / "figures"
+    assert Path(third["report"]["table"]).read_text() == Path(res["report"]["table"]).read_text()
+    ablation_flow(None, over, ["Trot"], ["ik", "car"], str(tmp_path / "out4"))  # other cells: drawn afresh
+    assert len(drawn) == 1
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
