@@ -197,7 +197,7 @@ def test_workers_running_edited_code_are_refused(stack):
         proc = tiangou(["bo", "--trials", "2", *_sets([*SYN, "bo.study=stale"])], stack_env(stack))
         out, _ = proc.communicate(timeout=300)
         assert proc.returncode == 2, out[-3000:]
-        assert "edited since they started" in out and "Traceback" not in out
+        assert "edited since they started" in " ".join(out.split()) and "Traceback" not in out  # rich wraps lines
     finally:
         os.utime(module, ns=(before.st_atime_ns, before.st_mtime_ns))
     check_worker_code(address)
