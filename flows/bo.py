@@ -160,6 +160,12 @@ def study_markdown(study: Study, summary: dict[str, Any], title: str, top: int =
         [summary], ["trials", "complete", "failed", "best_observed", "best_posterior_mean", "best_posterior_sd"])
     if summary.get("best"):
         text += "\n\n**Best configuration** (by posterior mean)\n\n" + markdown_table([summary["best"]])
+    if study.schedule is not None and study.schedule.defaulted():
+        text += (f"\n\nPhase 1 held {', '.join(study.schedule.defaulted())} at the middle level (no `baseline` "
+                 f"in the search space for them).")
+    c = study.gp_config
+    text += (f"\n\nSurrogate: {c.kernel} kernel, {'fitted (' + c.hyperprior + ' hyperprior)' if c.fit else 'fixed'} "
+             f"hyperparameters; acquisition {c.acquisition}.")
     if study.completed():
         text += (f"\n\n**Top {top} by posterior mean** (all: `tables/posterior_table.csv`)\n\n"
                  + markdown_table(study.posterior_table(top)))

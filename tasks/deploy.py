@@ -15,7 +15,7 @@ from typing import Any
 from prefect import task
 from prefect.cache_policies import NO_CACHE
 
-from tasks.tracking import client, tracked_run, tracking_uri
+from tasks.tracking import client, registry_write, tracked_run, tracking_uri
 from tasks.train import BUNDLE_NAME
 from tiangou.errors import DeployError
 
@@ -104,9 +104,9 @@ def deploy_policy(deploy: dict, alias: str | None, version: int | None, run_id: 
         if not result.accepted:
             raise DeployError(f"{manifest.policy_id} rejected by the robot agent at {url}: {result.reason}")
         c = client()
-        c.set_registered_model_alias(name, cfg.deployed_alias, mv.version)
-        c.set_model_version_tag(name, mv.version, "deployed_to", url)
-        c.set_model_version_tag(name, mv.version, "deployed_at", record["time"])
+        registry_write("set_registered_model_alias", name, cfg.deployed_alias, mv.version)
+        registry_write("set_model_version_tag", name, mv.version, "deployed_to", url)
+        registry_write("set_model_version_tag", name, mv.version, "deployed_at", record["time"])
         return {**record, "mlflow_run_id": run.run_id, "alias_moved": cfg.deployed_alias}
 
 

@@ -22,7 +22,7 @@ from typing import Any
 import pandas as pd
 
 from tasks.stage_store import stage_task
-from tasks.tracking import client, markdown_table, tracked_run
+from tasks.tracking import client, markdown_table, registry_write, tracked_run
 from tiangou.errors import ConfigError
 
 
@@ -145,7 +145,7 @@ def _sha_of(c: Any, name: str, mv: Any) -> str:
         from tasks.deploy import fetch_bundle
 
         sha = hashlib.sha256(fetch_bundle(name, mv.version)).hexdigest()
-        c.set_model_version_tag(name, mv.version, "bundle_sha256", sha)
+        registry_write("set_model_version_tag", name, mv.version, "bundle_sha256", sha)
     return sha
 
 
@@ -191,7 +191,7 @@ def evaluate_and_promote(evaluate: dict, deploy: dict, gaits: dict, alias: str |
         won, reason = better(cand["key"], champ["key"])
         decision = "promoted" if won else "kept"
     if decision == "promoted":
-        c.set_registered_model_alias(name, promote, mv.version)
+        registry_write("set_registered_model_alias", name, promote, mv.version)
     comparison = {"candidate": f"v{mv.version}", "compared_with": compare_with or "",
                   "champion_before": f"v{champion.version}" if champion is not None else "",
                   "decision": decision, "reason": reason, "candidate_survival": cand["key"]["survival"],
@@ -206,8 +206,8 @@ def evaluate_and_promote(evaluate: dict, deploy: dict, gaits: dict, alias: str |
     run.set_tags({f"champion.{k}": v for k, v in comparison.items() if v is not None})
     run.log_dict(comparison, "comparison.json")
     for k in ("survival", "tracking_error"):
-        c.set_model_version_tag(name, mv.version, f"evaluate.{k}", f"{cand['key'][k]:.4f}")
-    c.set_model_version_tag(name, mv.version, "evaluate.run_id", cand["mlflow_run_id"])
+        registry_write("set_model_version_tag", name, mv.version, f"evaluate.{k}", f"{cand['key'][k]:.4f}")
+    registry_write("set_model_version_tag", name, mv.version, "evaluate.run_id", cand["mlflow_run_id"])
     return {"candidate": cand, "champion": champ, "comparison": comparison, "name": name}
 
 

@@ -12,7 +12,7 @@ from typing import Any
 import mlflow
 import numpy as np
 
-from tasks.tracking import client, tracking_uri
+from tasks.tracking import client, registry_write, tracking_uri
 
 
 def log_and_register(run_id: str, export: Any, name: str, alias: str, extra_files: list[str] | None = None,
@@ -36,9 +36,9 @@ def log_and_register(run_id: str, export: Any, name: str, alias: str, extra_file
     c = client()
     c.update_run(run_id, status="RUNNING")  # start_run's exit marked it FINISHED; the task decides
     version = mlflow.register_model(info.model_uri, name)
-    c.set_registered_model_alias(name, alias, version.version)
-    c.set_model_version_tag(name, version.version, "source_run", run_id)
+    registry_write("set_registered_model_alias", name, alias, version.version)
+    registry_write("set_model_version_tag", name, version.version, "source_run", run_id)
     for k, v in (tags or {}).items():
-        c.set_model_version_tag(name, version.version, k, v)
+        registry_write("set_model_version_tag", name, version.version, k, v)
     return {"model_uri": info.model_uri, "registered_name": name, "version": int(version.version),
             "alias": alias, "registered_uri": f"models:/{name}@{alias}"}

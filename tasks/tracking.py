@@ -58,6 +58,30 @@ def client() -> MlflowClient:
     return MlflowClient(tracking_uri=tracking_uri())
 
 
+def registry_write(method: str, *args: Any, attempts: int = 4, c: MlflowClient | None = None) -> Any:
+    """``client().<method>(*args)`` for an idempotent registry write (a model-version tag, an alias),
+    retried when it fails on the server.
+
+    Two flows tagging the same model version at once race on the server's insert-or-update: the loser gets
+    a unique-constraint error, though rerunning the same write then succeeds as an update. The value
+    written is the caller's either way, so the write is repeated (up to ``attempts`` times, short backoff);
+    the last error is raised.
+    """
+    import time
+
+    from mlflow.exceptions import MlflowException
+
+    c = c or client()
+    for i in range(attempts):
+        try:
+            return getattr(c, method)(*args)
+        except MlflowException:
+            if i == attempts - 1:
+                raise
+            time.sleep(0.2 * (i + 1))
+    return None
+
+
 def experiment_id(name: str) -> str:
     """Id of experiment ``name``, created on first use (local artifacts when the store is local).
 

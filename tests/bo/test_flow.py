@@ -179,3 +179,55 @@ def test_flow_on_an_existing_dask_scheduler():
                       host="127.0.0.1") as cluster:
         out = run_bo(None, [*SYN, "bo.study=address", "bo.trials=3", f"bo.dask_address={cluster.scheduler_address}"])
     assert out["trials"] == 3 and len(_runs(out["parent_run_id"])[2]) == 3
+
+
+def test_hierarchical_mode_on_a_space_with_other_factor_names(tmp_path):
+    """The space file marks the network factors under any names; a knob without a baseline is held at its
+    middle level in phase 1 (and the summary says so); Fig. 8 picks its axes from the space."""
+    from flows.bo import run_bo
+    from tiangou.bo import Study
+
+    space = {"factors": [
+        {"name": "cell", "kind": "categorical", "values": ["gru", "lstm", "mlp"]},
+        {"name": "depth", "kind": "ordinal", "values": [1, 2, 3, 4]},
+        {"name": "step", "kind": "log", "values": [1e-3, 1e-2, 1e-1]},
+        {"name": "momentum", "kind": "ordinal", "values": [0.8, 0.9, 0.95, 0.99]},
+    ], "baseline": {"step": 1e-2}, "architecture": ["cell", "depth"]}
+    path = tmp_path / "other_space.yaml"
+    path.write_text(yaml.safe_dump(space))
+    out = run_bo(None, [*SYN, f"bo.space={path}", "bo.mode=hierarchical", "bo.trials=7", "bo.study=otherspace",
+                        "bo.hierarchical.arch_trials=3", "bo.hierarchical.ppo_trials=2", "bo.synthetic.divergence=false"])
+    study = Study.load(out["study_path"])
+    phases = [t.phase for t in study.trials]
+    assert phases == ["arch"] * 3 + ["ppo"] * 2 + ["pool"] * 2
+    for t in study.trials[:3]:  # phase 1: knobs at the baseline / the middle level
+        assert (t.config["step"], t.config["momentum"]) == (1e-2, 0.95)
+    arch_of_ppo = {(t.config["cell"], t.config["depth"]) for t in study.trials[3:5]}
+    assert len(arch_of_ppo) == 1  # phase 2: one network, knobs free
+    c, parent, _ = _runs(out["parent_run_id"])
+    assert "momentum at the middle level" in parent.data.tags["mlflow.note.content"]
+    assert {a.path for a in c.list_artifacts(parent.info.run_id, "figures")} == {
+        "figures/fig7_convergence.png", "figures/fig8_sampling_heatmap.png"}
+
+
+def test_hierarchical_mode_without_marked_factors_is_a_clear_error(tmp_path):
+    from tiangou.bo import SearchSpace, Study
+    from tiangou.errors import ConfigError
+
+    space = SearchSpace.from_dict({"factors": [{"name": "a", "values": [1, 2]}, {"name": "b", "values": [1, 2]}]})
+    with pytest.raises(ConfigError, match="architecture: \\[a\\]"):
+        Study(space, mode="hierarchical")
+    marked_all = SearchSpace.from_dict({"factors": [{"name": "a", "values": [1, 2]}], "architecture": ["a"]})
+    with pytest.raises(ConfigError, match="at least one other factor"):
+        Study(marked_all, mode="hierarchical")
+
+
+def test_heatmap_axes_follow_the_space():
+    from tiangou.bo import SearchSpace, Study
+    from tiangou.bo.report import heatmap_axes
+
+    paper = Study(SearchSpace.from_yaml())
+    assert heatmap_axes(paper) == ("activation", ["learning_rate", "clip", "batch_size"])
+    other = Study(SearchSpace.from_dict({"factors": [{"name": n, "values": [1, 2]} for n in "wxyz"],
+                                         "architecture": ["x"]}))
+    assert heatmap_axes(other) == ("x", ["w", "y", "z"])

@@ -104,3 +104,13 @@ def test_full_grid_draws_are_finite(paper_space, rng):
     assert d.shape == (64512, 2) and np.isfinite(d).all()
     # at an observed point the posterior sd has shrunk well below the prior's 10
     assert np.sqrt(gp.variance(gp.idx[:3])).max() < 1.0
+
+
+def test_a_one_factor_space_works():
+    from tiangou.bo import GPConfig, SearchSpace, Study
+
+    study = Study(SearchSpace.from_dict({"factors": [{"name": "lr", "kind": "log", "values": [1e-4, 1e-3, 1e-2]}]}),
+                  GPConfig(fit=False))
+    [cfg] = study.suggest(1)
+    study.observe(cfg, 1.0)
+    assert study.gp.mean().shape == (3,) and study.best()["lr"] in (1e-4, 1e-3, 1e-2)

@@ -201,3 +201,33 @@ def test_workers_running_edited_code_are_refused(stack):
     finally:
         os.utime(module, ns=(before.st_atime_ns, before.st_mtime_ns))
     check_worker_code(address)
+
+
+def test_concurrent_registry_writes_on_one_version(stack, tmp_path, monkeypatch):
+    """Flows that finish together tag the same model version at once (the evaluate stage of two identical
+    flows): every write lands, none fails the flow, the value is the one written."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from mlflow import MlflowClient
+
+    from tasks.tracking import registry_write
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", stack["config"].mlflow_uri)
+    c = MlflowClient(tracking_uri=stack["config"].mlflow_uri)
+    name = f"race-{os.getpid()}-{time.monotonic_ns()}"
+    c.create_registered_model(name)
+    (tmp_path / "model").mkdir()
+    mv = c.create_model_version(name, str(tmp_path / "model"))
+
+    def write(i: int) -> None:
+        registry_write("set_model_version_tag", name, mv.version, f"evaluate.k{i % 3}", "same")
+        registry_write("set_registered_model_alias", name, "champion", mv.version)
+
+    with ThreadPoolExecutor(12) as pool:
+        list(pool.map(write, range(36)))
+    tags = c.get_model_version(name, mv.version).tags
+    assert {k: tags[k] for k in ("evaluate.k0", "evaluate.k1", "evaluate.k2")} == dict.fromkeys(
+        ("evaluate.k0", "evaluate.k1", "evaluate.k2"), "same")
+    assert c.get_model_version_by_alias(name, "champion").version == mv.version
+    with pytest.raises(Exception, match="(?i)not found|does not exist|RESOURCE_DOES_NOT_EXIST"):
+        registry_write("set_model_version_tag", name + "-missing", "1", "k", "v", attempts=2)

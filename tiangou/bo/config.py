@@ -19,9 +19,27 @@ class GPConfig(Section):
     noise_var: float = Field(0.01, gt=0, description="observation noise σ_n² of an average return, latent units")
     length_scale: float | dict[str, float] = Field(
         0.5, description="RBF length scale in encoded units (axes span [0, 1]); one value or one per factor")
+    kernel: Literal["rbf", "matern52"] = Field(
+        "rbf", description="per-factor kernel: rbf (the paper's) or matern52 (product of per-factor Matérn-5/2)")
     fit: bool = Field(True, description="fit length scales and noise by marginal likelihood (scipy)")
+    hyperprior: Literal["none", "dim_scaled"] = Field(
+        "none", description="none: maximum likelihood; dim_scaled: MAP under log-normal length scales "
+        "(median ∝ √D) and noise (tiangou.bo.fit)")
+    noise_floor: float = Field(1e-4, gt=0, description="smallest fitted noise variance (latent units)")
     refit_every: int = Field(5, ge=1, description="refit after every this many observations")
+    refit_growth: float = Field(0.0, ge=0, description="and not before the data grew by this fraction "
+                                "since the last refit (0: every refit_every; 0.1: geometric, for long studies)")
+    fit_restarts: int = Field(2, ge=0, description="random starts of each refit besides the last solution")
     min_fit_obs: int = Field(5, ge=2, description="no fitting below this many observations")
+    acquisition: Literal["thompson", "thompson_tr", "logei"] = Field(
+        "thompson", description="thompson (the paper's), thompson_tr (Thompson in a Hamming trust region "
+        "around the incumbent) or logei (log expected improvement); tiangou.bo.acquisition")
+    init_trials: int = Field(5, ge=0, description="plain Thompson draws from the prior before the acquisition takes over")
+    tr_radius: int = Field(4, ge=1, description="thompson_tr: initial radius (factors that may differ from the incumbent)")
+    tr_success: int = Field(3, ge=1, description="thompson_tr: improvements in a row that widen the radius")
+    tr_failure: int = Field(4, ge=1, description="thompson_tr: trials without improvement that narrow it")
+    ei_candidates: int = Field(1024, ge=1, description="logei: top points by posterior mean in the candidate set")
+    ei_random: int = Field(1024, ge=0, description="logei: random points in the candidate set")
 
 
 class HierarchicalConfig(Section):

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import cho_solve, solve_triangular
 
-from tiangou.bo.kernel import GridBlocks, KernelParams, ProductRBF
+from tiangou.bo.kernel import GridBlocks, KernelParams, ProductKernel
 from tiangou.bo.space import SearchSpace
 
 
@@ -30,11 +30,11 @@ class GridGP:
     """GP posterior over ``space``'s grid; values are in the objective's units."""
 
     def __init__(self, space: SearchSpace, params: KernelParams, noise_var: float, prior: str = "paper",
-                 prior_mean: float = 0.0):
+                 prior_mean: float = 0.0, kernel: str = "rbf"):
         if prior not in ("paper", "standardised"):
             raise ValueError(f"prior must be 'paper' or 'standardised', got {prior!r}")
         self.space, self.prior, self.prior_mean = space, prior, float(prior_mean)
-        self.kernel = ProductRBF(space, params)
+        self.kernel = ProductKernel(space, params, kernel)
         self.blocks = GridBlocks(space)
         self.noise_var = float(noise_var)
         self.n = 0

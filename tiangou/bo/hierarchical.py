@@ -8,6 +8,11 @@
    (4 × 7 = 28 by default, ranked by posterior mean around the best point so far); the remaining
    trials sample this pool, repeats allowed (noisy re-evaluations, as in the paper's Fig. 8).
 
+Any search space works: its file marks the network factors (``architecture: [...]``; any names),
+the rest are the PPO knobs. Phase 1 holds each knob at its ``baseline`` level; a knob the file gives
+no baseline for is held at its middle level (``levels // 2``), and the study's summary names it
+(:meth:`HierarchicalSchedule.defaulted`).
+
 The GP and its draws stay over the whole grid throughout; a phase only restricts where the
 argmax is taken. Each phase's candidate set is frozen when the phase starts and saved with the
 study, so a resumed study continues in the same phase with the same candidates.
@@ -21,6 +26,7 @@ import numpy as np
 
 from tiangou.bo.config import HierarchicalConfig
 from tiangou.bo.space import SearchSpace
+from tiangou.errors import ConfigError
 
 if TYPE_CHECKING:
     from tiangou.bo.study import Study
@@ -31,14 +37,29 @@ PHASES = ("arch", "ppo", "pool")
 class HierarchicalSchedule:
     """Phase boundaries by trial count, and each phase's candidate indices."""
 
-    def __init__(self, space: SearchSpace, cfg: HierarchicalConfig):
+    def __init__(self, space: SearchSpace, cfg: HierarchicalConfig, source: str = "the search space"):
+        names = [f.name for f in space.factors]
         if not space.architecture:
-            raise ValueError("hierarchical mode needs the search space's 'architecture' factors")
+            raise ConfigError(f"{source}: bo.mode=hierarchical needs the network factors marked, e.g. "
+                              f"`architecture: [{names[0]}]` (factors: {', '.join(names)})")
+        if set(space.architecture) >= set(names):
+            raise ConfigError(f"{source}: `architecture` lists every factor ({', '.join(names)}); the "
+                              f"hierarchical mode needs at least one other factor to tune in its second phase")
         self.space, self.cfg = space, cfg
         self.arch_axes = [i for i, f in enumerate(space.factors) if f.name in space.architecture]
         self.ppo_axes = [i for i, f in enumerate(space.factors) if f.name not in space.architecture]
         self.candidates: dict[str, np.ndarray] = {}
         self.exhausted: set[str] = set()
+
+    def defaulted(self) -> list[str]:
+        """The PPO knobs phase 1 holds at their middle level, for want of a ``baseline`` (module docstring)."""
+        return [self.space.factors[a].name for a in self.ppo_axes if self.space.factors[a].name not in self.space.baseline]
+
+    def phase1_levels(self) -> dict[str, int]:
+        """Phase 1's level of each PPO knob: its baseline, else its middle level."""
+        base = self.space.baseline_levels()
+        return {self.space.factors[a].name: base.get(self.space.factors[a].name, self.space.factors[a].size // 2)
+                for a in self.ppo_axes}
 
     def _levels_fixed(self, levels: np.ndarray, axes: list[int]) -> dict[str, int]:
         return {self.space.factors[a].name: int(levels[a]) for a in axes}
@@ -46,8 +67,7 @@ class HierarchicalSchedule:
     def _make(self, phase: str, study: Study) -> np.ndarray:
         sp = self.space
         if phase == "arch":
-            base = sp.baseline_levels()
-            return sp.subgrid({sp.factors[a].name: base[sp.factors[a].name] for a in self.ppo_axes})
+            return sp.subgrid(self.phase1_levels())
         mean = study.gp.mean()
         explored = np.concatenate([self.candidates[p] for p in PHASES if p in self.candidates])
         best = sp.levels(int(explored[np.argmax(mean[explored])]))

@@ -1,8 +1,17 @@
-"""The RBF kernel on the encoded grid, factorised over the search-space factors.
+"""The kernel on the encoded grid, factorised over the search-space factors.
 
-``k(h, h') = s² exp(-Σ_f ||e_f(h) - e_f(h')||² / (2 l_f²)) = s² Π_f K_f[h_f, h'_f]``
+``k(h, h') = s² Π_f κ(||e_f(h) - e_f(h')|| / l_f) = s² Π_f K_f[h_f, h'_f]``
 
-with one length scale ``l_f`` per factor (shared by a factor's encoded axes). Because the grid is
+with one length scale ``l_f`` per factor (shared by a factor's encoded axes) and ``κ`` either
+
+- ``rbf`` (the paper's): ``κ(r) = exp(-r²/2)`` — the product over factors is exactly the RBF on the
+  concatenated encodings, ``s² exp(-Σ_f ||Δe_f||² / (2 l_f²))``;
+- ``matern52``: ``κ(r) = (1 + √5 r + 5r²/3) exp(-√5 r)`` per factor. The product of per-factor
+  Matérn kernels is a valid kernel (a product of positive-definite kernels), rougher than the RBF
+  (twice differentiable), but it is *not* the Matérn of the joint distance: it is the product form
+  that keeps the grid's Kronecker structure, as for the RBF.
+
+Because the grid is
 a Cartesian product, the prior covariance over all of it is the Kronecker product
 ``s² ⊗_f K_f`` (factor matrices of 3–7 rows), and a prior draw over the whole grid is
 ``s (⊗_f S_f) z`` with ``S_f S_fᵀ = K_f`` — never forming the (N × N) matrix.
@@ -28,24 +37,53 @@ class KernelParams:
         return KernelParams(float(self.signal_var), np.array(self.length_scales, dtype=float))
 
 
-class ProductRBF:
-    """The factorised RBF kernel over ``space``'s grid."""
+KERNELS = ("rbf", "matern52")
+SQRT5 = float(np.sqrt(5.0))
 
-    def __init__(self, space: SearchSpace, params: KernelParams):
-        self.space = space
+
+def correlation(d2: np.ndarray, length_scale: float | np.ndarray, kind: str = "rbf") -> np.ndarray:
+    """``κ`` of squared encoded distances ``d2`` at ``length_scale`` (module docstring)."""
+    if kind == "rbf":
+        return np.exp(-0.5 * d2 / np.asarray(length_scale) ** 2)
+    if kind == "matern52":
+        a = SQRT5 * np.sqrt(d2) / np.asarray(length_scale)
+        return (1.0 + a + a * a / 3.0) * np.exp(-a)
+    raise ValueError(f"kernel must be one of {KERNELS}, got {kind!r}")
+
+
+def dlog_correlation(d2: np.ndarray, length_scale: float | np.ndarray, kind: str = "rbf") -> np.ndarray:
+    """``∂ log κ / ∂ log l`` at squared distances ``d2`` (for the marginal-likelihood gradient)."""
+    if kind == "rbf":
+        return d2 / np.asarray(length_scale) ** 2
+    a = SQRT5 * np.sqrt(d2) / np.asarray(length_scale)
+    return (a * a / 3.0) * (1.0 + a) / (1.0 + a + a * a / 3.0)
+
+
+def squared_distances(E: np.ndarray) -> np.ndarray:
+    """Squared Euclidean distances between a factor's encoded levels ``E`` (L × d), shape (L, L)."""
+    return ((E[:, None, :] - E[None, :, :]) ** 2).sum(-1)
+
+
+class ProductKernel:
+    """The factorised kernel (``kind``: ``rbf`` or ``matern52``) over ``space``'s grid."""
+
+    def __init__(self, space: SearchSpace, params: KernelParams, kind: str = "rbf"):
+        if kind not in KERNELS:
+            raise ValueError(f"kernel must be one of {KERNELS}, got {kind!r}")
+        self.space, self.kind = space, kind
+        self.distances = [squared_distances(E) for E in space.encodings]
         self.set_params(params)
 
     def set_params(self, params: KernelParams) -> None:
         self.params = params.copy()
-        self.factors = [self.factor_matrix(E, float(ls))
-                        for E, ls in zip(self.space.encodings, self.params.length_scales, strict=True)]
+        self.factors = [correlation(d2, float(ls), self.kind)
+                        for d2, ls in zip(self.distances, self.params.length_scales, strict=True)]
         self._roots: list[np.ndarray] | None = None
 
     @staticmethod
-    def factor_matrix(E: np.ndarray, length_scale: float) -> np.ndarray:
-        """``K_f``: RBF between a factor's encoded levels ``E`` (L × d), shape (L, L)."""
-        d2 = ((E[:, None, :] - E[None, :, :]) ** 2).sum(-1)
-        return np.exp(-0.5 * d2 / length_scale**2)
+    def factor_matrix(E: np.ndarray, length_scale: float, kind: str = "rbf") -> np.ndarray:
+        """``K_f``: the correlation between a factor's encoded levels ``E`` (L × d), shape (L, L)."""
+        return correlation(squared_distances(E), length_scale, kind)
 
     def roots(self) -> list[np.ndarray]:
         """Square roots ``S_f`` with ``S_f S_fᵀ = K_f`` (symmetric eigen roots, so PSD factors that are
@@ -74,13 +112,18 @@ class ProductRBF:
         return np.sqrt(self.params.signal_var) * x.reshape(-1, q)
 
     def dense(self, index: np.ndarray) -> np.ndarray:
-        """Dense RBF on the concatenated encodings (reference for tests; (n, n))."""
-        X = self.space.encode(index)
-        scales = np.concatenate([np.full(E.shape[1], ls)
-                                 for E, ls in zip(self.space.encodings, self.params.length_scales, strict=True)])
-        Xs = X / scales
-        d2 = ((Xs[:, None, :] - Xs[None, :, :]) ** 2).sum(-1)
-        return self.params.signal_var * np.exp(-0.5 * d2)
+        """The kernel from the concatenated encodings, factor by factor (reference for tests; (n, n))."""
+        index = np.atleast_1d(index)
+        out = np.full((len(index), len(index)), self.params.signal_var)
+        lv = self.space.levels(index)
+        for f, (E, ls) in enumerate(zip(self.space.encodings, self.params.length_scales, strict=True)):
+            X = E[lv[:, f]]
+            out *= correlation(((X[:, None, :] - X[None, :, :]) ** 2).sum(-1), float(ls), self.kind)
+        return out
+
+
+#: the paper's kernel (the product RBF), under its earlier name
+ProductRBF = ProductKernel
 
 
 class GridBlocks:
@@ -102,9 +145,11 @@ class GridBlocks:
         self.split = split
         self.left_shape, self.right_shape = shape[:split], shape[split:]
         self.left_levels = np.stack(np.unravel_index(np.arange(int(np.prod(self.left_shape))), self.left_shape), -1)
-        self.right_levels = np.stack(np.unravel_index(np.arange(int(np.prod(self.right_shape))), self.right_shape), -1)
+        # a one-factor space has an empty right block: one column of ones
+        self.right_levels = (np.stack(np.unravel_index(np.arange(int(np.prod(self.right_shape))), self.right_shape), -1)
+                             if self.right_shape else np.zeros((1, 0), dtype=np.int64))
 
-    def columns(self, kernel: ProductRBF, levels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def columns(self, kernel: ProductKernel, levels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Left (n, |A|) and right (n, |B|) kernel rows of observed level vectors (n, F).
 
         The signal variance is carried by the left block."""

@@ -56,28 +56,57 @@ def _save_png(fig, path: Path) -> None:
         plt.close(fig)
 
 
-def _triplet(cfg: dict) -> str:
-    return f"lr={cfg.get('learning_rate'):g} clip={cfg.get('clip'):g} bs={cfg.get('batch_size')}"
+#: Fig. 8's axes in the paper's space: rows (learning rate, clip, batch size), columns (activation)
+PAPER_ROWS, PAPER_COLUMN = ("learning_rate", "clip", "batch_size"), "activation"
+
+
+def heatmap_axes(study: Study) -> tuple[str, list[str]]:
+    """(column factor, row factors) of :func:`sampling_heatmap` for any search space: the paper's where the
+    space has those factors; else the first architecture factor (first factor if none is marked) as columns
+    and up to three of the other factors as rows."""
+    names = [f.name for f in study.space.factors]
+    column = PAPER_COLUMN if PAPER_COLUMN in names else (study.space.architecture or names)[0]
+    rows = [n for n in PAPER_ROWS if n in names and n != column]
+    if len(rows) < min(3, len(names) - 1):
+        rows += [n for n in names if n != column and n not in rows][:3 - len(rows)]
+    return column, rows
+
+
+def _value(v) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, list):
+        return "x".join(str(x) for x in v)
+    return str(v)
 
 
 def sampling_heatmap(study: Study, path: str | Path) -> Path:
-    """Fig. 8: how often each (learning rate, clip, batch size) triplet (rows) was sampled with each
-    activation (columns), over the trials that ran."""
+    """Fig. 8: how often each combination of the row factors (the paper's: learning rate, clip, batch size)
+    was sampled with each level of the column factor (the paper's: activation), over the trials that ran
+    (:func:`heatmap_axes` for other spaces)."""
     path = Path(path)
+    column, row_names = heatmap_axes(study)
     ran = [t for t in study.trials if t.status != "pending"]
-    acts = list(study.space.factor("activation").values) if any(f.name == "activation" for f in study.space.factors) \
-        else ["-"]
-    counts = Counter((_triplet(t.config), t.config.get("activation", "-")) for t in ran)
-    rows = sorted({r for r, _ in counts}, key=lambda s: [float(p.split("=")[1]) for p in s.split()])
-    M = np.array([[counts.get((r, a), 0) for a in acts] for r in rows]) if rows else np.zeros((1, len(acts)))
-    fig, ax = plt.subplots(figsize=(5.5, max(3.0, 0.28 * len(rows) + 1.5)))
+    col_factor = study.space.factor(column)
+    cols = [_value(v) for v in col_factor.values]
+    levels = {n: study.space.factor(n) for n in row_names}
+
+    def key(t) -> tuple[int, ...]:
+        return tuple(levels[n].level_of(t.config[levels[n].fields[0]]) for n in row_names)
+
+    counts = Counter((key(t), _value(t.config[col_factor.fields[0]])) for t in ran)
+    row_keys = sorted({r for r, _ in counts})
+    labels = [" ".join(f"{n}={_value(levels[n].values[lv])}" for n, lv in zip(row_names, r, strict=True))
+              for r in row_keys]
+    M = np.array([[counts.get((r, c), 0) for c in cols] for r in row_keys]) if row_keys else np.zeros((1, len(cols)))
+    fig, ax = plt.subplots(figsize=(5.5, max(3.0, 0.28 * len(row_keys) + 1.5)))
     im = ax.imshow(M, aspect="auto", cmap="YlOrRd")
-    ax.set_xticks(range(len(acts)), [str(a) for a in acts])
-    ax.set_yticks(range(len(rows)), rows, fontsize=7)
+    ax.set_xticks(range(len(cols)), cols, rotation=30 if len(cols) > 4 else 0)
+    ax.set_yticks(range(len(labels)), labels, fontsize=7)
     for (i, j), v in np.ndenumerate(M):
         if v:
             ax.text(j, i, str(v), ha="center", va="center", fontsize=7)
-    ax.set_xlabel("activation")
+    ax.set_xlabel(column)
     ax.set_title("sampling frequency")
     fig.colorbar(im, ax=ax, label="trials", ticks=MaxNLocator(integer=True))
     fig.tight_layout()

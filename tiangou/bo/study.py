@@ -40,8 +40,9 @@ from typing import Any
 
 import numpy as np
 
+from tiangou.bo.acquisition import logei_batch, replay_radius, thompson_trust_region
 from tiangou.bo.config import GPConfig, HierarchicalConfig
-from tiangou.bo.fit import fit_hyperparameters
+from tiangou.bo.fit import bounds_for, fit_hyperparameters
 from tiangou.bo.gp import GridGP
 from tiangou.bo.hierarchical import HierarchicalSchedule
 from tiangou.bo.kernel import KernelParams
@@ -50,6 +51,13 @@ from tiangou.bo.study_lock import SAVE_LOCK_TIMEOUT_S, StudyLock, disk_revision,
 from tiangou.bo.thompson import thompson_batch
 from tiangou.errors import ConfigError, DataError, InUseError
 from tiangou.paths import atomic_write
+
+
+#: the version of the state file :meth:`Study.save` writes
+STATE_VERSION = 2
+#: what version-1 files (written before these settings existed) meant: read with these, not today's defaults
+V1_GP = {"kernel": "rbf", "hyperprior": "none", "refit_growth": 0.0, "fit_restarts": 2, "acquisition": "thompson",
+         "noise_floor": 1e-4}
 
 
 @dataclass
@@ -91,7 +99,9 @@ class Study:
         self.path = Path(path) if path else None
         c = self.gp_config
         signal = c.signal_var if c.prior == "paper" else 1.0
-        self.gp = GridGP(space, KernelParams(signal, _length_scales(space, c)), c.noise_var, c.prior, c.prior_mean)
+        self.gp = GridGP(space, KernelParams(signal, _length_scales(space, c)), c.noise_var, c.prior, c.prior_mean,
+                         c.kernel)
+        self._last_fit_n = 0  # observations at the last refit
         self.trials: list[Trial] = []
         self.schedule = HierarchicalSchedule(space, self.hier_config) if mode == "hierarchical" else None
         self._lock: StudyLock | None = None  # the session lock of Study.locked, while it holds one
@@ -134,7 +144,7 @@ class Study:
             else:
                 phase, candidates, repeats, room = self.schedule.phase(self, q - len(out))
             rng = np.random.default_rng([self.seed, len(self.trials), 1])
-            picks = thompson_batch(self.gp, room, rng, self._allowed(candidates, repeats))
+            picks = self._acquire(room, rng, self._allowed(candidates, repeats))
             for i in picks:
                 trial = Trial(len(self.trials), int(i), self.space.config(int(i)), phase=phase)
                 self.trials.append(trial)
@@ -145,6 +155,26 @@ class Study:
                 self.schedule.exhausted.add(phase)
         self.save()
         return out
+
+    def _acquire(self, q: int, rng: np.random.Generator, allowed: np.ndarray) -> list[int]:
+        """Up to ``q`` picks among ``allowed`` by ``bo.gp.acquisition`` (:mod:`tiangou.bo.acquisition`)."""
+        c = self.gp_config
+        if c.acquisition == "thompson" or self.gp.n < max(1, c.init_trials):
+            return thompson_batch(self.gp, q, rng, allowed)
+        if c.acquisition == "thompson_tr":
+            F = len(self.space.shape)
+            tr = replay_radius([t.value for t in self.completed()], c.init_trials, c.tr_radius, F, c.tr_success,
+                               c.tr_failure)
+            return thompson_trust_region(self.gp, q, rng, allowed, tr.radius)
+        return logei_batch(self.gp, q, rng, allowed, top=c.ei_candidates, n_random=c.ei_random)
+
+    def trust_radius(self) -> int | None:
+        """The trust region's radius now (``thompson_tr``), None for the other acquisitions."""
+        c = self.gp_config
+        if c.acquisition != "thompson_tr":
+            return None
+        return replay_radius([t.value for t in self.completed()], c.init_trials, c.tr_radius, len(self.space.shape),
+                             c.tr_success, c.tr_failure).radius
 
     def suggest(self, q: int = 1) -> list[dict[str, Any]]:
         """Configs of up to ``q`` new trials (Thompson draws over every allowed candidate)."""
@@ -189,10 +219,17 @@ class Study:
         return t
 
     def _maybe_refit(self) -> None:
+        """Refit the hyperparameters when due: every ``refit_every`` observations, and (``refit_growth``)
+        not before the data grew by that fraction since the last refit."""
         c, n = self.gp_config, self.gp.n
-        if c.fit and n >= c.min_fit_obs and n % c.refit_every == 0:
-            params, noise = fit_hyperparameters(self.gp, rng=np.random.default_rng([self.seed, n]))
-            self.gp.set_hyperparameters(params, noise)
+        if not c.fit or n < c.min_fit_obs or n % c.refit_every:
+            return
+        if self._last_fit_n and n - self._last_fit_n < c.refit_growth * self._last_fit_n:
+            return
+        params, noise = fit_hyperparameters(self.gp, bounds_for(c.hyperprior, c.noise_floor), restarts=c.fit_restarts,
+                                            rng=np.random.default_rng([self.seed, n]), hyperprior=c.hyperprior)
+        self.gp.set_hyperparameters(params, noise)
+        self._last_fit_n = n
 
     # ---- the answer -----------------------------------------------------------------------------
     def region(self) -> np.ndarray | None:
@@ -200,9 +237,15 @@ class Study:
         return None if self.schedule is None else self.schedule.region(self)
 
     def best_index(self) -> int:
+        """Grid index of h*: the highest posterior mean in :meth:`region`, never a configuration whose trial
+        failed (the GP knows nothing of failures, so its mean can peak on a diverging corner)."""
         if not self.completed():
             raise DataError("bo study: no completed trial yet, so there is no best configuration")
         mean = self.gp.mean()
+        failed = [t.index for t in self.failed() if t.index not in {c.index for c in self.completed()}]
+        if failed:
+            mean = mean.copy()
+            mean[failed] = -np.inf
         region = self.region()
         if region is None:
             return int(np.argmax(mean))
@@ -230,10 +273,10 @@ class Study:
     # ---- persistence ----------------------------------------------------------------------------
     def state(self) -> dict[str, Any]:
         p = self.gp.kernel.params
-        return {"version": 1, "space": self.space.to_dict(), "mode": self.mode, "seed": self.seed,
+        return {"version": STATE_VERSION, "space": self.space.to_dict(), "mode": self.mode, "seed": self.seed,
                 "gp": self.gp_config.model_dump(mode="json"), "hierarchical": self.hier_config.model_dump(mode="json"),
                 "hyper": {"signal_var": p.signal_var, "length_scales": p.length_scales.tolist(),
-                          "noise_var": self.gp.noise_var},
+                          "noise_var": self.gp.noise_var, "last_fit_n": self._last_fit_n},
                 "phases": self.schedule.state() if self.schedule else {},
                 "trials": [asdict(t) for t in self.trials]}
 
@@ -280,10 +323,22 @@ class Study:
             data = json.loads(path.read_text())
         except (OSError, json.JSONDecodeError) as exc:
             raise DataError(f"{path}: not a readable study state ({exc})") from None
-        study = cls(SearchSpace.from_dict(data["space"], str(path)), GPConfig(**data["gp"]), data["mode"],
+        version = data.get("version", 1) if isinstance(data, dict) else None
+        if version not in (1, STATE_VERSION):
+            raise DataError(f"{path}: study state version {version!r}; this tiangou reads versions 1 and "
+                            f"{STATE_VERSION} (a newer tiangou wrote it: upgrade, or start a new study)")
+        gp = dict(data["gp"])
+        if version == 1:  # the settings that did not exist yet keep the meaning they had
+            gp = {**V1_GP, **gp}
+        try:
+            gp_config = GPConfig(**gp)
+        except ValueError as exc:
+            raise DataError(f"{path}: study state (version {version}): bad gp settings: {exc}") from None
+        study = cls(SearchSpace.from_dict(data["space"], str(path)), gp_config, data["mode"],
                     HierarchicalConfig(**data["hierarchical"]), data["seed"], path)
         h = data["hyper"]
         study.gp.set_hyperparameters(KernelParams(h["signal_var"], np.asarray(h["length_scales"])), h["noise_var"])
+        study._last_fit_n = int(h.get("last_fit_n", 0))
         study.trials = [Trial(**t) for t in data["trials"]]
         for t in study.trials:
             if t.status == "complete":
