@@ -78,13 +78,11 @@ def replay_radius(values: list[float], init_trials: int, radius: int, max_radius
                   failure_tol: int) -> TrustRegion:
     """The trust region after the observations ``values`` (in trial order)."""
     tr = TrustRegion(min(radius, max_radius))
-    best = -np.inf
-    span = 0.0
+    best, lo = -np.inf, np.inf
     for k, v in enumerate(values):
-        if k >= 1:
-            span = max(span, float(np.ptp(values[:k + 1])))
+        span = max(best, v) - min(lo, v) if k else 0.0
         improved = v > best + 1e-3 * span
-        best = max(best, v)
+        best, lo = max(best, v), min(lo, v)
         if k < init_trials:
             continue
         if improved:

@@ -27,9 +27,11 @@ class GPConfig(Section):
         "(median ∝ √D) and noise (tiangou.bo.fit)")
     noise_floor: float = Field(1e-4, gt=0, description="smallest fitted noise variance (latent units)")
     refit_every: int = Field(5, ge=1, description="refit after every this many observations")
-    refit_growth: float = Field(0.0, ge=0, description="and not before the data grew by this fraction "
-                                "since the last refit (0: every refit_every; 0.1: geometric, for long studies)")
-    fit_restarts: int = Field(2, ge=0, description="random starts of each refit besides the last solution")
+    refit_growth: float = Field(0.05, ge=0, description="and not before the data grew by this fraction "
+                                "since the last refit (0: every refit_every; the default refits every 50 at n = 1000)")
+    fit_restarts: int = Field(2, ge=0, description="random starts of each refit besides the last solution ...")
+    fit_restarts_below: int = Field(100, ge=0, description="... while fewer observations than this (then warm starts only)")
+    fit_max_obs: int = Field(300, ge=10, description="fit on a random subset of this many observations above it")
     min_fit_obs: int = Field(5, ge=2, description="no fitting below this many observations")
     acquisition: Literal["thompson", "thompson_tr", "logei"] = Field(
         "thompson", description="thompson (the paper's), thompson_tr (Thompson in a Hamming trust region "
@@ -54,7 +56,7 @@ class HierarchicalConfig(Section):
 class SyntheticConfig(Section):
     """The synthetic objective (a known function of the grid; for tests and benchmarks only)."""
 
-    name: Literal["ppo_like", "gp_sample", "bumps"] = "ppo_like"
+    name: Literal["ppo_like", "gp_sample", "bumps", "branin", "hartmann6", "levy"] = "ppo_like"
     seed: int = 0
     noise_sd: float = Field(0.05, ge=0, description="sd of the Gaussian noise on each evaluation")
     work_s: float = Field(0.0, ge=0, description="CPU time each evaluation burns [s] (throughput benchmarks)")

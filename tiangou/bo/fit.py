@@ -16,7 +16,7 @@ outputs are standardised (with ``prior="paper"`` the signal variance stays Algor
 
 The noise variance never goes below ``noise_floor`` (latent units). Each evaluation is an O(n³)
 Cholesky plus O(n²) per parameter for the gradient. A refit starts from the last solution (warm
-start) plus ``restarts`` random starts.
+start) plus ``restarts`` random starts, on at most ``max_obs`` observations (a random subset above).
 """
 
 from __future__ import annotations
@@ -56,9 +56,9 @@ def bounds_for(hyperprior: str, noise_floor: float = 1e-4) -> FitBounds:
 class _Objective:
     """Negative log posterior (or likelihood) of log hyperparameters, with its gradient."""
 
-    def __init__(self, gp: GridGP, r: np.ndarray, fit_signal: bool, hyperprior: str):
-        self.gp, self.r, self.fit_signal, self.hyperprior = gp, r, fit_signal, hyperprior
-        lv = gp.space.levels(gp.idx)
+    def __init__(self, gp: GridGP, r: np.ndarray, fit_signal: bool, hyperprior: str, rows: np.ndarray):
+        self.gp, self.r, self.fit_signal, self.hyperprior = gp, r[rows], fit_signal, hyperprior
+        lv = gp.space.levels(gp.idx[rows])
         self.F = len(gp.space.shape)
         # squared encoded distances of every observed pair, per factor (n, n) each
         self.d2 = [d2[np.ix_(lv[:, f], lv[:, f])] for f, d2 in enumerate(gp.kernel.distances)]
@@ -103,12 +103,14 @@ class _Objective:
 
 def fit_hyperparameters(gp: GridGP, bounds: FitBounds | None = None, restarts: int = 2,
                         rng: np.random.Generator | None = None, hyperprior: str = "none",
-                        max_iter: int = 200) -> tuple[KernelParams, float]:
+                        max_iter: int = 200, max_obs: int | None = None) -> tuple[KernelParams, float]:
     """Maximum-likelihood (``hyperprior="none"``) or MAP ``(KernelParams, noise_var)`` for ``gp``'s
     observations (needs n ≥ 2).
 
     Starts from the current values (a warm start: the last refit's solution) plus ``restarts`` random
     starts drawn from the prior (``dim_scaled``) or uniformly in the box; returns the best optimum.
+    ``max_obs``: fit on at most this many observations, a random subset (drawn with ``rng``) when there
+    are more — the fit is O(n³) per evaluation, and a few hundred points pin down eight length scales.
     """
     if hyperprior not in HYPERPRIORS:
         raise ValueError(f"hyperprior must be one of {HYPERPRIORS}, got {hyperprior!r}")
@@ -117,7 +119,10 @@ def fit_hyperparameters(gp: GridGP, bounds: FitBounds | None = None, restarts: i
     r, _, _ = gp.transform()
     fit_signal = gp.prior == "standardised"
     F = len(gp.space.shape)
-    objective = _Objective(gp, r, fit_signal, hyperprior)
+    rows = np.arange(gp.n)
+    if max_obs is not None and gp.n > max_obs:
+        rows = np.sort(rng.choice(gp.n, max_obs, replace=False))
+    objective = _Objective(gp, r, fit_signal, hyperprior, rows)
     box = [tuple(np.log(bounds.length_scale))] * F + [tuple(np.log(bounds.noise_var))]
     x0 = [np.log(np.clip(gp.kernel.params.length_scales, *bounds.length_scale)),
           [np.log(np.clip(gp.noise_var, *bounds.noise_var))]]

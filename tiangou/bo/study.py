@@ -57,7 +57,7 @@ from tiangou.paths import atomic_write
 STATE_VERSION = 2
 #: what version-1 files (written before these settings existed) meant: read with these, not today's defaults
 V1_GP = {"kernel": "rbf", "hyperprior": "none", "refit_growth": 0.0, "fit_restarts": 2, "acquisition": "thompson",
-         "noise_floor": 1e-4}
+         "noise_floor": 1e-4, "fit_restarts_below": 10**9, "fit_max_obs": 10**9}
 
 
 @dataclass
@@ -226,8 +226,10 @@ class Study:
             return
         if self._last_fit_n and n - self._last_fit_n < c.refit_growth * self._last_fit_n:
             return
-        params, noise = fit_hyperparameters(self.gp, bounds_for(c.hyperprior, c.noise_floor), restarts=c.fit_restarts,
-                                            rng=np.random.default_rng([self.seed, n]), hyperprior=c.hyperprior)
+        restarts = c.fit_restarts if n < c.fit_restarts_below else 0
+        params, noise = fit_hyperparameters(self.gp, bounds_for(c.hyperprior, c.noise_floor), restarts=restarts,
+                                            rng=np.random.default_rng([self.seed, n]), hyperprior=c.hyperprior,
+                                            max_obs=c.fit_max_obs)
         self.gp.set_hyperparameters(params, noise)
         self._last_fit_n = n
 
