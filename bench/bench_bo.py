@@ -1,8 +1,8 @@
 """Benchmarks of the Bayesian optimisation (prints figures; no asserts).
 
-1. Suggestion latency over all 64,512 candidates at n = 50, 200, 1000 observations (goals:
-   ≤ 20 ms at 200, ≤ 100 ms at 1000): one exact joint posterior draw + masked argmax, and a
-   batch of q = 4; the O(n²) observe (incremental factor) too.
+1. Mean time per suggestion over all 64,512 candidates, refits included, at n = 40, 200, 1000
+   observations, for each study variant (goals: ≤ 20 ms at 200, ≤ 100 ms at 1000, with
+   ``OMP_NUM_THREADS=1``): suggest + observe + one refit spread over the refit interval.
 2. Simple regret after 10/20/40 trials on the synthetic objectives (tiangou.bo.synthetic:
    ppo_like, gp_sample, bumps, branin, hartmann6, levy) over the same grid, median and quartiles
    over the seeds, for: random search; the platform's study variants (:data:`VARIANTS`, label ->
@@ -29,7 +29,6 @@ import json
 import os
 import re
 import shutil
-import statistics
 import subprocess
 import sys
 import sysconfig
@@ -46,44 +45,78 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tiangou.bo import (  # noqa: E402
     GPConfig,
-    GridGP,
     HierarchicalConfig,
-    KernelParams,
     SearchSpace,
     Study,
     SyntheticObjective,
 )
 from tiangou.bo.synthetic import NAMES  # noqa: E402
-from tiangou.bo.thompson import thompson_batch  # noqa: E402
 
 CHECKPOINTS = (10, 20, 40)
 
 
-def bench_latency(space: SearchSpace, reps: int = 20) -> None:
-    print("== suggestion latency over all", space.size, "candidates (median of", reps, "calls) ==")
+def refit_interval(gp: GPConfig, n: int) -> int:
+    """Observations between two refits at ``n`` (``refit_every``, and ``refit_growth`` of the data)."""
+    every = gp.refit_every
+    return max(every, int(np.ceil(gp.refit_growth * n / every)) * every)
+
+
+def _refit(study: Study, gp: GPConfig, n: int) -> float:
+    """One refit of ``study`` as the study does it at ``n`` observations; its wall seconds."""
+    from tiangou.bo.fit import bounds_for, fit_hyperparameters
+
+    t0 = time.perf_counter()
+    if gp.fit:
+        restarts = gp.fit_restarts if n < gp.fit_restarts_below else 0
+        params, noise = fit_hyperparameters(study.gp, bounds_for(gp.hyperprior, gp.noise_floor), restarts,
+                                            np.random.default_rng(n), gp.hyperprior, max_obs=gp.fit_max_obs)
+        study.gp.set_hyperparameters(params, noise)
+    return time.perf_counter() - t0
+
+
+def bench_latency(space: SearchSpace, variants: dict[str, dict], sizes: tuple[int, ...] = (40, 200, 1000),
+                  window: int = 10) -> None:
+    """Mean time per suggestion including refits at n observations, for each study variant.
+
+    A study of the variant is filled with n observations of ``ppo_like`` at random grid points and fitted
+    (its state after n trials); then ``window`` cycles of suggest(1) + observe are timed with the refits
+    off, and one refit at n (as the study does it: warm start, restarts only below fit_restarts_below,
+    at most fit_max_obs points) is timed and spread over the refit interval at n. So
+    per suggestion = suggest + observe + refit / interval; every part is printed.
+    """
+    from tiangou.bo.study import Trial
+
+    print(f"== time per suggestion over all {space.size} candidates, refits included "
+          f"(OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', 'unset')}; goals: ≤ 20 ms at n = 200, ≤ 100 ms at 1000) ==")
     obj = SyntheticObjective(space, "ppo_like", seed=0)
-    rng = np.random.default_rng(0)
-    for n in (50, 200, 1000):
-        gp = GridGP(space, KernelParams(1.0, np.full(len(space.shape), 0.5)), 0.01, prior="standardised")
-        idx = rng.choice(space.size, n, replace=False)
-        t_add = []
-        for i in idx:
-            t0 = time.perf_counter()
-            gp.add(int(i), float(obj.values[i]))
-            t_add.append(time.perf_counter() - t0)
-        allowed = np.ones(space.size, dtype=bool)
-        allowed[idx] = False
-        row = {}
-        for q in (1, 4):
-            thompson_batch(gp, q, rng, allowed)  # warm
-            ts = []
-            for _ in range(reps):
+    for label, spec in variants.items():
+        overrides = dict(spec)
+        if overrides.pop("mode", "full") != "full":
+            continue
+        for n in sizes:
+            gp = GPConfig(**overrides)
+            study = Study(space, gp, seed=0)
+            rng = np.random.default_rng(1)
+            for i in rng.choice(space.size, n, replace=False):
+                y = float(obj.values[i]) + NOISE_SD * float(rng.standard_normal())
+                study.gp.add(int(i), y)
+                study.trials.append(Trial(len(study.trials), int(i), space.config(int(i)), "complete", y))
+
+            _refit(study, gp, n)  # the state after n trials; the next refit starts warm from it
+            t_refit = _refit(study, gp, n)
+            study.gp_config = gp.model_copy(update={"fit": False})
+            t_s, t_o = [], []
+            for _ in range(window):
                 t0 = time.perf_counter()
-                thompson_batch(gp, q, rng, allowed)
-                ts.append(time.perf_counter() - t0)
-            row[q] = statistics.median(ts) * 1e3
-        print(f"n={n:5d}: suggest q=1 {row[1]:7.2f} ms   q=4 {row[4]:7.2f} ms   "
-              f"observe (last 10%) {statistics.median(t_add[-max(1, n // 10):]) * 1e3:6.2f} ms")
+                [trial] = study.suggest_trials(1)
+                t1 = time.perf_counter()
+                study.observe(trial.config, obj(trial.config, rng))
+                t_s.append(t1 - t0)
+                t_o.append(time.perf_counter() - t1)
+            every = refit_interval(gp, n)
+            total = np.mean(t_s) + np.mean(t_o) + (t_refit / every if gp.fit else 0.0)
+            print(f"   {label:10s} n={n:5d}: suggest {np.mean(t_s) * 1e3:6.1f} ms + observe {np.mean(t_o) * 1e3:5.1f} ms"
+                  f" + refit {t_refit * 1e3:7.0f} ms / {every:3d} = {total * 1e3:6.1f} ms per suggestion")
 
 
 # ---- 2. simple regret ----------------------------------------------------------------------------------
@@ -91,8 +124,13 @@ def bench_latency(space: SearchSpace, reps: int = 20) -> None:
 OBJECTIVES = ("ppo_like", "gp_sample", "bumps", "branin", "hartmann6", "levy")
 NOISE_SD = 0.05
 #: the platform's study variants: label -> keyword overrides of GPConfig, plus an optional "mode"
-VARIANTS: dict[str, dict] = {"default": {}, "ts-fixed": {"fit": False}, "paper": {"prior": "paper", "fit": False},
-                             "hier": {"mode": "hierarchical"}}
+#: the study variants: the platform's default; Thompson sampling over the whole grid as the paper does it with
+#: the fitted RBF of the earlier default (ts-full); the paper's raw-return prior without fitting (paper); the
+#: hierarchical mode; log EI in place of Thompson sampling (logei)
+PAPER_TS = {"kernel": "rbf", "acquisition": "thompson", "init_design": "thompson", "init_trials": 5}
+VARIANTS: dict[str, dict] = {"default": {}, "ts-full": dict(PAPER_TS),
+                             "paper": {**PAPER_TS, "prior": "paper", "fit": False},
+                             "hier": {"mode": "hierarchical"}, "logei": {"acquisition": "logei"}}
 OPTUNA_SAMPLERS = ("gp", "tpe")
 TIE = 0.01  # regret differences this small are ties (the noise sd is 0.05)
 ROOT = Path(__file__).resolve().parents[1]
@@ -455,7 +493,7 @@ def main() -> None:
         ap.error(str(exc))
     space = SearchSpace.from_yaml()
     if not args.skip_latency:
-        bench_latency(space)
+        bench_latency(space, variants)
     if not args.skip_regret:
         bench_regret(args.seeds, args.jobs, variants, objectives, not args.no_optuna, args.out,
                      args.optuna_requirement)

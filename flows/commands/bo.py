@@ -52,7 +52,7 @@ def register(app: typer.Typer) -> None:
         set_: Overrides = None,
     ) -> None:
         """Tune network architecture and PPO hyperparameters: each trial trains and evaluates a policy;
-        a GP with exact Thompson sampling picks the next. Rerunning the same command resumes the study."""
+        a GP over the whole grid picks the next (exact Thompson sampling, by default in a trust region around the best so far; bo.gp.acquisition). Rerunning the same command resumes the study."""
         from flows.bo import run_bo
 
         summary = run_bo(preset, bo_overrides(trials, mode, workers, dask_address, objective, fresh)

@@ -88,7 +88,9 @@ def test_full_mode_finds_good_configs_and_best_is_posterior_argmax(paper_space):
         for c in study.suggest(q=2):
             study.observe(c, obj(c, noise))
     best = study.best()
-    assert study.best_index() == int(np.argmax(study.gp.mean()))
+    mean = study.gp.mean()
+    mean[[t.index for t in study.failed()]] = -np.inf  # h* is never a configuration that failed
+    assert study.best_index() == int(np.argmax(mean))
     # after 24 of 64,512 points the posterior mean already ranks the whole grid with the truth
     assert spearmanr(study.gp.mean(), obj.values).correlation > 0.15  # an unfitted model ranks at ~0
     assert paper_space.index_of(best) == study.best_index()

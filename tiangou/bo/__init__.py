@@ -1,4 +1,5 @@
-"""Bayesian optimisation of PPO: a GP over the discrete search grid with exact Thompson sampling.
+"""Bayesian optimisation of PPO: a GP over the discrete search grid with exact Thompson sampling (over the
+whole grid as in the paper, or in a trust region around the incumbent; :mod:`tiangou.bo.acquisition`).
 
 Flat API::
 

@@ -19,8 +19,10 @@
   O(N n²) per suggestion). A batch of q is picked by the kriging believer (each pick conditions a
   copy of the GP on its posterior mean before the next).
 
-Until ``init_trials`` observations exist every acquisition is plain Thompson sampling from the
-prior (a space-filling start).
+The first ``init_trials`` trials come from ``init_design``: ``thompson`` (draws from the prior, as
+Algorithm 2 starts), ``random`` (uniform over the allowed grid points) or ``latin`` (a Latin
+hypercube over the factor levels: in the first ``init_trials`` trials each factor's levels appear
+equally often, in a seeded random order, so the start covers every level of every factor).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from tiangou.bo.gp import GridGP
 from tiangou.bo.thompson import thompson_batch
 
 ACQUISITIONS = ("thompson", "thompson_tr", "logei")
+INIT_DESIGNS = ("thompson", "random", "latin")
 _LOG_SQRT_2PI = 0.5 * float(np.log(2 * np.pi))
 
 
@@ -188,4 +191,34 @@ def logei_batch(gp: GridGP, q: int, rng: np.random.Generator, allowed: np.ndarra
         if j < q - 1:
             model = copy.deepcopy(model) if model is gp else model
             model.add(pick, float(mean[pick]))
+    return out
+
+
+def latin_levels(shape: tuple[int, ...], n_init: int, seed: int) -> np.ndarray:
+    """The Latin design's level vectors (n_init, F): factor f's column is a seeded permutation of
+    ``floor(k L_f / n_init)``, k < n_init (module docstring)."""
+    rng = np.random.default_rng([seed, 0x1A71])
+    cols = [np.floor(rng.permutation(n_init) * L / n_init).astype(np.int64) for L in shape]
+    return np.stack(cols, axis=1)
+
+
+def initial_batch(gp: GridGP, design: str, first: int, q: int, n_init: int, seed: int, rng: np.random.Generator,
+                  allowed: np.ndarray) -> list[int]:
+    """Up to ``q`` picks of the initial design for trials ``first``, ``first + 1``, … (< ``n_init``)."""
+    allowed = allowed.copy()
+    if design == "thompson":
+        return thompson_batch(gp, q, rng, allowed)
+    out: list[int] = []
+    design_lv = latin_levels(gp.space.shape, n_init, seed) if design == "latin" else None
+    for k in range(first, first + q):
+        if not allowed.any():
+            break
+        pick = None
+        if design_lv is not None and k < n_init:
+            i = int(gp.space.index(design_lv[k]))
+            pick = i if allowed[i] else None
+        if pick is None:  # random, or the design's point is taken: a random allowed point
+            pick = int(rng.choice(np.flatnonzero(allowed)))
+        out.append(pick)
+        allowed[pick] = False
     return out

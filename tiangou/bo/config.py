@@ -20,7 +20,7 @@ class GPConfig(Section):
     length_scale: float | dict[str, float] = Field(
         0.5, description="RBF length scale in encoded units (axes span [0, 1]); one value or one per factor")
     kernel: Literal["rbf", "matern52"] = Field(
-        "rbf", description="per-factor kernel: rbf (the paper's) or matern52 (product of per-factor Matérn-5/2)")
+        "matern52", description="per-factor kernel: rbf (the paper's) or matern52 (product of per-factor Matérn-5/2)")
     fit: bool = Field(True, description="fit length scales and noise by marginal likelihood (scipy)")
     hyperprior: Literal["none", "dim_scaled"] = Field(
         "none", description="none: maximum likelihood; dim_scaled: MAP under log-normal length scales "
@@ -34,10 +34,13 @@ class GPConfig(Section):
     fit_max_obs: int = Field(300, ge=10, description="fit on a random subset of this many observations above it")
     min_fit_obs: int = Field(5, ge=2, description="no fitting below this many observations")
     acquisition: Literal["thompson", "thompson_tr", "logei"] = Field(
-        "thompson", description="thompson (the paper's), thompson_tr (Thompson in a Hamming trust region "
+        "thompson_tr", description="thompson (the paper's), thompson_tr (Thompson in a Hamming trust region "
         "around the incumbent) or logei (log expected improvement); tiangou.bo.acquisition")
-    init_trials: int = Field(5, ge=0, description="plain Thompson draws from the prior before the acquisition takes over")
-    tr_radius: int = Field(4, ge=1, description="thompson_tr: initial radius (factors that may differ from the incumbent)")
+    init_trials: int = Field(10, ge=0, description="trials of the initial design before the acquisition takes over")
+    init_design: Literal["thompson", "random", "latin"] = Field(
+        "latin", description="the initial trials: thompson (prior draws, Algorithm 2), random, or latin "
+        "(every factor's levels equally often)")
+    tr_radius: int = Field(2, ge=1, description="thompson_tr: initial radius (factors that may differ from the incumbent)")
     tr_success: int = Field(3, ge=1, description="thompson_tr: improvements in a row that widen the radius")
     tr_failure: int = Field(4, ge=1, description="thompson_tr: trials without improvement that narrow it")
     ei_candidates: int = Field(1024, ge=1, description="logei: top points by posterior mean in the candidate set")

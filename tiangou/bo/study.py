@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from tiangou.bo.acquisition import logei_batch, replay_radius, thompson_trust_region
+from tiangou.bo.acquisition import initial_batch, logei_batch, replay_radius, thompson_trust_region
 from tiangou.bo.config import GPConfig, HierarchicalConfig
 from tiangou.bo.fit import bounds_for, fit_hyperparameters
 from tiangou.bo.gp import GridGP
@@ -57,7 +57,7 @@ from tiangou.paths import atomic_write
 STATE_VERSION = 2
 #: what version-1 files (written before these settings existed) meant: read with these, not today's defaults
 V1_GP = {"kernel": "rbf", "hyperprior": "none", "refit_growth": 0.0, "fit_restarts": 2, "acquisition": "thompson",
-         "noise_floor": 1e-4, "fit_restarts_below": 10**9, "fit_max_obs": 10**9}
+         "noise_floor": 1e-4, "fit_restarts_below": 10**9, "fit_max_obs": 10**9, "init_design": "thompson"}
 
 
 @dataclass
@@ -159,7 +159,20 @@ class Study:
     def _acquire(self, q: int, rng: np.random.Generator, allowed: np.ndarray) -> list[int]:
         """Up to ``q`` picks among ``allowed`` by ``bo.gp.acquisition`` (:mod:`tiangou.bo.acquisition`)."""
         c = self.gp_config
-        if c.acquisition == "thompson" or self.gp.n < max(1, c.init_trials):
+        started = len(self.trials)
+        if started < c.init_trials:
+            room = min(q, c.init_trials - started)
+            picks = initial_batch(self.gp, c.init_design, started, room, c.init_trials, self.seed, rng, allowed)
+            if room < q:  # the rest of the batch: the acquisition, with the design's picks taken
+                rest = allowed.copy()
+                rest[picks] = False
+                picks += self._model_picks(q - room, rng, rest)
+            return picks
+        return self._model_picks(q, rng, allowed)
+
+    def _model_picks(self, q: int, rng: np.random.Generator, allowed: np.ndarray) -> list[int]:
+        c = self.gp_config
+        if c.acquisition == "thompson" or self.gp.n == 0:
             return thompson_batch(self.gp, q, rng, allowed)
         if c.acquisition == "thompson_tr":
             F = len(self.space.shape)
