@@ -181,3 +181,26 @@ def test_study_files_of_version_1_load_with_their_meaning_and_newer_ones_are_ref
     path.write_text(json.dumps(data))
     with pytest.raises(DataError, match="version 99"):
         Study.load(path)
+
+
+def test_latin_start_covers_every_level_and_resumes_alike(paper_space, tmp_path):
+    cfg = GPConfig(init_design="latin", init_trials=12, fit=False)
+    study = Study(paper_space, cfg, seed=4)
+    trials = study.suggest_trials(12)
+    levels = paper_space.levels(np.array([t.index for t in trials]))
+    for f, size in enumerate(paper_space.shape):
+        counts = np.bincount(levels[:, f], minlength=size)
+        assert counts.min() >= 1 and counts.max() - counts.min() <= 1, (paper_space.factors[f].name, counts)
+    # the design depends on the seed and the trial number only: a study saved and loaded mid-design continues it
+    path = tmp_path / "latin.json"
+    first = Study(paper_space, cfg, seed=4, path=path)
+    for t in first.suggest_trials(5):
+        first.observe(t.config, 1.0)
+    again = Study.load(path)
+    assert [t.index for t in again.suggest_trials(7)] == [t.index for t in trials[5:]]
+
+
+def test_random_start_and_the_acquisition_share_a_batch(small_space):
+    study = Study(small_space, GPConfig(init_design="random", init_trials=3, fit=False), seed=2)
+    batch = study.suggest_trials(6)  # 3 from the design, 3 from the trust region
+    assert len({t.index for t in batch}) == 6

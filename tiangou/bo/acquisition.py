@@ -113,17 +113,15 @@ def incumbent(gp: GridGP) -> int:
 
 
 class GridLevels:
-    """Every grid point's level vector, computed once per space (N × F, small ints)."""
+    """Every grid point's level vector (N × F, small ints), computed once per space and kept on it."""
 
-    _cache: dict[int, np.ndarray] = {}
-
-    @classmethod
-    def of(cls, gp: GridGP) -> np.ndarray:
-        key = id(gp.space)
-        lv = cls._cache.get(key)
-        if lv is None or len(lv) != gp.space.size:
-            lv = gp.space.levels(np.arange(gp.space.size)).astype(np.int8)
-            cls._cache = {key: lv}
+    @staticmethod
+    def of(gp: GridGP) -> np.ndarray:
+        space = gp.space
+        lv = getattr(space, "_grid_levels", None)
+        if lv is None or lv.shape != (space.size, len(space.shape)):
+            lv = space.levels(np.arange(space.size)).astype(np.int16)
+            space._grid_levels = lv
         return lv
 
 
