@@ -28,11 +28,11 @@ gp:                            # the defaults won bench/bench_bo.py (README "Bay
   min_fit_obs: 5
   acquisition: thompson_tr     # thompson (paper: argmax of a draw over all) | thompson_tr: in a Hamming trust
                                # region around the incumbent | logei: log expected improvement
-  init_trials: 10              # the initial design's trials before the acquisition takes over
+  init_trials: 6               # the initial design's trials before the acquisition takes over
   init_design: latin           # thompson (prior draws) | random | latin (every factor's levels equally often)
   tr_radius: 2                 # thompson_tr: factors that may differ from the incumbent (starting value)
   tr_success: 3                # improvements in a row that widen it by one
-  tr_failure: 4                # trials without improvement that narrow it by one (at 1: back to tr_radius)
+  tr_failure: 3                # trials without improvement that narrow it by one (at 1: back to tr_radius)
   ei_candidates: 1024          # logei: candidate set = top points by posterior mean + neighbours + random
   ei_random: 1024
 hierarchical:

@@ -36,13 +36,13 @@ class GPConfig(Section):
     acquisition: Literal["thompson", "thompson_tr", "logei"] = Field(
         "thompson_tr", description="thompson (the paper's), thompson_tr (Thompson in a Hamming trust region "
         "around the incumbent) or logei (log expected improvement); tiangou.bo.acquisition")
-    init_trials: int = Field(10, ge=0, description="trials of the initial design before the acquisition takes over")
+    init_trials: int = Field(6, ge=0, description="trials of the initial design before the acquisition takes over")
     init_design: Literal["thompson", "random", "latin"] = Field(
         "latin", description="the initial trials: thompson (prior draws, Algorithm 2), random, or latin "
         "(every factor's levels equally often)")
     tr_radius: int = Field(2, ge=1, description="thompson_tr: initial radius (factors that may differ from the incumbent)")
     tr_success: int = Field(3, ge=1, description="thompson_tr: improvements in a row that widen the radius")
-    tr_failure: int = Field(4, ge=1, description="thompson_tr: trials without improvement that narrow it")
+    tr_failure: int = Field(3, ge=1, description="thompson_tr: trials without improvement that narrow it")
     ei_candidates: int = Field(1024, ge=1, description="logei: top points by posterior mean in the candidate set")
     ei_random: int = Field(1024, ge=0, description="logei: random points in the candidate set")
 
