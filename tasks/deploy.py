@@ -103,7 +103,6 @@ def deploy_policy(deploy: dict, alias: str | None, version: int | None, run_id: 
         run.set_tags({"ack": result.status, "ack_reason": result.reason})
         if not result.accepted:
             raise DeployError(f"{manifest.policy_id} rejected by the robot agent at {url}: {result.reason}")
-        c = client()
         registry_write("set_registered_model_alias", name, cfg.deployed_alias, mv.version)
         registry_write("set_model_version_tag", name, mv.version, "deployed_to", url)
         registry_write("set_model_version_tag", name, mv.version, "deployed_at", record["time"])

@@ -52,7 +52,6 @@ from tiangou.bo.thompson import thompson_batch
 from tiangou.errors import ConfigError, DataError, InUseError
 from tiangou.paths import atomic_write
 
-
 #: the version of the state file :meth:`Study.save` writes
 STATE_VERSION = 2
 #: what version-1 files (written before these settings existed) meant: read with these, not today's defaults
