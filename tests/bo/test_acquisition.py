@@ -156,7 +156,8 @@ def test_study_with_each_acquisition_improves_on_its_start(paper_space, acquisit
         [cfg] = study.suggest(1)
         study.observe(cfg, obj(cfg, noise))
     values = [t.value for t in study.completed()]
-    assert max(values[5:]) > max(values[:5])
+    start = study.gp_config.init_trials
+    assert np.mean(values[-10:]) > np.mean(values[:start])  # guided trials are better than the design's
     if acquisition == "thompson_tr":
         assert 1 <= study.trust_radius() <= 8
 

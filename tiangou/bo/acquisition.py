@@ -112,23 +112,20 @@ def incumbent(gp: GridGP) -> int:
     return int(gp.idx[int(np.argmax(observed_mean(gp)))])
 
 
-class GridLevels:
-    """Every grid point's level vector (N × F, small ints), computed once per space and kept on it."""
-
-    @staticmethod
-    def of(gp: GridGP) -> np.ndarray:
-        space = gp.space
-        lv = getattr(space, "_grid_levels", None)
-        if lv is None or lv.shape != (space.size, len(space.shape)):
-            lv = space.levels(np.arange(space.size)).astype(np.int16)
-            space._grid_levels = lv
-        return lv
+def hamming_distances(gp: GridGP, center: int) -> np.ndarray:
+    """(N,) uint8: how many factors of each grid point differ from ``center``'s levels, summed over the grid's
+    axes by broadcasting (no N × F array)."""
+    shape = gp.space.shape
+    c = gp.space.levels(int(center))
+    d = np.zeros(shape, dtype=np.uint8)
+    for f, size in enumerate(shape):
+        d += (np.arange(size) != c[f]).astype(np.uint8).reshape([size if i == f else 1 for i in range(len(shape))])
+    return d.reshape(-1)
 
 
 def hamming_ball(gp: GridGP, center: int, radius: int) -> np.ndarray:
     """(N,) bool: grid points whose levels differ from ``center``'s in at most ``radius`` factors."""
-    lv = GridLevels.of(gp)
-    return (lv != lv[center]).sum(1) <= radius
+    return hamming_distances(gp, center) <= radius
 
 
 def thompson_trust_region(gp: GridGP, q: int, rng: np.random.Generator, allowed: np.ndarray,
@@ -140,10 +137,11 @@ def thompson_trust_region(gp: GridGP, q: int, rng: np.random.Generator, allowed:
     center = incumbent(gp)
     F = len(gp.space.shape)
     r = radius
-    region = allowed & hamming_ball(gp, center, r)
+    dist = hamming_distances(gp, center)
+    region = allowed & (dist <= r)
     while region.sum() < min(q, int(allowed.sum())) and r < F:
         r += 1
-        region = allowed & hamming_ball(gp, center, r)
+        region = allowed & (dist <= r)
     return thompson_batch(gp, q, rng, region)
 
 
@@ -157,9 +155,8 @@ def ei_candidates(gp: GridGP, mean: np.ndarray, allowed: np.ndarray, rng: np.ran
     if gp.n and neighbourhood:
         om = observed_mean(gp)
         best_obs = np.unique(gp.idx[np.argsort(-om)[:neighbourhood]])
-        lv = GridLevels.of(gp)
         for c in best_obs:
-            near = np.flatnonzero((lv != lv[c]).sum(1) <= 1)
+            near = np.flatnonzero(hamming_distances(gp, int(c)) <= 1)
             parts.append(near[allowed[near]])
     parts.append(rng.choice(ok, size=n_random, replace=False))
     return np.unique(np.concatenate(parts))
