@@ -95,7 +95,11 @@ def sampling_heatmap(study: Study, path: str | Path) -> Path:
         return tuple(levels[n].level_of(t.config[levels[n].fields[0]]) for n in row_names)
 
     counts = Counter((key(t), _value(t.config[col_factor.fields[0]])) for t in ran)
-    row_keys = sorted({r for r, _ in counts})
+    def order(r: tuple[int, ...]) -> tuple:  # by value where the values are numbers (file order otherwise)
+        vals = [levels[n].values[lv] for n, lv in zip(row_names, r, strict=True)]
+        return tuple((0, float(v), 0) if isinstance(v, int | float) else (1, 0.0, lv) for v, lv in zip(vals, r, strict=True))
+
+    row_keys = sorted({r for r, _ in counts}, key=order)
     labels = [" ".join(f"{n}={_value(levels[n].values[lv])}" for n, lv in zip(row_names, r, strict=True))
               for r in row_keys]
     M = np.array([[counts.get((r, c), 0) for c in cols] for r in row_keys]) if row_keys else np.zeros((1, len(cols)))
