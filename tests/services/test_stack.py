@@ -217,7 +217,10 @@ def test_concurrent_registry_writes_on_one_version(stack, tmp_path, monkeypatch)
     name = f"race-{os.getpid()}-{time.monotonic_ns()}"
     c.create_registered_model(name)
     (tmp_path / "model").mkdir()
-    mv = c.create_model_version(name, str(tmp_path / "model"))
+    (tmp_path / "model" / "weights.txt").write_text("0")
+    run = c.create_run(c.create_experiment(name))
+    c.log_artifacts(run.info.run_id, str(tmp_path / "model"), "model")
+    mv = c.create_model_version(name, f"{run.info.artifact_uri}/model", run_id=run.info.run_id)
 
     def write(i: int) -> None:
         registry_write("set_model_version_tag", name, mv.version, f"evaluate.k{i % 3}", "same")
