@@ -174,10 +174,7 @@ class Study:
         if c.acquisition == "thompson" or self.gp.n == 0:
             return thompson_batch(self.gp, q, rng, allowed)
         if c.acquisition == "thompson_tr":
-            F = len(self.space.shape)
-            tr = replay_radius([t.value for t in self.completed()], c.init_trials, c.tr_radius, F, c.tr_success,
-                               c.tr_failure)
-            return thompson_trust_region(self.gp, q, rng, allowed, tr.radius)
+            return thompson_trust_region(self.gp, q, rng, allowed, self.trust_radius())
         return logei_batch(self.gp, q, rng, allowed, top=c.ei_candidates, n_random=c.ei_random)
 
     def trust_radius(self) -> int | None:
