@@ -61,16 +61,11 @@ def refit_interval(gp: GPConfig, n: int) -> int:
     return max(every, int(np.ceil(gp.refit_growth * n / every)) * every)
 
 
-def _refit(study: Study, gp: GPConfig, n: int) -> float:
-    """One refit of ``study`` as the study does it at ``n`` observations; its wall seconds."""
-    from tiangou.bo.fit import bounds_for, fit_hyperparameters
-
+def _refit(study: Study, gp: GPConfig) -> float:
+    """One refit of ``study`` as its schedule does it (:meth:`Study.refit`); its wall seconds."""
     t0 = time.perf_counter()
     if gp.fit:
-        restarts = gp.fit_restarts if n < gp.fit_restarts_below else 0
-        params, noise = fit_hyperparameters(study.gp, bounds_for(gp.hyperprior, gp.noise_floor), restarts,
-                                            np.random.default_rng(n), gp.hyperprior, max_obs=gp.fit_max_obs)
-        study.gp.set_hyperparameters(params, noise)
+        study.refit()
     return time.perf_counter() - t0
 
 
@@ -102,8 +97,8 @@ def bench_latency(space: SearchSpace, variants: dict[str, dict], sizes: tuple[in
                 study.gp.add(int(i), y)
                 study.trials.append(Trial(len(study.trials), int(i), space.config(int(i)), "complete", y))
 
-            _refit(study, gp, n)  # the state after n trials; the next refit starts warm from it
-            t_refit = _refit(study, gp, n)
+            _refit(study, gp)  # the state after n trials; the next refit starts warm from it
+            t_refit = _refit(study, gp)
             study.gp_config = gp.model_copy(update={"fit": False})
             t_s, t_o = [], []
             for _ in range(window):

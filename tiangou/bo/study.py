@@ -235,6 +235,12 @@ class Study:
             return
         if self._last_fit_n and n - self._last_fit_n < c.refit_growth * self._last_fit_n:
             return
+        self.refit()
+
+    def refit(self) -> None:
+        """Fit the hyperparameters now, as the study's schedule does (warm start; random restarts only below
+        ``fit_restarts_below`` observations; at most ``fit_max_obs`` of them)."""
+        c, n = self.gp_config, self.gp.n
         restarts = c.fit_restarts if n < c.fit_restarts_below else 0
         params, noise = fit_hyperparameters(self.gp, bounds_for(c.hyperprior, c.noise_floor), restarts=restarts,
                                             rng=np.random.default_rng([self.seed, n]), hyperprior=c.hyperprior,
