@@ -1,5 +1,14 @@
 # The Tiangou imitation environment (tiangou/sim, paper §III-A and §III-D).
 robot: tiangou
+backend: pybullet      # physics: pybullet (the reference, as the paper's and GenLoco's), mujoco (CPU, ~3x), mujoco_warp (GPU)
+mujoco:                # the MuJoCo backends only (tiangou/sim/mujoco_worlds.py, docs/simulators.md)
+  integrator: implicitfast   # the actuators' Kd integrated implicitly
+  cone: pyramidal
+  solref: [0.02, 1.0]        # contact time constant [s], damping ratio (MuJoCo's defaults)
+  solimp: [0.9, 0.95, 0.001, 0.5, 2.0]  # impedance dmin, dmax, width [m], midpoint, power
+  iterations: 50
+  threads: 1                 # threads stepping one batch's worlds (MjData each, in C)
+  warp_device: cuda          # mujoco_warp only
 sim_dt: 0.002          # physics at 500 Hz
 control_dt: 0.02       # policy at 50 Hz (10 physics steps per action)
 kp: 300.0              # PD, computed in Python at every physics step in torque mode

@@ -70,14 +70,17 @@ def test_wheels_clear_ground_when_standing(tiangou_spec):
         pb.disconnect(client)
 
 
+@pytest.mark.parametrize("backend", ["pybullet", "mujoco"])
 @pytest.mark.parametrize("name", ["go1", "tiangou"])
-def test_stands_under_pd_for_five_seconds(name):
+def test_stands_under_pd_for_five_seconds(name, backend):
     from tiangou.robots import load_robot
     from tiangou.robots.stand import stand
 
     spec = load_robot(name)
-    result = stand(spec, seconds=5.0)
+    result = stand(spec, seconds=5.0, backend=backend)
     assert result.max_deviation < 0.05
+    # held at the standing height: the last second within 1 cm of it
+    assert np.abs(result.height[-int(1.0 / result.dt):] - result.nominal_height).max() < 0.01
     assert result.height.min() > 0.8 * result.nominal_height
     assert result.peak_torque <= spec.torque_limits.max() + 1e-9
     # no chatter: the last second is still

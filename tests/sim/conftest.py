@@ -24,3 +24,9 @@ def cfg():
     from tiangou.sim.config import EnvConfig
 
     return EnvConfig(episode_seconds=1.0)
+
+
+@pytest.fixture(params=["pybullet", "mujoco"])
+def backend(request):
+    """Each CPU physics backend (``env.backend``); the GPU one is tested in tests/sim/test_backends.py."""
+    return request.param

@@ -1,10 +1,13 @@
-"""The gymnasium env: checker, seeding, variants, Eq. 13 at the reference, termination, payload, PD clamp."""
+"""The gymnasium env: checker, seeding, variants, Eq. 13 at the reference, termination, payload, PD clamp.
+
+The tests that pin the physics-facing behaviour run on every CPU backend (``backend`` fixture):
+the same task code must hold on PyBullet and on MuJoCo.
+"""
 
 from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-import pybullet as pb
 import pytest
 from gymnasium.utils.env_checker import check_env
 
@@ -26,15 +29,15 @@ def rollout(env, seed, steps=15):
     return trace
 
 
-def test_env_checker_passes(trot, cfg, tiangou_spec):
-    env = TiangouImitationEnv([trot], cfg, tiangou_spec, seed=0)
+def test_env_checker_passes(trot, cfg, tiangou_spec, backend):
+    env = TiangouImitationEnv([trot], cfg.model_copy(update={"backend": backend}), tiangou_spec, seed=0)
     with pytest.warns(UserWarning):  # only the checker's advice about unbounded/unnormalised boxes
         check_env(env, skip_render_check=True)
     env.close()
 
 
-def test_same_seed_same_trajectory_other_seed_differs(trot, turn, cfg, tiangou_spec):
-    env = TiangouImitationEnv([trot, turn], cfg, tiangou_spec)
+def test_same_seed_same_trajectory_other_seed_differs(trot, turn, cfg, tiangou_spec, backend):
+    env = TiangouImitationEnv([trot, turn], cfg.model_copy(update={"backend": backend}), tiangou_spec)
     a, b, c = rollout(env, 7), rollout(env, 7), rollout(env, 8)
     assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
     assert not np.array_equal(a[0], c[0])
@@ -42,8 +45,8 @@ def test_same_seed_same_trajectory_other_seed_differs(trot, turn, cfg, tiangou_s
 
 
 @pytest.mark.parametrize("env_id", sorted(VARIANTS))
-def test_registered_variant_resets_and_steps(env_id):
-    env = gym.make(env_id, overrides=["env.episode_seconds=0.2"], seed=1)
+def test_registered_variant_resets_and_steps(env_id, backend):
+    env = gym.make(env_id, overrides=["env.episode_seconds=0.2", f"env.backend={backend}"], seed=1)
     obs, info = env.reset(seed=1)
     assert obs.shape == env.observation_space.shape == (77,) and obs.dtype == np.float32
     assert info["critic"].shape == (85,)
@@ -59,18 +62,19 @@ def test_registered_variant_resets_and_steps(env_id):
     if env_id.endswith("Payload-v0"):
         b = env.unwrapped.batch
         assert b.worlds.base_mass[0] == pytest.approx(b.worlds.base_mass0 + 20.0)
+        assert b.worlds.simulated_base_mass(0) == pytest.approx(b.worlds.base_mass0 + 20.0)
+    assert env.unwrapped.batch.worlds.backend == backend
     env.close()
 
 
-def test_reward_is_one_at_the_reference_and_lower_off_it(trot, cfg, tiangou_spec):
-    batch = ImitationBatch([trot], 1, cfg, tiangou_spec, seed=0)
+def test_reward_is_one_at_the_reference_and_lower_off_it(trot, cfg, tiangou_spec, backend):
+    batch = ImitationBatch([trot], 1, cfg.model_copy(update={"backend": backend}), tiangou_spec, seed=0)
     for frame in (0, 17, 60):
         batch.set_reference_state(0, 0, frame)
         reward, terms = batch.compute_reward()
         assert reward[0] == pytest.approx(1.0, abs=1e-6) and np.allclose(terms, 1.0, atol=1e-6)
     w, t = batch.worlds, batch.table
-    pb.resetBasePositionAndOrientation(w.ids[0], t.root_pos[60] + [0.1, 0, 0], t.root_quat[60], physicsClientId=w.clients[0])
-    pb.resetBaseVelocity(w.ids[0], t.lin_vel[60], t.ang_vel[60], physicsClientId=w.clients[0])
+    w.set_base_state(0, t.root_pos[60] + [0.1, 0, 0], t.root_quat[60], t.lin_vel[60], t.ang_vel[60])
     reward, terms = batch.compute_reward()
     assert terms[0, 2] < 0.99 and np.allclose(terms[0, [0, 1, 3]], 1.0, atol=1e-6)
     # size normalisation: the same 0.1 m error costs (0.3762 / 1.1)² as much as without it
@@ -89,23 +93,20 @@ def _step_after(batch, move):
     return batch.step(np.zeros((1, 12)))
 
 
-def test_termination_conditions_fire(trot, cfg, tiangou_spec):
-    batch = ImitationBatch([trot], 1, cfg, tiangou_spec, seed=0)
+def test_termination_conditions_fire(trot, cfg, tiangou_spec, backend):
+    batch = ImitationBatch([trot], 1, cfg.model_copy(update={"backend": backend}), tiangou_spec, seed=0)
     term, trunc = batch.step(np.zeros((1, 12)))
     assert not term[0] and not trunc[0] and not batch.reasons.any()
 
     def far(w):  # 1 m to the side of the reference
-        p, o = pb.getBasePositionAndOrientation(w.ids[0], physicsClientId=w.clients[0])
-        pb.resetBasePositionAndOrientation(w.ids[0], [p[0], p[1] + 1.0, p[2]], o, physicsClientId=w.clients[0])
+        p, o = w.pos[0], w.quat[0]
+        w.set_base_state(0, [p[0], p[1] + 1.0, p[2]], o)
 
     def rolled(w):  # on its side, high enough not to touch
-        p, _ = pb.getBasePositionAndOrientation(w.ids[0], physicsClientId=w.clients[0])
-        pb.resetBasePositionAndOrientation(w.ids[0], [p[0], p[1], 1.0], [np.sin(0.75), 0, 0, np.cos(0.75)],
-                                           physicsClientId=w.clients[0])
+        w.set_base_state(0, [w.pos[0, 0], w.pos[0, 1], 1.0], [np.sin(0.75), 0, 0, np.cos(0.75)])
 
     def sunk(w):  # trunk down at wheel height: wheels and legs hit the plane
-        p, o = pb.getBasePositionAndOrientation(w.ids[0], physicsClientId=w.clients[0])
-        pb.resetBasePositionAndOrientation(w.ids[0], [p[0], p[1], 0.18], o, physicsClientId=w.clients[0])
+        w.set_base_state(0, [w.pos[0, 0], w.pos[0, 1], 0.18], w.quat[0])
 
     for move, reason in ((far, 0), (rolled, 1), (sunk, 2)):
         term, _ = _step_after(batch, move)
@@ -122,22 +123,23 @@ def test_clip_end_and_time_limit_truncate(trot, cfg, tiangou_spec):
     batch.close()
 
 
-def test_payload_changes_the_base_mass_and_the_gravity_offset(trot, cfg, tiangou_spec):
+def test_payload_changes_the_base_mass_and_the_gravity_offset(trot, cfg, tiangou_spec, backend):
+    cfg = cfg.model_copy(update={"backend": backend})
     light = ImitationBatch([trot], 1, cfg, tiangou_spec, seed=0)
     heavy = ImitationBatch([trot], 1, cfg.model_copy(update={"payload_kg": 40.0}), tiangou_spec, seed=0)
     light.reset()
     heavy.reset()
     w = heavy.worlds
-    mass = pb.getDynamicsInfo(w.ids[0], -1, physicsClientId=w.clients[0])[0]
-    assert mass == pytest.approx(light.worlds.base_mass0 + 40.0)
+    assert w.simulated_base_mass(0) == pytest.approx(light.worlds.base_mass0 + 40.0)
+    assert light.worlds.simulated_base_mass(0) == pytest.approx(light.worlds.base_mass0)
     assert w.total_mass(0) == pytest.approx(light.worlds.total_mass(0) + 40.0)
     assert np.abs(heavy.offset).sum() == pytest.approx(np.abs(light.offset).sum() * w.total_mass(0) / light.worlds.total_mass(0))
     light.close()
     heavy.close()
 
 
-def test_pd_torques_never_exceed_the_clamp(trot, cfg, tiangou_spec):
-    batch = ImitationBatch([trot], 2, cfg, tiangou_spec, seed=0)
+def test_pd_torques_never_exceed_the_clamp(trot, cfg, tiangou_spec, backend):
+    batch = ImitationBatch([trot], 2, cfg.model_copy(update={"backend": backend}), tiangou_spec, seed=0)
     batch.reset()
     rng = np.random.default_rng(1)
     peak = 0.0
@@ -150,13 +152,16 @@ def test_pd_torques_never_exceed_the_clamp(trot, cfg, tiangou_spec):
     batch.close()
 
 
-def test_domain_randomisation_draws_friction_mass_and_latency(trot, cfg, tiangou_spec):
+def test_domain_randomisation_draws_friction_mass_and_latency(trot, cfg, tiangou_spec, backend):
     dr = cfg.randomization.model_copy(update={"enabled": True, "latency": (0.004, 0.01)})
-    batch = ImitationBatch([trot], 3, cfg.model_copy(update={"randomization": dr}), tiangou_spec, seed=0)
+    batch = ImitationBatch([trot], 3, cfg.model_copy(update={"randomization": dr, "backend": backend}), tiangou_spec, seed=0)
     batch.reset()
     w = batch.worlds
-    frictions = [pb.getDynamicsInfo(w.planes[i], -1, physicsClientId=w.clients[i])[1] for i in range(3)]
+    frictions = w.friction
     assert len(set(np.round(frictions, 6))) == 3 and all(0.5 <= f <= 1.25 for f in frictions)
+    # what the simulator itself has: Bullet's product of ground and foot friction, so friction² on both backends
+    assert [w.ground_friction(i) for i in range(3)] == pytest.approx(np.square(frictions))
+    assert [w.simulated_base_mass(i) for i in range(3)] == pytest.approx(w.base_mass)
     assert np.all((w.base_mass >= 0.9 * w.base_mass0) & (w.base_mass <= 1.1 * w.base_mass0))
     assert np.all((batch.latency >= 2) & (batch.latency <= 5))
     batch.step(np.zeros((3, 12)))
@@ -164,8 +169,8 @@ def test_domain_randomisation_draws_friction_mass_and_latency(trot, cfg, tiangou
     batch.close()
 
 
-def test_observation_layout_matches_the_state_and_reference(trot, cfg, tiangou_spec):
-    batch = ImitationBatch([trot], 1, cfg, tiangou_spec, seed=0)
+def test_observation_layout_matches_the_state_and_reference(trot, cfg, tiangou_spec, backend):
+    batch = ImitationBatch([trot], 1, cfg.model_copy(update={"backend": backend}), tiangou_spec, seed=0)
     batch.set_reference_state(0, 0, 20)
     batch.worlds.read_state()
     batch._observe(batch.row)

@@ -5,10 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 
 from tiangou.robots.kinematics import Kinematics
-from tiangou.robots.pybullet_model import BulletRobot, new_client
 from tiangou.robots.spec import RobotSpec
 
 
@@ -46,27 +44,30 @@ def hold_targets(spec: RobotSpec, mass: float) -> np.ndarray:
     return spec.default_q + static_stand_torque(spec, mass) / spec.kp
 
 
-def stand(spec: RobotSpec, seconds: float = 5.0, timestep: float = 0.002, offset_targets: bool = True) -> StandResult:
+def stand(spec: RobotSpec, seconds: float = 5.0, timestep: float = 0.002, offset_targets: bool = True,
+          backend: str = "pybullet") -> StandResult:
     """Drop the robot onto a plane in its default pose and hold it with PD for ``seconds``.
 
     With ``offset_targets`` the PD aims at :func:`hold_targets`; without, at the default pose.
+    ``backend``: the simulator (:mod:`tiangou.sim.backends`; ``mujoco`` with its default options).
     """
-    client = new_client(timestep=timestep)
+    from tiangou.sim.backends import make_worlds
+
+    worlds = make_worlds(backend, spec, 1, timestep, spec.kp, spec.kd, spec.torque_limits)
     try:
         nominal = Kinematics(spec).standing_height()
-        robot = BulletRobot(spec, client, base_pos=(0, 0, nominal + 0.005))
-        robot.reset(spec.default_q, (0, 0, nominal + 0.005))
-        robot.enable_torque_control()
-        mass = sum(pb.getDynamicsInfo(robot.id, j, physicsClientId=client)[0] for j in range(-1, len(robot.joint_types)))
-        target = hold_targets(spec, mass) if offset_targets else spec.default_q
+        z = np.zeros(3)
+        worlds.reset(0, spec.default_q, np.zeros(12), np.array([0.0, 0.0, nominal + 0.005]),
+                     np.array([0.0, 0.0, 0.0, 1.0]), z, z)
+        target = hold_targets(spec, worlds.total_mass(0)) if offset_targets else spec.default_q
         steps = int(round(seconds / timestep))
         heights = np.empty(steps)
         peak = 0.0
         for i in range(steps):
-            tau = robot.apply_pd(target)
-            peak = max(peak, float(np.abs(tau).max()))
-            pb.stepSimulation(physicsClientId=client)
-            heights[i] = robot.base_pose()[0][2]
+            worlds.step(target[None, :], 1)
+            worlds.read_state()
+            peak = max(peak, float(np.abs(worlds.tau).max()))
+            heights[i] = worlds.pos[0, 2]
         return StandResult(heights, timestep, nominal, peak)
     finally:
-        pb.disconnect(client)
+        worlds.close()

@@ -1,7 +1,8 @@
-"""The imitation task over a batch of PyBullet worlds: reset (RSI), step, reward, termination.
+"""The imitation task over a batch of simulated worlds: reset (RSI), step, reward, termination.
 
 This is the engine under both the gymnasium env (a batch of one) and the rsl-rl VecEnv (a batch
-per process). Everything after the physics is vectorised over the batch.
+per process). Everything after the physics is vectorised over the batch, and the physics is
+whichever backend ``env.backend`` names (:mod:`tiangou.sim.backends`).
 
 Actions (B, 12) are clipped to ±action_clip, then turned into PD targets:
 - ``offset``: q* = q̂(k+1) + action_scale · a (q̂ the reference pose of the frame being tracked),
@@ -28,7 +29,7 @@ from tiangou.sim.observations import critic_size, fill_observations, policy_size
 from tiangou.sim.randomization import sample_physics
 from tiangou.sim.reward import ImitationReward, size_scale
 from tiangou.sim.termination import REASONS, termination_reasons
-from tiangou.sim.worlds import BulletWorlds
+from tiangou.sim.backends import worlds_for
 
 
 def body_length(spec: RobotSpec) -> float:
@@ -58,7 +59,7 @@ class ImitationBatch:
         self.kp = cfg.kp or self.spec.kp
         self.kd = cfg.kd if cfg.kd is not None else self.spec.kd
         limit = cfg.torque_limit if cfg.torque_limit is not None else self.spec.torque_limits
-        self.worlds = BulletWorlds(self.spec, n, cfg.sim_dt, self.kp, self.kd, limit)
+        self.worlds = worlds_for(cfg, self.spec, n, self.kp, self.kd, limit)
         if seed is None or isinstance(seed, (int, np.integer)):
             self.rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
         else:

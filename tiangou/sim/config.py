@@ -91,10 +91,42 @@ class LoopConfig(Section):
     trim_start_s: float = Field(0.0, ge=0, description="Drop each clip's first seconds (a gait's start-up transient) [s].")
 
 
+class MujocoConfig(Section):
+    """The MuJoCo backend's physics options (``env.backend: mujoco`` or ``mujoco_warp``).
+
+    The model is the robot's URDF compiled through ``mujoco.MjSpec`` as is, with a free base, a
+    ground plane and one position actuator per leg joint (the PD τ = Kp (q* − q) − Kd q̇ inside the
+    actuator, clamped to ±torque_limit), so the 10 physics steps of a control step run in C.
+    Contact choices that make a standing and a walking Tiangou behave as under PyBullet
+    (``docs/simulators.md`` has the measured differences): no self-collision (PyBullet's URDF
+    default), a ground plane whose friction is the product of the ground's and the foot's
+    coefficients (Bullet's combination rule, so ``friction`` and its randomisation mean the same in
+    both), sliding friction only (``condim`` 3: Bullet's rolling and spinning friction are 0).
+    """
+
+    integrator: Literal["implicitfast", "euler", "rk4"] = Field(
+        "implicitfast", description="implicitfast: the actuators' Kd and the joint damping integrated implicitly (stable at 500 Hz).")
+    cone: Literal["pyramidal", "elliptic"] = Field("pyramidal", description="Friction cone approximation.")
+    solref: tuple[float, float] = Field((0.02, 1.0), description="Contact softness: time constant [s] and damping ratio (MuJoCo's default).")
+    solimp: tuple[float, float, float, float, float] = Field((0.9, 0.95, 0.001, 0.5, 2.0), description="Contact impedance: dmin, dmax, width [m], midpoint, power (MuJoCo's default).")
+    iterations: int = Field(50, ge=1, description="Constraint solver iterations per physics step (Newton converges in a few).")
+    threads: int = Field(1, ge=1, description="Threads stepping a batch's worlds in parallel (each world is one MjData, stepped in C).")
+    warp_device: str = Field("cuda", description="mujoco_warp only: the Warp device the worlds live on.")
+
+    @model_validator(mode="after")
+    def _positive(self) -> MujocoConfig:
+        if self.solref[0] <= 0:
+            raise ValueError(f"solref: the time constant must be > 0, got {self.solref[0]}")
+        return self
+
+
 class EnvConfig(Section):
     """The imitation environment (paper §III-A/§III-D); defaults in ``conf/env.yaml``."""
 
     robot: str = Field("tiangou", description="Robot name (conf/robots/<name>.yaml).")
+    backend: Literal["pybullet", "mujoco", "mujoco_warp"] = Field(
+        "pybullet", description="Physics: pybullet (the reference), mujoco (CPU, faster), mujoco_warp (GPU).")
+    mujoco: MujocoConfig = Field(default_factory=MujocoConfig)
     sim_dt: float = Field(0.002, gt=0, description="Physics step [s] (500 Hz).")
     control_dt: float = Field(0.02, gt=0, description="Policy step [s] (50 Hz); a multiple of sim_dt.")
     kp: float | None = Field(300.0, gt=0, description="PD Kp [N·m/rad] (null: the robot's).")

@@ -6,6 +6,10 @@ clamped to ±torque_limit, is computed in Python at every physics step (PyBullet
 POSITION_CONTROL motors cost about 2.7× as much). The PD is vectorised over worlds; state is
 read with one batched call per quantity into preallocated arrays (no per-step allocation beyond
 what PyBullet's tuples force).
+
+The methods here are the simulation-backend seam (:mod:`tiangou.sim.backends`): the MuJoCo
+backend (:class:`tiangou.sim.mujoco_worlds.MujocoWorlds`) has the same attributes and methods, so
+the imitation task, the evaluation and the simulated robot above it do not know which one runs.
 """
 
 from __future__ import annotations
@@ -24,15 +28,18 @@ STATE_SIZE = 37
 
 
 class BulletWorlds:
-    """``n`` worlds; state arrays have a leading axis of length n.
+    """``n`` PyBullet worlds; state arrays have a leading axis of length n.
 
     State after :meth:`read_state`: ``q``/``dq`` (n, 12) [rad, rad/s], ``pos`` (n, 3) [m],
     ``quat`` (n, 4) (x, y, z, w), ``lin_vel``/``ang_vel`` (n, 3) world frame [m/s, rad/s],
     ``foot_contact`` (n, 4) bool, ``other_contact`` (n,) bool (a non-foot link touches the ground),
     ``rot`` (n, 3, 3) world-from-base rotation; ``state`` (n, 37) holds q, dq, pos, quat, lin_vel,
     ang_vel side by side (:data:`STATE_SLICES`).
-    ``tau`` (n, 12) [N·m] is the torque applied at the last physics step.
+    ``tau`` (n, 12) [N·m] is the torque applied at the last physics step; ``friction`` (n,) and
+    ``base_mass`` (n,) what :meth:`set_dynamics` last set.
     """
+
+    backend = "pybullet"
 
     def __init__(self, spec: RobotSpec, n: int, sim_dt: float, kp: float, kd: float, torque_limit: np.ndarray):
         self.spec = spec
@@ -60,6 +67,7 @@ class BulletWorlds:
         self.total_mass0 = sum(pb.getDynamicsInfo(r0.id, j, physicsClientId=self.clients[0])[0]
                                for j in range(-1, self.num_links))
         self.base_mass = np.full(n, self.base_mass0)
+        self.friction = np.ones(n)
         # one contiguous state row per world, so the reward takes all its differences in one go;
         # q, dq, pos, quat, lin_vel and ang_vel are views into it (layout: STATE_SLICES)
         self.state = np.zeros((n, STATE_SIZE))
@@ -80,6 +88,18 @@ class BulletWorlds:
             pb.changeDynamics(rid, f, lateralFriction=friction, physicsClientId=c)
         pb.changeDynamics(rid, -1, mass=base_mass, physicsClientId=c)
         self.base_mass[i] = base_mass
+        self.friction[i] = friction
+
+    def ground_friction(self, i: int) -> float:
+        """The foot–ground friction coefficient world ``i`` simulates, read back from the simulator
+        (Bullet multiplies the two bodies' coefficients)."""
+        c = self.clients[i]
+        plane = pb.getDynamicsInfo(self.planes[i], -1, physicsClientId=c)[1]
+        return plane * pb.getDynamicsInfo(self.ids[i], self.feet[0], physicsClientId=c)[1]
+
+    def simulated_base_mass(self, i: int) -> float:
+        """Base mass [kg] of world ``i`` as the simulator has it."""
+        return pb.getDynamicsInfo(self.ids[i], -1, physicsClientId=self.clients[i])[0]
 
     def total_mass(self, i: int) -> float:
         """Robot mass [kg] of world ``i`` including base-mass changes."""
@@ -92,6 +112,16 @@ class BulletWorlds:
         pb.resetBaseVelocity(rid, lin_vel.tolist(), ang_vel.tolist(), physicsClientId=c)
         for j, qi, dqi in zip(self.joints, q.tolist(), dq.tolist(), strict=True):
             pb.resetJointState(rid, j, qi, dqi, physicsClientId=c)
+
+    def set_base_state(self, i: int, pos, quat, lin_vel=None, ang_vel=None) -> None:
+        """Move world ``i``'s base to ``pos`` / ``quat`` (x, y, z, w), joints untouched; velocities
+        are set where given."""
+        c, rid = self.clients[i], self.ids[i]
+        pb.resetBasePositionAndOrientation(rid, list(map(float, pos)), list(map(float, quat)), physicsClientId=c)
+        if lin_vel is not None or ang_vel is not None:
+            v, w = pb.getBaseVelocity(rid, physicsClientId=c)
+            pb.resetBaseVelocity(rid, list(v if lin_vel is None else map(float, lin_vel)),
+                                 list(w if ang_vel is None else map(float, ang_vel)), physicsClientId=c)
 
     # -- stepping --------------------------------------------------------------------------------
     def step(self, target: np.ndarray, substeps: int, previous: np.ndarray | None = None,
@@ -116,6 +146,29 @@ class BulletWorlds:
             for i in range(self.n):
                 setm(ids[i], joints, torque, forces=tau[i].tolist(), physicsClientId=clients[i])
                 stepsim(physicsClientId=clients[i])
+
+    def read_joints(self) -> None:
+        """Refresh ``q`` and ``dq`` only (what a per-physics-step controller needs)."""
+        q, dq = self.q, self.dq
+        for i in range(self.n):
+            st = pb.getJointStates(self.ids[i], self.joints, physicsClientId=self.clients[i])
+            q[i] = [s[0] for s in st]
+            dq[i] = [s[1] for s in st]
+
+    def step_torque(self, tau: np.ndarray) -> None:
+        """One physics step with joint torques ``tau`` (n, 12) [N·m], clamped to ±torque_limit (the
+        torques are then in :attr:`tau`)."""
+        np.clip(tau, -self.torque_limit, self.torque_limit, out=self.tau)
+        for i in range(self.n):
+            pb.setJointMotorControlArray(self.ids[i], self.joints, pb.TORQUE_CONTROL, forces=self.tau[i].tolist(),
+                                         physicsClientId=self.clients[i])
+            pb.stepSimulation(physicsClientId=self.clients[i])
+
+    def push_base(self, i: int, force, point) -> None:
+        """Apply ``force`` [N] (world frame) at ``point`` [m] (world) on world ``i``'s base during the next
+        physics step."""
+        pb.applyExternalForce(self.ids[i], -1, list(map(float, force)), list(map(float, point)), pb.WORLD_FRAME,
+                              physicsClientId=self.clients[i])
 
     def read_state(self) -> None:
         """Refresh every state array from the simulators (see class docstring)."""
