@@ -9,6 +9,8 @@ settle_s: 1.0            # speeds are averaged after each segment's first second
 tolerance: 0.25          # tracked: within 25 % of the command
 stand_tolerance: 0.15    # stand: mean speed under 0.15 m/s and yaw rate under 0.15 rad/s
 transport: lockstep      # lockstep (memq://, repeatable) or lcm (the deploy section's lcm_url, real time)
+backend: pybullet        # the simulator of every walk: pybullet (the reference) or mujoco
+cross_check: [pybullet, mujoco]  # sim-to-sim: the sequence walked again in each of these other than backend ([]: none)
 go1: true                # Go1 under the platform's MPC on the same sequence
 joints: {tiangou: FR_extension_joint, go1: FR_hip_joint}   # the paper's "FR-Hip": the FR abduction joint
 mobility:                # Fig. 16 (speeds without and with load), Fig. 17 (load put on mid-walk, a long turn)

@@ -11,6 +11,7 @@ from rich.table import Table
 
 from flows.commands._common import Overrides, Preset, console, overrides_of
 from tiangou.deploy.wire import open_lcm
+from tiangou.errors import ConfigError
 
 LcmUrl = Annotated[str | None, typer.Option("--lcm-url", help="LCM URL (default: deploy.lcm_url, UDP multicast with ttl=0).")]
 KeyFile = Annotated[Path | None, typer.Option("--key-file", help="Shared key file (default: $TIANGOU_DEPLOY_KEY, "
@@ -109,6 +110,12 @@ def register(app: typer.Typer) -> None:
             _write_report(report, {"commands": agent.sent, "modes": modes, "policy": agent.running()[0],
                                    "version": agent.running()[1], "final_mode": agent.mode, "reason": agent.reason})
 
+    def _cpu_backend(backend: str) -> str:
+        if backend == "mujoco_warp":
+            raise ConfigError("the simulated robot steps one world at a time at 500 Hz: use env.backend=pybullet or "
+                              "mujoco (mujoco_warp is for batched training)")
+        return backend
+
     @app.command("sim-robot")
     def sim_robot_cmd(
         lcm_url: LcmUrl = None,
@@ -120,8 +127,8 @@ def register(app: typer.Typer) -> None:
         preset: Preset = None,
         set_: Overrides = None,
     ) -> None:
-        """PyBullet Tiangou at 500 Hz behind the bridge's wire: publishes leg_control_data and
-        state_estimator_data, applies pd_plustau_targets (clamped at 57.5 N·m)."""
+        """Simulated Tiangou at 500 Hz behind the bridge's wire (PyBullet, or env.backend=mujoco): publishes
+        leg_control_data and state_estimator_data, applies pd_plustau_targets (clamped at 57.5 N·m)."""
         from tiangou.config import load_config
         from tiangou.deploy.sim_robot import SimRobot, SimRobotConfig
         from tiangou.deploy.wire import JointMap
@@ -132,10 +139,11 @@ def register(app: typer.Typer) -> None:
         env = cfg.env
         sim = SimRobot(open_lcm(url), load_robot(cfg.deploy.agent.robot),
                        SimRobotConfig(sim_dt=env.sim_dt, torque_limit=env.torque_limit or 57.5, friction=env.friction,
-                                      payload_kg=payload), JointMap.from_config(cfg.deploy.wire))
+                                      payload_kg=payload, backend=_cpu_backend(env.backend)),
+                       JointMap.from_config(cfg.deploy.wire))
         if log is not None:
             sim.record(str(log))
-        console.print(f"simulated {sim.spec.name} on {url}, payload {payload:g} kg, {seconds:g} s")
+        console.print(f"simulated {sim.spec.name} ({env.backend}) on {url}, payload {payload:g} kg, {seconds:g} s")
         flag = _stop_on_signals()
         try:
             sim.run(seconds, should_stop=lambda: flag["stop"])

@@ -26,6 +26,9 @@ def register(app: typer.Typer) -> None:
         report: Annotated[Path | None, typer.Option("--report", help="Also write the HTML report here.")] = None,
         lcm: Annotated[bool, typer.Option("--lcm", help="Through the agent and the simulated robot over the deploy "
                                                         "section's lcm_url, in real time (default: lockstep over memq://).")] = False,
+        backend: Annotated[str | None, typer.Option("--backend", help="The simulator of the walks: pybullet (default) or "
+                                                                      "mujoco; the sequence is also walked in the other "
+                                                                      "(evaluate.cross_check) and set beside it.")] = None,
         preset: Preset = None,
         set_: Overrides = None,
     ) -> None:
@@ -34,7 +37,8 @@ def register(app: typer.Typer) -> None:
         log tables, figures and an HTML report to MLflow; move 'champion' to it when it beats the champion."""
         from flows.evaluate import evaluate_flow
 
-        overrides = overrides_of(set_) + (["evaluate.transport=lcm"] if lcm else [])
+        overrides = (overrides_of(set_) + (["evaluate.transport=lcm"] if lcm else [])
+                     + ([f"evaluate.backend={backend}"] if backend else []))
         out = evaluate_flow(preset, overrides, alias, version, run, str(report) if report else None)
         t = Table("measure", "unit", "measured", "paper", "goal", "verdict", title=f"{out['name']} {out['comparison']['candidate']}")
         for r in out["candidate"]["summary"]:

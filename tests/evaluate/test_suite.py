@@ -94,7 +94,7 @@ def test_outputs_tables_figures_and_report(evaluations, tiny_cfg, tmp_path):
     from tiangou.evaluate.suite import write_outputs
 
     files = write_outputs(evaluations["trained"], tiny_cfg.evaluate, tmp_path, comparison={"decision": "promoted"})
-    for name in ("tracking", "joint", "mobility", "robustness", "summary", "traces"):
+    for name in ("tracking", "joint", "mobility", "robustness", "summary", "traces", "sim_to_sim"):
         assert not pd.read_parquet(files[name]).empty
     pngs = [p for p in files.values() if p.suffix == ".png"]
     assert {p.stem for p in pngs} >= {"fig12_forward_tracking", "fig13_turn_tracking", "fig14_fr_hip", "fig15_body",
@@ -103,6 +103,7 @@ def test_outputs_tables_figures_and_report(evaluations, tiny_cfg, tmp_path):
     html = files["report"].read_text()
     assert html.count("data:image/png;base64,") == len(pngs)
     assert "1.233" in html and "promoted" in html
+    assert "Sim-to-sim" in html and "cross-check" in html
     assert not list(tmp_path.glob("*.tmp*"))  # nothing half-written left behind
 
 
@@ -118,6 +119,8 @@ def test_bad_settings_are_clear_errors(trained_bundle):
         load_config(overrides=["evaluate.sequence=[{name: x, seconds: 1, vx: 0.5, yaw_rate: 0.5}]"])
     with pytest.raises(ConfigError, match="segment names must be unique"):
         load_config(overrides=["evaluate.sequence=[{name: a, seconds: 1}, {name: a, seconds: 1}]"])
+    with pytest.raises(ConfigError, match="evaluate.cross_check"):
+        load_config(overrides=["evaluate.cross_check=[gazebo]"])
 
 
 def test_tracking_table_counts_unreached_segments_as_full_error():
@@ -130,3 +133,26 @@ def test_tracking_table_counts_unreached_segments_as_full_error():
     tab = tracking_table(tr, segs, settle_s=0.2, tolerance=0.25, stand_tolerance=0.15)
     assert tab["reached"].tolist() == [True, False] and tab["tracked"].tolist() == [True, False]
     assert tracking_error(tab) == pytest.approx((0.1 + 1.0) / 2)
+
+
+def test_sim_to_sim_walks_the_sequence_in_the_other_simulator(evaluations, trained_bundle, tiny_cfg):
+    """The cross-check walks the same sequence in MuJoCo and sets it beside PyBullet's, in the table, the
+    summary and the report; the trained policy stays up and goes forward in both, and tracks better than the untrained one."""
+    ev, un = evaluations["trained"], evaluations["untrained"]
+    assert ev.traces["sequence"].attrs["backend"] == "pybullet"
+    assert ev.traces["sequence [mujoco]"].attrs["backend"] == "mujoco"
+    s2s = ev.tables["sim_to_sim"].set_index("simulator")
+    assert list(s2s.index) == ["pybullet", "mujoco"] and list(s2s["role"]) == ["evaluation", "cross-check"]
+    assert s2s.loc["pybullet", "tracking_error"] == pytest.approx(ev.key["tracking_error"])
+    assert (s2s["survival"] == 1.0).all() and (s2s["forward: vx [m/s]"] > 0).all()
+    u2s = un.tables["sim_to_sim"].set_index("simulator")
+    assert u2s.loc["mujoco", "tracking_error"] > s2s.loc["mujoco", "tracking_error"]
+    measures = set(ev.tables["summary"]["measure"])
+    assert "sim-to-sim: sequence survival in mujoco" in measures
+    assert ev.key["sim_to_sim_survival"] == 1.0
+    # the other way round: walks in MuJoCo, cross-checked in PyBullet; and no cross-check at all
+    from tiangou.evaluate.suite import sim_to_sim_table
+
+    flipped = sim_to_sim_table({"mujoco": ev.traces["sequence [mujoco]"], "pybullet": ev.traces["sequence"]}, tiny_cfg.evaluate)
+    assert list(flipped["simulator"]) == ["mujoco", "pybullet"]
+    assert flipped["survival"].tolist() == s2s["survival"].iloc[::-1].tolist()

@@ -1,7 +1,8 @@
 """A simulated Tiangou that speaks the robot link exactly as walk-these-ways' ``lcm_position`` bridge does.
 
 PyBullet at 500 Hz (the training env's physics: :class:`tiangou.sim.worlds.BulletWorlds`, plane, friction,
-torque-mode joints). Every physics step applies the latest ``pd_plustau_targets`` command as the
+torque-mode joints), or MuJoCo with ``backend="mujoco"`` (the same robot through the backend seam of
+:mod:`tiangou.sim.backends`, joints driven by motors: a sim-to-sim check of the whole robot link). Every physics step applies the latest ``pd_plustau_targets`` command as the
 bridge does on hardware,
 
     τ = clip(kp (q_des − q) + kd (qd_des − qd) + tau_ff, ±torque_limit)   (57.5 N·m),
@@ -39,6 +40,7 @@ class SimRobotConfig:
     command_timeout_s: float = 0.25
     record_every: int = 10          # physics steps per recorded sample (50 Hz)
     hold_until_command: bool = True  # stand under the robot's own PD until the first command arrives
+    backend: str = "pybullet"       # the simulator (tiangou.sim.backends): pybullet or mujoco
 
 
 @dataclass
@@ -61,11 +63,11 @@ class SimRobot:
     joints: JointMap = field(default_factory=JointMap)
 
     def __post_init__(self) -> None:
-        from tiangou.sim.worlds import BulletWorlds
+        from tiangou.sim.backends import make_worlds
 
         self.spec = self.spec or load_robot("tiangou")
         c = self.cfg
-        self.worlds = BulletWorlds(self.spec, 1, c.sim_dt, 0.0, 0.0, np.full(12, c.torque_limit))
+        self.worlds = make_worlds(c.backend, self.spec, 1, c.sim_dt, 0.0, 0.0, np.full(12, c.torque_limit))
         self.worlds.set_dynamics(0, c.friction, self.worlds.base_mass0 + c.payload_kg)
         z = Kinematics(self.spec).standing_height() + 0.002
         q0 = self.spec.default_q
@@ -110,14 +112,10 @@ class SimRobot:
 
     def step(self, n: int = 1) -> None:
         """``n`` physics steps, publishing and recording on their schedules."""
-        import pybullet as pb
-
         w, c = self.worlds, self.cfg
-        rid, client, joints = w.ids[0], w.clients[0], w.joints
         for _ in range(n):
-            st = pb.getJointStates(rid, joints, physicsClientId=client)
-            q = np.array([s[0] for s in st])
-            dq = np.array([s[1] for s in st])
+            w.read_joints()
+            q, dq = w.q[0].copy(), w.dq[0].copy()
             mode = self.mode
             if mode == "damping":
                 tau = -c.damping_kd * dq
@@ -126,10 +124,7 @@ class SimRobot:
             else:
                 g = self.target
                 tau = g["kp"] * (g["q_des"] - q) + g["kd"] * (g["qd_des"] - dq) + g["tau_ff"]
-            tau = np.clip(tau, -c.torque_limit, c.torque_limit)
-            w.tau[0] = tau
-            pb.setJointMotorControlArray(rid, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
-            pb.stepSimulation(physicsClientId=client)
+            w.step_torque(tau[None, :])  # clamped to ±torque_limit, kept in w.tau
             self.t += c.sim_dt
             self.steps += 1
             publish = self.publishing and self.steps % c.publish_every == 0

@@ -6,6 +6,8 @@
   load put on mid-walk (height dip and recovery) and a long turn (yaw over time).
 - ``robustness``: survival of a walk under lateral pushes, ground friction and trunk mass changes.
 - ``paper``: the paper's figures each measured number is set beside, with ``tolerance``.
+- ``backend`` / ``cross_check``: the simulator of the walks, and the others the joystick sequence is walked
+  again in (sim-to-sim: the ``sim_to_sim`` table and summary rows).
 
 Units: seconds, metres, radians, kilograms, newtons.
 """
@@ -103,6 +105,13 @@ class EvaluateConfig(Section):
     transport: Literal["lockstep", "lcm"] = Field(
         "lockstep", description="lockstep: agent and simulated robot in one process over memq:// (repeatable); "
                                 "lcm: the same two programs over the deploy section's lcm_url, in real time.")
+    backend: Literal["pybullet", "mujoco"] = Field(
+        "pybullet", description="The simulator every walk runs in (tiangou.sim.backends): pybullet, the reference, or mujoco.")
+    cross_check: list[Literal["pybullet", "mujoco"]] = Field(
+        default_factory=lambda: ["pybullet", "mujoco"],
+        description="Sim-to-sim: the joystick sequence is walked again in each of these simulators other than `backend`, "
+                    "and the report sets them side by side (a policy that only walks in one simulator is caught "
+                    "before a robot); [] for none.")
     go1: bool = Field(True, description="Run Go1 under the platform's MPC on the same sequence (Figs. 12-15).")
     joints: dict[str, str] = Field(
         default_factory=lambda: {"tiangou": "FR_extension_joint", "go1": "FR_hip_joint"},

@@ -95,6 +95,11 @@ def write_report(ev: Any, cfg: Any, figures: dict[str, Path], out: Path, title: 
         parts.append("<h2>Robustness</h2>" + table_html(ev.tables["robustness"]))
         if "fig_robustness" in figures:
             parts.append(_img(figures["fig_robustness"], order[6][1]))
+    if "sim_to_sim" in ev.tables:
+        parts.append("<h2>Sim-to-sim: the joystick sequence in each simulator</h2>"
+                     "<p class='meta'>The same bundle, agent and commands; the first row is the simulator of every "
+                     "other walk in this report. A policy that walks in one and falls in the other is not ready "
+                     "for a robot.</p>" + table_html(ev.tables["sim_to_sim"]))
     parts.append("<h2>Learning</h2>")
     if "fig9_10_learning" in figures:
         parts.append(_img(figures["fig9_10_learning"], order[7][1]))

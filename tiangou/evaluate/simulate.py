@@ -116,14 +116,13 @@ def _joint_index(spec: Any, name: str) -> int:
 
 def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], conditions: Conditions | None = None,
                 start_s: float = 3.0, joint: str = "FR_extension_joint", transport: str = "lockstep",
-                spec: Any = None) -> pd.DataFrame:
+                spec: Any = None, backend: str = "pybullet") -> pd.DataFrame:
     """Push ``bundle`` to the agent and walk the simulated Tiangou through ``segments`` (module docstring).
 
     A fall ends the walk (the trace stops there, its last row ``fallen``). ``df.attrs``: ``fell_at`` (None
-    if it did not fall), ``wall_s``, ``transport``, ``conditions``.
+    if it did not fall), ``wall_s``, ``transport``, ``conditions``, ``backend`` (the simulator the robot
+    ran in, :mod:`tiangou.sim.backends`).
     """
-    import pybullet as pb
-
     from tiangou.deploy.sim_robot import SimRobotConfig
     from tiangou.robots.spec import load_robot
 
@@ -133,7 +132,7 @@ def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], 
     if c.tell_agent_payload and c.payload_kg:
         deploy_cfg = deploy_cfg.model_copy(update={"agent": deploy_cfg.agent.model_copy(update={"payload_kg": c.payload_kg})})
     carried = c.payload_kg if c.payload_at_s is None else 0.0
-    sim_cfg = SimRobotConfig(friction=c.friction, payload_kg=carried, record_every=10 ** 9)
+    sim_cfg = SimRobotConfig(friction=c.friction, payload_kg=carried, record_every=10 ** 9, backend=backend)
     key = bytes(32)
     script = joystick_segments(segments, deploy_cfg.agent.joystick)
     stop_switch = deploy_cfg.agent.joystick.stop_switch
@@ -171,8 +170,7 @@ def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], 
             if c.push_newtons and c.push_at_s <= t < c.push_at_s + c.push_duration_s:
                 rot = w.rot[0]
                 force = rot @ np.array([0.0, c.push_newtons, 0.0])
-                pb.applyExternalForce(w.ids[0], -1, force.tolist(), w.pos[0].tolist(), pb.WORLD_FRAME,
-                                      physicsClientId=w.clients[0])
+                w.push_base(0, force, w.pos[0])
             link.step()  # the robot publishes its state every step: the worlds' state is this step's
             if n % every == 0:
                 agent = link.agent
@@ -184,7 +182,7 @@ def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], 
         link.close()
     df = rec.frame()
     df.attrs.update({"fell_at": fell_at, "wall_s": time.perf_counter() - wall0, "transport": transport,
-                     "conditions": c.__dict__, "robot": spec.name, "joint": joint})
+                     "conditions": c.__dict__, "robot": spec.name, "joint": joint, "backend": backend})
     return df
 
 

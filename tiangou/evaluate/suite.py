@@ -9,6 +9,8 @@
 ``load_mid_walk``         the load put on ``load_at_s`` into the walk (Fig. 17, height)
 ``turn``                  full left-turn command for ``turn_seconds`` (Fig. 17, yaw)
 ``robustness``            a forward walk per push, friction and mass condition
+``sequence [<backend>]``  sim-to-sim: the joystick sequence again in each ``cross_check``
+                          simulator other than ``backend`` (the ``sim_to_sim`` table)
 ========================  =====================================================================
 
 :class:`Evaluation` holds the traces, the tables (``tracking``, ``mobility``, ``robustness``,
@@ -105,6 +107,31 @@ def _summary(cfg: EvaluateConfig, ev: Evaluation) -> pd.DataFrame:
     if rob is not None and len(rob):
         for _, r in rob.iterrows():
             add(f"survival: {r['condition']}", "fraction", r["survival"], "—", "1.0", r["survival"] >= 1.0)
+    s2s = ev.tables.get("sim_to_sim")
+    if s2s is not None and len(s2s) > 1:
+        own = s2s.iloc[0]
+        for _, r in s2s.iloc[1:].iterrows():
+            add(f"sim-to-sim: sequence survival in {r['simulator']}", "fraction", r["survival"], "—", "1.0",
+                r["survival"] >= 1.0)
+            add(f"sim-to-sim: tracking error in {r['simulator']} − in {own['simulator']}", "fraction",
+                r["tracking_error"] - own["tracking_error"], "—", "—", None)
+    return pd.DataFrame(rows)
+
+
+def sim_to_sim_table(walks: dict[str, pd.DataFrame], ecfg: EvaluateConfig) -> pd.DataFrame:
+    """One row per simulator (the first the evaluation's own) of the joystick sequence: survival, when it
+    fell, tracking error, segments tracked, and each segment's achieved command and mean height."""
+    rows = []
+    for i, (backend, tr) in enumerate(walks.items()):
+        tab = M.tracking_table(tr, list(ecfg.sequence), ecfg.settle_s, ecfg.tolerance, ecfg.stand_tolerance)
+        row: dict[str, Any] = {"simulator": backend, "role": "evaluation" if i == 0 else "cross-check",
+                               "survival": M.survival(tr, ecfg.sequence_seconds),
+                               "fell_at_s": tr.attrs.get("fell_at") if tr.attrs.get("fell_at") is not None else float("nan"),
+                               "tracking_error": M.tracking_error(tab), "segments_tracked": float(tab["tracked"].mean())}
+        for _, r in tab.iterrows():
+            row[f"{r['segment']}: {r['quantity']} [{r['unit']}]"] = r["achieved"]
+        row["mean_height_m"] = float(tab["mean_height_m"].mean())
+        rows.append(row)
     return pd.DataFrame(rows)
 
 
@@ -120,13 +147,17 @@ def evaluate_bundle(bundle: bytes, cfg: Any, progress: Progress | None = None,
     seq = list(ecfg.sequence)
     traces: dict[str, pd.DataFrame] = {}
 
-    def walk(name: str, segments: list[CommandSegment], cond: Conditions | None = None) -> pd.DataFrame:
+    def walk(name: str, segments: list[CommandSegment], cond: Conditions | None = None,
+             backend: str | None = None) -> pd.DataFrame:
         say(f"Tiangou: {name}")
-        df = run_tiangou(bundle, dep, segments, cond, ecfg.start_s, j_t, ecfg.transport)
+        df = run_tiangou(bundle, dep, segments, cond, ecfg.start_s, j_t, ecfg.transport, backend=backend or ecfg.backend)
         traces[name] = df
         return df
 
     walk("sequence", seq)
+    others = [b for b in dict.fromkeys(ecfg.cross_check) if b != ecfg.backend]
+    for b in others:
+        walk(f"sequence [{b}]", seq, backend=b)
     if ecfg.go1:
         say("Go1 (MPC): sequence")
         traces["go1_sequence"] = run_go1(seq, cfg.gaits, ecfg.joints.get("go1", "FR_hip_joint"))
@@ -186,12 +217,18 @@ def evaluate_bundle(bundle: bytes, cfg: Any, progress: Progress | None = None,
                          "distance_m": float(moved["x"].iloc[-1] - moved["x"].iloc[0]) if len(moved) > 1 else 0.0})
         tables["robustness"] = pd.DataFrame(rows)
 
+    if others:
+        tables["sim_to_sim"] = sim_to_sim_table(
+            {b: traces["sequence" if b == ecfg.backend else f"sequence [{b}]"] for b in [ecfg.backend, *others]}, ecfg)
     tg = tables["tracking"][tables["tracking"]["robot"] == "tiangou"]
     key = {"survival": float(tg["survival"].iloc[0]), "tracking_error": M.tracking_error(tg),
            "segments_tracked": float(tg["tracked"].mean())}
     if "robustness" in tables:
         key["robustness_survival"] = float(tables["robustness"]["survival"].mean())
-    ev = Evaluation(traces, tables, key, learning or {}, {"sequence_seconds": ecfg.sequence_seconds})
+    if "sim_to_sim" in tables:
+        key["sim_to_sim_survival"] = float(tables["sim_to_sim"]["survival"].iloc[1:].min())
+    ev = Evaluation(traces, tables, key, learning or {}, {"sequence_seconds": ecfg.sequence_seconds,
+                                                          "simulator": ecfg.backend})
     tables["summary"] = _summary(ecfg, ev)
     return ev
 
