@@ -10,6 +10,8 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 LOCK := requirements.lock
 PRESET ?= quick
+# the optional extras installed by setup (pyproject.toml); EXTRAS=dev,warp adds MuJoCo Warp (env.backend: mujoco_warp)
+EXTRAS ?= dev
 # torch is installed first, so the project's range (torch>=2.6,<2.15) is already met and pip never pulls a
 # multi-GB CUDA build through another package. Its version is pinned here; TORCH_INDEX is where it comes from
 # when no local wheel of that version is configured for pip (pip's find-links): PyTorch's CPU-only index by
@@ -36,7 +38,7 @@ $(STAMP): pyproject.toml $(LOCK)
 	$(BIN)/python tools/check_lock_python.py $(LOCK)
 	$(BIN)/python -m pip install -q -c $(LOCK) pip setuptools
 	$(call install_torch,$(BIN))
-	$(BIN)/python -m pip install -q -c $(LOCK) --no-build-isolation -e '.[dev]'
+	$(BIN)/python -m pip install -q -c $(LOCK) --no-build-isolation -e '.[$(EXTRAS)]'
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -51,7 +53,7 @@ test: $(STAMP)
 lock:
 	test -x $(LOCK_TOOLS)/bin/pip-compile || ($(PY) -m venv $(LOCK_TOOLS) && $(LOCK_TOOLS)/bin/python -m pip install -q pip-tools)
 	echo "torch==$(TORCH_VERSION)" > $(LOCK_TOOLS)/torch.txt
-	CUSTOM_COMPILE_COMMAND="make lock" $(LOCK_TOOLS)/bin/pip-compile -q --extra dev --strip-extras --allow-unsafe \
+	CUSTOM_COMPILE_COMMAND="make lock" $(LOCK_TOOLS)/bin/pip-compile -q --extra dev --extra warp --strip-extras --allow-unsafe \
 		--no-emit-index-url --no-emit-find-links --newline lf -c $(LOCK_TOOLS)/torch.txt -o $(LOCK) pyproject.toml tools/setup.in
 	sed -i -E 's/^(torch==[^+ ]+)\+[A-Za-z0-9.]+/\1/' $(LOCK)
 	@echo "$(LOCK): $$(grep -c '==' $(LOCK)) pinned packages"
