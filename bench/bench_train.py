@@ -13,6 +13,10 @@ on a shared machine does not skew the ratio, and per wall second.
     .venv/bin/python bench/bench_train.py                     # quick preset sizes, ~1-2 min
     .venv/bin/python bench/bench_train.py --preset paper --iterations 2
     .venv/bin/python bench/bench_train.py --threads 2    # torch's default threads: see train.torch_threads
+    .venv/bin/python bench/bench_train.py --backends pybullet,mujoco   # both simulators side by side (default)
+
+With several backends (``env.backend``) the same loops run on each, and the training rates are set
+side by side (goal: MuJoCo's training env-steps/s ≥ 2.5× PyBullet's at the quick preset's sizes).
 """
 
 from __future__ import annotations
@@ -33,40 +37,57 @@ def timed(fn) -> tuple[float, float]:
     return time.perf_counter() - w, time.process_time() - c
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--preset", default="quick")
-    ap.add_argument("--set", dest="overrides", action="append", default=[])
-    ap.add_argument("--iterations", type=int, default=5)
-    ap.add_argument("--threads", type=int, default=None, help="torch threads (default: train.torch_threads)")
-    args = ap.parse_args()
-    cfg = load_config(args.preset, args.overrides + ([f"train.torch_threads={args.threads}"]
-                                                     if args.threads is not None else []))
+def measure(cfg, iterations: int) -> dict:
+    """Env-only and training rates of one configuration (module docstring)."""
     ppo, train, env_cfg = cfg.ppo, cfg.train.model_copy(update={"workers": 1}), cfg.env
     clips = reference_clips(train.clips, env_cfg.robot)
     env = make_env(env_cfg, clips, train.num_envs, seed=train.seed)
     trainer = PolicyTrainer(env, ppo, train)
-    steps = args.iterations * train.batch_per_iteration
+    steps = iterations * train.batch_per_iteration
     trainer.learn(1)  # warm-up: first-call allocations, normaliser initialisation
 
     def env_only() -> None:
         actor = trainer.policy
         obs = env.get_observations()
         with torch.inference_mode():
-            for _ in range(args.iterations * train.num_steps_per_env):
+            for _ in range(iterations * train.num_steps_per_env):
                 obs, _, _, _ = env.step(actor(TensorDict({"policy": obs["policy"]}, batch_size=[env.num_envs])))
 
     env_wall, env_cpu = timed(env_only)
-    tr_wall, tr_cpu = timed(lambda: trainer.learn(args.iterations))
+    tr_wall, tr_cpu = timed(lambda: trainer.learn(iterations))
     env.close()
-    print(f"# bench_train: preset {args.preset}, {train.num_envs} envs x {train.num_steps_per_env} steps x "
-          f"{args.iterations} iterations = {steps} env steps; actor {ppo.actor_hidden_dims}, critic "
-          f"{ppo.critic_hidden_dims}, {ppo.num_learning_epochs} epochs, {trainer.plan.num_mini_batches} mini-batches "
-          f"of {trainer.plan.mini_batch_size}; torch threads {torch.get_num_threads()}")
-    print(f"{'loop':<12}{'steps/CPU-s':>14}{'steps/wall-s':>14}")
-    print(f"{'env only':<12}{steps / env_cpu:>14.1f}{steps / env_wall:>14.1f}")
-    print(f"{'training':<12}{steps / tr_cpu:>14.1f}{steps / tr_wall:>14.1f}")
-    print(f"ratio training/env-only: {env_cpu / tr_cpu:.3f} (CPU time), {env_wall / tr_wall:.3f} (wall time); goal >= 0.6")
+    return {"steps": steps, "env_wall": env_wall, "env_cpu": env_cpu, "tr_wall": tr_wall, "tr_cpu": tr_cpu,
+            "plan": trainer.plan, "ppo": ppo, "train": train}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--preset", default="quick")
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    ap.add_argument("--iterations", type=int, default=5)
+    ap.add_argument("--threads", type=int, default=None, help="torch threads (default: train.torch_threads)")
+    ap.add_argument("--backends", default="pybullet,mujoco", help="comma-separated env.backend values")
+    args = ap.parse_args()
+    out = {}
+    for b in args.backends.split(","):
+        cfg = load_config(args.preset, args.overrides + [f"env.backend={b}"]
+                          + ([f"train.torch_threads={args.threads}"] if args.threads is not None else []))
+        out[b] = r = measure(cfg, args.iterations)
+        ppo, train, steps = r["ppo"], r["train"], r["steps"]
+        print(f"# bench_train [{b}]: preset {args.preset}, {train.num_envs} envs x {train.num_steps_per_env} steps x "
+              f"{args.iterations} iterations = {steps} env steps; actor {ppo.actor_hidden_dims}, critic "
+              f"{ppo.critic_hidden_dims}, {ppo.num_learning_epochs} epochs, {r['plan'].num_mini_batches} mini-batches "
+              f"of {r['plan'].mini_batch_size}; torch threads {torch.get_num_threads()}")
+        print(f"{'loop':<12}{'steps/CPU-s':>14}{'steps/wall-s':>14}")
+        print(f"{'env only':<12}{steps / r['env_cpu']:>14.1f}{steps / r['env_wall']:>14.1f}")
+        print(f"{'training':<12}{steps / r['tr_cpu']:>14.1f}{steps / r['tr_wall']:>14.1f}")
+        print(f"ratio training/env-only: {r['env_cpu'] / r['tr_cpu']:.3f} (CPU time), "
+              f"{r['env_wall'] / r['tr_wall']:.3f} (wall time); goal >= 0.6")
+    names = list(out)
+    for b in names[1:]:
+        a, r = out[names[0]], out[b]
+        print(f"training env-steps/s, {b} / {names[0]}: {a['tr_cpu'] / r['tr_cpu'] * r['steps'] / a['steps']:.2f}x "
+              f"per CPU second, {a['tr_wall'] / r['tr_wall'] * r['steps'] / a['steps']:.2f}x per wall second (goal: >= 2.5x)")
 
 
 if __name__ == "__main__":

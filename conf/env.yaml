@@ -4,7 +4,7 @@ backend: pybullet      # physics: pybullet (the reference, as the paper's and Ge
 mujoco:                # the MuJoCo backends only (tiangou/sim/mujoco_worlds.py, docs/simulators.md)
   integrator: implicitfast   # the actuators' Kd integrated implicitly
   cone: pyramidal
-  solref: [0.02, 1.0]        # contact time constant [s], damping ratio (MuJoCo's defaults)
+  solref: [0.005, 1.0]       # contact time constant [s] (>= 2 sim_dt), damping ratio: stiffer than MuJoCo's 0.02, as PyBullet stands (docs/simulators.md)
   solimp: [0.9, 0.95, 0.001, 0.5, 2.0]  # impedance dmin, dmax, width [m], midpoint, power
   iterations: 50
   threads: 1                 # threads stepping one batch's worlds (MjData each, in C)

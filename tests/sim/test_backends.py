@@ -85,6 +85,8 @@ def test_bad_backend_names_the_field(cfg):
         load_config(overrides=["env.backend=gazebo"])
     with pytest.raises(ConfigError, match="solref"):
         load_config(overrides=["env.mujoco.solref=[-0.02, 1.0]"])
+    with pytest.raises(ConfigError, match=r"solref.*below 2 x sim_dt"):
+        load_config(overrides=["env.mujoco.solref=[0.003, 1.0]"])
 
 
 def _warp():

@@ -87,10 +87,16 @@ def test_reward_is_one_at_the_reference_and_lower_off_it(trot, cfg, tiangou_spec
     batch.close()
 
 
-def _step_after(batch, move):
+def _step_after(batch, move, reason, steps=6):
+    """Reset, ``move`` the robot, then step until termination ``reason`` fires (at most ``steps`` control
+    steps: a trunk dropped onto the plane may bounce off it for a step before it rests there)."""
     batch.reset()
     move(batch.worlds)
-    return batch.step(np.zeros((1, 12)))
+    for _ in range(steps):
+        term, trunc = batch.step(np.zeros((1, 12)))
+        if batch.reasons[0, reason]:
+            break
+    return term, trunc
 
 
 def test_termination_conditions_fire(trot, cfg, tiangou_spec, backend):
@@ -105,11 +111,11 @@ def test_termination_conditions_fire(trot, cfg, tiangou_spec, backend):
     def rolled(w):  # on its side, high enough not to touch
         w.set_base_state(0, [w.pos[0, 0], w.pos[0, 1], 1.0], [np.sin(0.75), 0, 0, np.cos(0.75)])
 
-    def sunk(w):  # trunk down at wheel height: wheels and legs hit the plane
-        w.set_base_state(0, [w.pos[0, 0], w.pos[0, 1], 0.18], w.quat[0])
+    def on_its_back(w):  # upside down, the trunk resting on the plane, legs in the air
+        w.set_base_state(0, [w.pos[0, 0], w.pos[0, 1], 0.124], [1.0, 0.0, 0.0, 0.0])
 
-    for move, reason in ((far, 0), (rolled, 1), (sunk, 2)):
-        term, _ = _step_after(batch, move)
+    for move, reason in ((far, 0), (rolled, 1), (on_its_back, 2)):
+        term, _ = _step_after(batch, move, reason)
         assert term[0] and batch.reasons[0, reason], (move.__name__, batch.reasons)
     batch.close()
 

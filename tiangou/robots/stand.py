@@ -45,15 +45,16 @@ def hold_targets(spec: RobotSpec, mass: float) -> np.ndarray:
 
 
 def stand(spec: RobotSpec, seconds: float = 5.0, timestep: float = 0.002, offset_targets: bool = True,
-          backend: str = "pybullet") -> StandResult:
+          backend: str = "pybullet", options=None) -> StandResult:
     """Drop the robot onto a plane in its default pose and hold it with PD for ``seconds``.
 
     With ``offset_targets`` the PD aims at :func:`hold_targets`; without, at the default pose.
-    ``backend``: the simulator (:mod:`tiangou.sim.backends`; ``mujoco`` with its default options).
+    ``backend``: the simulator (:mod:`tiangou.sim.backends`); ``options``: its ``env.mujoco`` options
+    (default: their defaults).
     """
     from tiangou.sim.backends import make_worlds
 
-    worlds = make_worlds(backend, spec, 1, timestep, spec.kp, spec.kd, spec.torque_limits)
+    worlds = make_worlds(backend, spec, 1, timestep, spec.kp, spec.kd, spec.torque_limits, options)
     try:
         nominal = Kinematics(spec).standing_height()
         z = np.zeros(3)

@@ -23,13 +23,13 @@ from tiangou.motion.clip import MotionClip
 from tiangou.robots.spec import RobotSpec, load_robot
 from tiangou.robots.stand import static_stand_torque
 from tiangou.sim.actions import action_targets, safe_target_window
+from tiangou.sim.backends import worlds_for
 from tiangou.sim.config import EnvConfig
 from tiangou.sim.motion_table import MotionTable
 from tiangou.sim.observations import critic_size, fill_observations, policy_size, reference_rows
 from tiangou.sim.randomization import sample_physics
 from tiangou.sim.reward import ImitationReward, size_scale
 from tiangou.sim.termination import REASONS, termination_reasons
-from tiangou.sim.backends import worlds_for
 
 
 def body_length(spec: RobotSpec) -> float:

@@ -107,7 +107,7 @@ class MujocoConfig(Section):
     integrator: Literal["implicitfast", "euler", "rk4"] = Field(
         "implicitfast", description="implicitfast: the actuators' Kd and the joint damping integrated implicitly (stable at 500 Hz).")
     cone: Literal["pyramidal", "elliptic"] = Field("pyramidal", description="Friction cone approximation.")
-    solref: tuple[float, float] = Field((0.02, 1.0), description="Contact softness: time constant [s] and damping ratio (MuJoCo's default).")
+    solref: tuple[float, float] = Field((0.005, 1.0), description="Contact softness: time constant [s] (>= 2 sim_dt) and damping ratio; 0.005 s, stiffer than MuJoCo's 0.02, stands and walks as PyBullet does (docs/simulators.md).")
     solimp: tuple[float, float, float, float, float] = Field((0.9, 0.95, 0.001, 0.5, 2.0), description="Contact impedance: dmin, dmax, width [m], midpoint, power (MuJoCo's default).")
     iterations: int = Field(50, ge=1, description="Constraint solver iterations per physics step (Newton converges in a few).")
     threads: int = Field(1, ge=1, description="Threads stepping a batch's worlds in parallel (each world is one MjData, stepped in C).")
@@ -158,6 +158,9 @@ class EnvConfig(Section):
             raise ValueError(f"control_dt ({self.control_dt}) must be a whole multiple of sim_dt ({self.sim_dt})")
         if self.randomization.latency[1] > self.control_dt:
             raise ValueError(f"randomization.latency high ({self.randomization.latency[1]}) exceeds control_dt")
+        if self.mujoco.solref[0] < 2 * self.sim_dt - 1e-12:
+            raise ValueError(f"mujoco.solref: the contact time constant {self.mujoco.solref[0]} s is below 2 x sim_dt "
+                             f"({2 * self.sim_dt:g} s), which MuJoCo would silently raise to it")
         if any(h < 1 for h in self.ref_horizon):
             raise ValueError(f"ref_horizon entries must be >= 1, got {self.ref_horizon}")
         return self

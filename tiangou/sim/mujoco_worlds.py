@@ -15,6 +15,8 @@ Modelling choices, so that both backends simulate the same robot (``docs/simulat
 measured differences):
 
 - no self-collision (PyBullet loads URDFs without it; MuJoCo would let the hips touch the wheels);
+- stiffer contacts than MuJoCo's default (``solref`` 0.005 s): the stand's height and the walk's foot
+  contacts then match PyBullet's best;
 - the ground's friction is the foot–ground coefficient, ``friction²`` for a world whose ground and
   feet are both set to ``friction``, as Bullet multiplies the two bodies' coefficients (the plane
   has contact priority, so its friction is the contact's); sliding friction only (``condim`` 3);
@@ -38,7 +40,7 @@ import numpy as np
 
 from tiangou.errors import RobotSpecError
 from tiangou.robots.spec import RobotSpec
-from tiangou.sim.worlds import STATE_SLICES, STATE_SIZE
+from tiangou.sim.worlds import STATE_SIZE, STATE_SLICES
 from tiangou.transforms import quat_to_matrix
 
 

@@ -25,7 +25,7 @@ import numpy as np
 from tiangou.errors import ConfigError
 from tiangou.robots.spec import RobotSpec
 from tiangou.sim.mujoco_worlds import FLOOR, build_model
-from tiangou.sim.worlds import STATE_SLICES, STATE_SIZE
+from tiangou.sim.worlds import STATE_SIZE, STATE_SLICES
 from tiangou.transforms import quat_to_matrix
 
 INSTALL_HINT = "pip install -c requirements.lock 'mujoco-warp' (or make setup EXTRAS=dev,warp)"
