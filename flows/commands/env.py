@@ -28,7 +28,7 @@ def register(app: typer.Typer) -> None:
 
         environment = make_env(variant, clip_paths=clip or None, preset=preset, overrides=overrides_of(set_), seed=seed)
         b = environment.batch
-        console.print(f"{variant}: {b.table.num_clips} clip(s), policy obs {b.policy_dim}, critic obs {b.critic_dim}, "
+        console.print(f"{variant} on {b.worlds.backend}: {b.table.num_clips} clip(s), policy obs {b.policy_dim}, critic obs {b.critic_dim}, "
                       f"{environment.cfg.substeps} × {environment.cfg.sim_dt * 1e3:.0f} ms physics per action, "
                       f"base mass {b.worlds.base_mass[0]:.1f} kg")
         summary = zero_action_rollout(environment, steps, seed)

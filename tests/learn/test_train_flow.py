@@ -44,3 +44,15 @@ def test_train_flow_exports_and_registers():
     assert sorted(r.data.tags["mlflow.runName"] for r in children) == [
         "evaluate:trained", "evaluate:untrained", "export", "train"]
     assert all(r.info.status == "FINISHED" for r in children)
+
+
+def test_train_flow_on_mujoco_records_the_backend():
+    """The same flow, unchanged, on the MuJoCo backend: the run says which simulator trained it."""
+    from flows.train import train_flow
+
+    summary = train_flow(None, _overrides()[:-1] + ["train.register_alias=smoke-mujoco", "env.backend=mujoco"])
+    assert summary["train"]["env_steps"] == 32 and np.isfinite(summary["evaluation"]["average_return"])
+    c = client()
+    parent = c.get_run(summary["parent_run_id"])
+    assert parent.data.params["env.backend"] == "mujoco"
+    assert int(c.get_model_version_by_alias("tiangou-policy", "smoke-mujoco").version) == summary["export"]["version"]
