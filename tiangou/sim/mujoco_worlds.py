@@ -153,6 +153,8 @@ class MujocoWorlds:
         for name, sl in STATE_SLICES.items():
             setattr(self, name, self.state[:, sl])
         self.rot = np.zeros((n, 3, 3))
+        self._rot_flat = self.rot.reshape(n, 9)
+        self._touched = np.zeros(5, dtype=bool)
         self.tau = np.zeros((n, 12))
         self.foot_contact = np.zeros((n, 4), dtype=bool)
         self.other_contact = np.zeros(n, dtype=bool)
@@ -283,20 +285,21 @@ class MujocoWorlds:
     def read_state(self) -> None:
         """Refresh every state array (see :class:`tiangou.sim.worlds.BulletWorlds`)."""
         qpos, qvel, cls, floor = self._qpos, self._qvel, self._geom_class, self._floor
+        rot = self._rot_flat
+        quat2mat = self._mj.mju_quat2Mat
+        touched = self._touched
         for i, d in enumerate(self.datas):
             qpos[i] = d.qpos
             qvel[i] = d.qvel
+            quat2mat(rot[i], d.qpos[3:7])
             if self.pd:
                 self.tau[i] = d.actuator_force
-            self.foot_contact[i] = False
-            self.other_contact[i] = False
+            touched[:] = False
             if d.ncon:
-                g = d.contact.geom
-                robot = np.where(g[:, 0] == floor, g[:, 1], g[:, 0])
-                touching = cls[robot[(g == floor).any(axis=1)]]
-                feet = touching[touching < 4]
-                self.foot_contact[i, feet] = True
-                self.other_contact[i] = bool((touching == 4).any())
+                # every contact is robot-floor (no self-collision), so the robot's geom is the pair's sum less the floor
+                touched[cls[d.contact.geom.sum(axis=1) - floor]] = True
+            self.foot_contact[i] = touched[:4]
+            self.other_contact[i] = touched[4]
         s = self.state
         s[:, 0:12] = qpos[:, self._qadr]
         s[:, 12:24] = qvel[:, self._dadr]
@@ -304,7 +307,6 @@ class MujocoWorlds:
         s[:, 27:30] = qpos[:, 4:7]
         s[:, 30] = qpos[:, 3]
         s[:, 31:34] = qvel[:, 0:3]
-        self.rot[:] = quat_to_matrix(s[:, 27:31])
         s[:, 34:37] = np.einsum("nij,nj->ni", self.rot, qvel[:, 3:6])
 
     def close(self) -> None:
