@@ -107,6 +107,39 @@ def build_model(spec: RobotSpec, sim_dt: float, kp: float, kd: float, torque_lim
         raise RobotSpecError(f"{spec.urdf_path}: MuJoCo could not compile the model: {exc}") from None
 
 
+def model_indices(model: Any, spec: RobotSpec) -> tuple[int, int, np.ndarray, np.ndarray, np.ndarray]:
+    """Where the spec's names live in a :func:`build_model` model: the base body, the floor geom, the leg
+    joints' qpos and dof addresses (12,), and each geom's contact class (0–3 a foot's, 4 any other robot
+    geom, −1 the floor)."""
+    mujoco = _mujoco()
+    obj = mujoco.mjtObj
+    base = mujoco.mj_name2id(model, obj.mjOBJ_BODY, spec.model.base_link)
+    floor = mujoco.mj_name2id(model, obj.mjOBJ_GEOM, FLOOR)
+    jid = [mujoco.mj_name2id(model, obj.mjOBJ_JOINT, j) for j in spec.joint_names]
+    classes = np.full(model.ngeom, 4, dtype=int)
+    for k, f in enumerate(spec.foot_links):
+        b = mujoco.mj_name2id(model, obj.mjOBJ_BODY, f)
+        if b < 0:
+            raise RobotSpecError(f"{spec.source}: foot link {f!r} not found in {spec.urdf_path}")
+        classes[model.geom_bodyid == b] = k
+    classes[floor] = -1
+    return base, floor, model.jnt_qposadr[jid].copy(), model.jnt_dofadr[jid].copy(), classes
+
+
+def fill_state(state: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, qadr: np.ndarray, dadr: np.ndarray,
+               rot: np.ndarray) -> None:
+    """The state rows (:data:`~tiangou.sim.worlds.STATE_SLICES`) of MuJoCo's ``qpos`` (n, nq) and ``qvel``
+    (n, nv) with a free base: the leg joints at ``qadr`` / ``dadr``, the quaternion reordered to (x, y, z, w),
+    the base's angular velocity turned from its body frame into the world frame by ``rot`` (n, 3, 3)."""
+    state[:, 0:12] = qpos[:, qadr]
+    state[:, 12:24] = qvel[:, dadr]
+    state[:, 24:27] = qpos[:, 0:3]
+    state[:, 27:30] = qpos[:, 4:7]
+    state[:, 30] = qpos[:, 3]
+    state[:, 31:34] = qvel[:, 0:3]
+    state[:, 34:37] = np.einsum("nij,nj->ni", rot, qvel[:, 3:6])
+
+
 class MujocoWorlds:
     """``n`` MuJoCo worlds; the attributes and methods of :class:`tiangou.sim.worlds.BulletWorlds`."""
 
@@ -127,23 +160,7 @@ class MujocoWorlds:
         model = build_model(spec, sim_dt, self.kp, self.kd, self.torque_limit, self.options)
         self.models = [model] + [copy.copy(model) for _ in range(n - 1)]
         self.datas = [mujoco.MjData(m) for m in self.models]
-        obj = mujoco.mjtObj
-        self._base = mujoco.mj_name2id(model, obj.mjOBJ_BODY, spec.model.base_link)
-        self._floor = mujoco.mj_name2id(model, obj.mjOBJ_GEOM, FLOOR)
-        jid = [mujoco.mj_name2id(model, obj.mjOBJ_JOINT, j) for j in spec.joint_names]
-        self._qadr = model.jnt_qposadr[jid].copy()
-        self._dadr = model.jnt_dofadr[jid].copy()
-        feet = []
-        for f in spec.foot_links:
-            b = mujoco.mj_name2id(model, obj.mjOBJ_BODY, f)
-            if b < 0:
-                raise RobotSpecError(f"{spec.source}: foot link {f!r} not found in {spec.urdf_path}")
-            feet.append(b)
-        # contact geom -> 0..3 for a foot's geoms, 4 for any other robot geom, -1 for the floor
-        self._geom_class = np.full(model.ngeom, 4, dtype=int)
-        for k, b in enumerate(feet):
-            self._geom_class[model.geom_bodyid == b] = k
-        self._geom_class[self._floor] = -1
+        self._base, self._floor, self._qadr, self._dadr, self._geom_class = model_indices(model, spec)
         self.num_links = model.nbody - 1
         self.base_mass0 = float(model.body_mass[self._base])
         self.total_mass0 = float(model.body_subtreemass[self._base])
@@ -300,14 +317,7 @@ class MujocoWorlds:
                 touched[cls[d.contact.geom.sum(axis=1) - floor]] = True
             self.foot_contact[i] = touched[:4]
             self.other_contact[i] = touched[4]
-        s = self.state
-        s[:, 0:12] = qpos[:, self._qadr]
-        s[:, 12:24] = qvel[:, self._dadr]
-        s[:, 24:27] = qpos[:, 0:3]
-        s[:, 27:30] = qpos[:, 4:7]
-        s[:, 30] = qpos[:, 3]
-        s[:, 31:34] = qvel[:, 0:3]
-        s[:, 34:37] = np.einsum("nij,nj->ni", self.rot, qvel[:, 3:6])
+        fill_state(self.state, qpos, qvel, self._qadr, self._dadr, self.rot)
 
     def close(self) -> None:
         if self._pool is not None:

@@ -24,7 +24,7 @@ import numpy as np
 
 from tiangou.errors import ConfigError
 from tiangou.robots.spec import RobotSpec
-from tiangou.sim.mujoco_worlds import FLOOR, build_model
+from tiangou.sim.mujoco_worlds import build_model, fill_state, model_indices
 from tiangou.sim.worlds import STATE_SIZE, STATE_SLICES
 from tiangou.transforms import quat_to_matrix
 
@@ -76,16 +76,7 @@ class WarpWorlds:
         self.torque_limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (12,)).copy()
         mjm = build_model(spec, sim_dt, self.kp, self.kd, self.torque_limit, o)
         self.mjm = mjm
-        obj = mujoco.mjtObj
-        self._base = mujoco.mj_name2id(mjm, obj.mjOBJ_BODY, spec.model.base_link)
-        self._floor = mujoco.mj_name2id(mjm, obj.mjOBJ_GEOM, FLOOR)
-        jid = [mujoco.mj_name2id(mjm, obj.mjOBJ_JOINT, j) for j in spec.joint_names]
-        self._qadr = mjm.jnt_qposadr[jid].copy()
-        self._dadr = mjm.jnt_dofadr[jid].copy()
-        self._geom_class = np.full(mjm.ngeom, 4, dtype=int)
-        for k, f in enumerate(spec.foot_links):
-            self._geom_class[mjm.geom_bodyid == mujoco.mj_name2id(mjm, obj.mjOBJ_BODY, f)] = k
-        self._geom_class[self._floor] = -1
+        self._base, self._floor, self._qadr, self._dadr, self._geom_class = model_indices(mjm, spec)
         self.num_links = mjm.nbody - 1
         self.base_mass0 = float(mjm.body_mass[self._base])
         self.total_mass0 = float(mjm.body_subtreemass[self._base])
@@ -261,15 +252,8 @@ class WarpWorlds:
             feet = cls < 4
             self.foot_contact[world[feet], cls[feet]] = True
             self.other_contact[world[cls == 4]] = True
-        s = self.state
-        s[:, 0:12] = qpos[:, self._qadr]
-        s[:, 12:24] = qvel[:, self._dadr]
-        s[:, 24:27] = qpos[:, 0:3]
-        s[:, 27:30] = qpos[:, 4:7]
-        s[:, 30] = qpos[:, 3]
-        s[:, 31:34] = qvel[:, 0:3]
-        self.rot[:] = quat_to_matrix(s[:, 27:31])
-        s[:, 34:37] = np.einsum("nij,nj->ni", self.rot, qvel[:, 3:6])
+        self.rot[:] = quat_to_matrix(qpos[:, [4, 5, 6, 3]])
+        fill_state(self.state, qpos, qvel, self._qadr, self._dadr, self.rot)
 
     def close(self) -> None:
         self._graphs.clear()
