@@ -1,12 +1,13 @@
-"""PyBullet imitation environment for Tiangou: gymnasium Env, Eq. 13 reward, rsl-rl VecEnv.
+"""The imitation environment for Tiangou: gymnasium Env, Eq. 13 reward, rsl-rl VecEnv, on PyBullet or MuJoCo.
 
 - :class:`EnvConfig` — the ``env`` configuration section (``conf/env.yaml``)
 - :class:`TiangouImitationEnv` — a ``gymnasium.Env`` (ids in :mod:`tiangou.sim.registration`)
 - :class:`TiangouVecEnv` — an rsl-rl 5.x ``VecEnv``
 - :func:`synthetic_trot_clip` — a synthetic Tiangou trot for tests (not CAR data)
+- :mod:`tiangou.sim.backends` — ``env.backend``: pybullet (the reference), mujoco, mujoco_warp (GPU)
 
 Importing the package registers the gymnasium ids; the classes load on first use, so reading the
-``env`` config section does not import PyBullet or torch.
+``env`` config section does not import a simulator or torch.
 """
 
 from __future__ import annotations
