@@ -38,6 +38,10 @@ def main() -> None:
     print(ev.tables["tracking"][["robot", "segment", "quantity", "commanded", "achieved", "relative_error", "tracked"]]
           .to_string(index=False))
     print()
+    if "sim_to_sim" in ev.tables:
+        print("sim-to-sim (the joystick sequence in each simulator):")
+        print(ev.tables["sim_to_sim"].to_string(index=False))
+        print()
     print("key:", {k: round(v, 4) for k, v in ev.key.items()})
     print(f"wall {end - t0:.1f} s; per walk:")
     for (msg, start), (_, stop) in zip(marks, [*marks[1:], ("end", end)], strict=True):
