@@ -55,17 +55,21 @@ def _race(tmp_path: Path, mode: str) -> tuple[list[str], set[tuple[int, int]]]:
     for p in procs:
         p.start()
     errors, seen = [], set()
-    while any(p.is_alive() for p in procs):
+
+    def look() -> None:
         try:
             seen.add(check(target.read_bytes()))
         except (AssertionError, ValueError, KeyError, UnicodeDecodeError) as exc:
             errors.append(str(exc))
         except FileNotFoundError:  # never expected: a rename replaces the target, it is never absent
             errors.append("target missing")
+
+    while any(p.is_alive() for p in procs):
+        look()
     for p in procs:
         p.join(60)
         assert p.exitcode == 0
-    seen.add(check(target.read_bytes()))
+    look()  # the file the writers left: two in-place writers can leave it mixed, which counts as an error seen
     return errors, seen
 
 
