@@ -6,9 +6,9 @@ for running arbitrary code); every test asserts the marker is never created.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -134,12 +134,16 @@ def test_corrupt_and_foreign_checkpoints_are_data_errors(trained, tmp_path):
     _, good = trained
     truncated = tmp_path / "truncated.pt"
     truncated.write_bytes(good.read_bytes()[:200])
-    garbage = tmp_path / "garbage.pt"
-    garbage.write_bytes(os.urandom(64))
+    # garbage of every kind: random bytes trip the unpickler in different ways (IndexError, KeyError, ...)
+    rng = np.random.default_rng(0)
+    garbage = []
+    for i in range(40):
+        g = tmp_path / f"garbage{i}.pt"
+        g.write_bytes(rng.integers(0, 256, size=int(rng.integers(1, 200)), dtype=np.uint8).tobytes())
+        garbage.append((g, "not a readable torch checkpoint"))
     other = tmp_path / "other.pt"
     torch.save({"weights": torch.zeros(3)}, other)
-    for path, why in ((truncated, "not a readable torch checkpoint"), (garbage, "not a readable torch checkpoint"),
-                      (other, "no actor_state_dict")):
+    for path, why in ((truncated, "not a readable torch checkpoint"), *garbage, (other, "no actor_state_dict")):
         with pytest.raises(DataError, match=why) as err:
             read_checkpoint(path)
         assert not isinstance(err.value, UnsafeCheckpoint) and str(path) in str(err.value)

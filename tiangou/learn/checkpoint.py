@@ -51,8 +51,9 @@ def read_checkpoint(path: str | Path, required: tuple[str, ...] = ACTOR_KEYS,
                 f"numbers and strings, and unpickling it could run arbitrary code ({found.group(0).strip()}). "
                 f"Only checkpoints written by the trainer are loaded") from None
         raise DataError(f"{path}: not a readable torch checkpoint ({str(exc).splitlines()[0]})") from None
-    except (RuntimeError, EOFError, OSError, ValueError) as exc:  # truncated or not a torch file at all
-        raise DataError(f"{path}: not a readable torch checkpoint ({str(exc).splitlines()[0]})") from None
+    except Exception as exc:  # truncated, or not a torch file at all (the unpickler meets garbage in many ways)
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise DataError(f"{path}: not a readable torch checkpoint ({first})") from None
     if not isinstance(data, dict):
         raise DataError(f"{path}: not a training checkpoint (holds a {type(data).__name__}, not a dict)")
     missing = [k for k in required if k not in data]
