@@ -115,7 +115,7 @@ class SimRobot:
         w, c = self.worlds, self.cfg
         for _ in range(n):
             w.read_joints()
-            q, dq = w.q[0].copy(), w.dq[0].copy()
+            q, dq = w.q[0], w.dq[0]
             mode = self.mode
             if mode == "damping":
                 tau = -c.damping_kd * dq

@@ -113,12 +113,6 @@ class MujocoConfig(Section):
     threads: int = Field(1, ge=1, description="Threads stepping a batch's worlds in parallel (each world is one MjData, stepped in C).")
     warp_device: str = Field("cuda", description="mujoco_warp only: the Warp device the worlds live on.")
 
-    @model_validator(mode="after")
-    def _positive(self) -> MujocoConfig:
-        if self.solref[0] <= 0:
-            raise ValueError(f"solref: the time constant must be > 0, got {self.solref[0]}")
-        return self
-
 
 class EnvConfig(Section):
     """The imitation environment (paper §III-A/§III-D); defaults in ``conf/env.yaml``."""

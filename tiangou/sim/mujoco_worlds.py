@@ -36,21 +36,13 @@ import copy
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from tiangou.errors import RobotSpecError
 from tiangou.robots.spec import RobotSpec
-from tiangou.sim.worlds import STATE_SIZE, STATE_SLICES
+from tiangou.sim.worlds import Worlds
 from tiangou.transforms import quat_to_matrix
-
-
-def _mujoco():
-    try:
-        import mujoco
-    except ImportError as exc:  # pragma: no cover - mujoco is a project dependency
-        raise RuntimeError("env.backend=mujoco needs the 'mujoco' package (pip install mujoco)") from exc
-    return mujoco
-
 
 _INTEGRATORS = {"implicitfast": "mjINT_IMPLICITFAST", "euler": "mjINT_EULER", "rk4": "mjINT_RK4"}
 _CONES = {"pyramidal": "mjCONE_PYRAMIDAL", "elliptic": "mjCONE_ELLIPTIC"}
@@ -62,7 +54,6 @@ def build_model(spec: RobotSpec, sim_dt: float, kp: float, kd: float, torque_lim
                 options: Any = None, gravity: float = -9.81):
     """The robot's URDF as an ``mujoco.MjModel`` (see the module docstring); ``options`` a
     :class:`tiangou.sim.config.MujocoConfig` (default: its defaults)."""
-    mujoco = _mujoco()
     from tiangou.sim.config import MujocoConfig
 
     o = options or MujocoConfig()
@@ -111,7 +102,6 @@ def model_indices(model: Any, spec: RobotSpec) -> tuple[int, int, np.ndarray, np
     """Where the spec's names live in a :func:`build_model` model: the base body, the floor geom, the leg
     joints' qpos and dof addresses (12,), and each geom's contact class (0–3 a foot's, 4 any other robot
     geom, −1 the floor)."""
-    mujoco = _mujoco()
     obj = mujoco.mjtObj
     base = mujoco.mj_name2id(model, obj.mjOBJ_BODY, spec.model.base_link)
     floor = mujoco.mj_name2id(model, obj.mjOBJ_GEOM, FLOOR)
@@ -140,51 +130,51 @@ def fill_state(state: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, qadr: np.n
     state[:, 34:37] = np.einsum("nij,nj->ni", rot, qvel[:, 3:6])
 
 
-class MujocoWorlds:
+def free_base(quat, ang_vel=None) -> tuple[list[float], np.ndarray | None]:
+    """A free joint's quaternion (w, x, y, z) and body-frame angular velocity of a base at ``quat``
+    (x, y, z, w) turning at ``ang_vel`` (world frame; None: not given)."""
+    quat = np.asarray(quat, dtype=float)
+    local = None if ang_vel is None else quat_to_matrix(quat).T @ np.asarray(ang_vel, dtype=float)
+    return [quat[3], quat[0], quat[1], quat[2]], local
+
+
+class MujocoModelWorlds(Worlds):
+    """What the CPU and GPU MuJoCo worlds share: the :func:`build_model` model, its indices, the masses."""
+
+    def _init_model(self, spec: RobotSpec, n: int, sim_dt: float, kp: float, kd: float, torque_limit: np.ndarray,
+                    options: Any) -> Any:
+        from tiangou.sim.config import MujocoConfig
+
+        self._init_arrays(spec, n, kp, kd, torque_limit)
+        self.pd = self.kp > 0 or self.kd > 0
+        self.options = options or MujocoConfig()
+        model = build_model(spec, sim_dt, self.kp, self.kd, self.torque_limit, self.options)
+        self._base, self._floor, self._qadr, self._dadr, self._geom_class = model_indices(model, spec)
+        self.num_links = model.nbody - 1
+        self._init_masses(model.body_mass[self._base], model.body_subtreemass[self._base])
+        return model
+
+
+class MujocoWorlds(MujocoModelWorlds):
     """``n`` MuJoCo worlds; the attributes and methods of :class:`tiangou.sim.worlds.BulletWorlds`."""
 
     backend = "mujoco"
 
     def __init__(self, spec: RobotSpec, n: int, sim_dt: float, kp: float, kd: float, torque_limit: np.ndarray,
                  options: Any = None):
-        mujoco = _mujoco()
-        self._mj = mujoco
-        self.spec = spec
-        self.n = n
-        self.kp, self.kd = float(kp), float(kd)
-        self.pd = self.kp > 0 or self.kd > 0
-        self.torque_limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (12,)).copy()
-        from tiangou.sim.config import MujocoConfig
-
-        self.options = options or MujocoConfig()
-        model = build_model(spec, sim_dt, self.kp, self.kd, self.torque_limit, self.options)
+        model = self._init_model(spec, n, sim_dt, kp, kd, torque_limit, options)
         self.models = [model] + [copy.copy(model) for _ in range(n - 1)]
         self.datas = [mujoco.MjData(m) for m in self.models]
-        self._base, self._floor, self._qadr, self._dadr, self._geom_class = model_indices(model, spec)
-        self.num_links = model.nbody - 1
-        self.base_mass0 = float(model.body_mass[self._base])
-        self.total_mass0 = float(model.body_subtreemass[self._base])
-        self.base_mass = np.full(n, self.base_mass0)
-        self.friction = np.ones(n)
-        self.state = np.zeros((n, STATE_SIZE))
-        for name, sl in STATE_SLICES.items():
-            setattr(self, name, self.state[:, sl])
-        self.rot = np.zeros((n, 3, 3))
-        self._rot_flat = self.rot.reshape(n, 9)
         self._touched = np.zeros(5, dtype=bool)
-        self.tau = np.zeros((n, 12))
-        self.foot_contact = np.zeros((n, 4), dtype=bool)
-        self.other_contact = np.zeros(n, dtype=bool)
         self._qpos = np.zeros((n, model.nq))
         self._qvel = np.zeros((n, model.nv))
         self._pushed: set[int] = set()
         threads = min(int(self.options.threads), n)
         self._pool = ThreadPoolExecutor(threads) if threads > 1 else None
-        self._chunks = [c.tolist() for c in np.array_split(np.arange(n), threads)] if threads > 1 else [list(range(n))]
-        for i in range(n):
-            self.set_dynamics(i, 1.0, self.base_mass0)
-            self.datas[i].qpos[2] = 1.0
-            mujoco.mj_forward(self.models[i], self.datas[i])
+        self._chunks = [c.tolist() for c in np.array_split(np.arange(n), max(threads, 1))]
+        for m, d in zip(self.models, self.datas, strict=True):
+            d.qpos[2] = 1.0
+            mujoco.mj_forward(m, d)
 
     # -- configuration ---------------------------------------------------------------------------
     def set_dynamics(self, i: int, friction: float, base_mass: float) -> None:
@@ -203,10 +193,6 @@ class MujocoWorlds:
     def simulated_base_mass(self, i: int) -> float:
         return float(self.models[i].body_mass[self._base])
 
-    def total_mass(self, i: int) -> float:
-        """Robot mass [kg] of world ``i`` including base-mass changes."""
-        return self.total_mass0 - self.base_mass0 + float(self.base_mass[i])
-
     def reset(self, i: int, q, dq, pos, quat, lin_vel, ang_vel) -> None:
         """Teleport world ``i`` to a full state (joint angles/velocities (12,), base pose and velocity)."""
         d = self.datas[i]
@@ -219,14 +205,13 @@ class MujocoWorlds:
         """Move world ``i``'s base to ``pos`` / ``quat`` (x, y, z, w), joints untouched; velocities are set
         where given (world frame)."""
         d = self.datas[i]
-        quat = np.asarray(quat, dtype=float)
         d.qpos[0:3] = pos
-        d.qpos[3:7] = [quat[3], quat[0], quat[1], quat[2]]
+        d.qpos[3:7], local = free_base(quat, ang_vel)
         if lin_vel is not None:
             d.qvel[0:3] = lin_vel
-        if ang_vel is not None:
-            d.qvel[3:6] = quat_to_matrix(quat).T @ np.asarray(ang_vel, dtype=float)
-        self._mj.mj_forward(self.models[i], d)
+        if local is not None:
+            d.qvel[3:6] = local
+        mujoco.mj_forward(self.models[i], d)
 
     # -- stepping --------------------------------------------------------------------------------
     def _run(self, fn) -> None:
@@ -241,12 +226,9 @@ class MujocoWorlds:
         """Run ``substeps`` physics steps of PD towards ``target`` (n, 12) [rad] (``delay``: world i aims at
         ``previous`` for its first delay[i] steps)."""
         if not self.pd:  # motors: the PD in Python at every physics step, as the PyBullet worlds do
-            for k in range(substeps):
-                self.read_joints()
-                aim = target if delay is None else np.where((k < delay)[:, None], previous, target)
-                self.step_torque(self.kp * (aim - self.q) - self.kd * self.dq)
+            self._python_pd(target, substeps, previous, delay)
             return
-        models, datas, step = self.models, self.datas, self._mj.mj_step
+        models, datas, step = self.models, self.datas, mujoco.mj_step
         target = np.asarray(target, dtype=float)
 
         def run(chunk: list[int]) -> None:
@@ -268,7 +250,7 @@ class MujocoWorlds:
         if self.pd:
             raise RuntimeError("step_torque needs worlds built with kp = kd = 0 (motor actuators)")
         np.clip(tau, -self.torque_limit, self.torque_limit, out=self.tau)
-        models, datas, step, tau_ = self.models, self.datas, self._mj.mj_step, self.tau
+        models, datas, step, tau_ = self.models, self.datas, mujoco.mj_step, self.tau
 
         def run(chunk: list[int]) -> None:
             for i in chunk:
@@ -303,7 +285,7 @@ class MujocoWorlds:
         """Refresh every state array (see :class:`tiangou.sim.worlds.BulletWorlds`)."""
         qpos, qvel, cls, floor = self._qpos, self._qvel, self._geom_class, self._floor
         rot = self._rot_flat
-        quat2mat = self._mj.mju_quat2Mat
+        quat2mat = mujoco.mju_quat2Mat
         touched = self._touched
         for i, d in enumerate(self.datas):
             qpos[i] = d.qpos

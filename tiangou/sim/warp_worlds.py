@@ -24,8 +24,7 @@ import numpy as np
 
 from tiangou.errors import ConfigError
 from tiangou.robots.spec import RobotSpec
-from tiangou.sim.mujoco_worlds import build_model, fill_state, model_indices
-from tiangou.sim.worlds import STATE_SIZE, STATE_SLICES
+from tiangou.sim.mujoco_worlds import MujocoModelWorlds, fill_state, free_base
 from tiangou.transforms import quat_to_matrix
 
 INSTALL_HINT = "pip install -c requirements.lock 'mujoco-warp' (or make setup EXTRAS=dev,warp)"
@@ -49,7 +48,7 @@ def warp_available(device: str = "cuda") -> tuple[bool, str]:
     return True, ""
 
 
-class WarpWorlds:
+class WarpWorlds(MujocoModelWorlds):
     """``n`` worlds in one MuJoCo Warp batch; the attributes and methods of
     :class:`tiangou.sim.worlds.BulletWorlds`."""
 
@@ -59,7 +58,7 @@ class WarpWorlds:
                  options: Any = None):
         from tiangou.sim.config import MujocoConfig
 
-        self.options = o = options or MujocoConfig()
+        o = options or MujocoConfig()
         ok, why = warp_available(o.warp_device)
         if not ok:
             raise ConfigError(why)
@@ -69,19 +68,7 @@ class WarpWorlds:
 
         self._wp, self._mjw = wp, mjw
         self.device = wp.get_device(o.warp_device)
-        self.spec = spec
-        self.n = n
-        self.kp, self.kd = float(kp), float(kd)
-        self.pd = self.kp > 0 or self.kd > 0
-        self.torque_limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (12,)).copy()
-        mjm = build_model(spec, sim_dt, self.kp, self.kd, self.torque_limit, o)
-        self.mjm = mjm
-        self._base, self._floor, self._qadr, self._dadr, self._geom_class = model_indices(mjm, spec)
-        self.num_links = mjm.nbody - 1
-        self.base_mass0 = float(mjm.body_mass[self._base])
-        self.total_mass0 = float(mjm.body_subtreemass[self._base])
-        self.base_mass = np.full(n, self.base_mass0)
-        self.friction = np.ones(n)
+        mjm = self._init_model(spec, n, sim_dt, kp, kd, torque_limit, o)
         mjd = mujoco.MjData(mjm)
         mjd.qpos[2] = 1.0
         mujoco.mj_forward(mjm, mjd)
@@ -100,13 +87,6 @@ class WarpWorlds:
         self._xfrc = np.zeros((n, mjm.nbody, 6), dtype=np.float32)
         self._pushed = False
         self._host_valid, self._state_dirty = True, False
-        self.state = np.zeros((n, STATE_SIZE))
-        for name, sl in STATE_SLICES.items():
-            setattr(self, name, self.state[:, sl])
-        self.rot = np.zeros((n, 3, 3))
-        self.tau = np.zeros((n, 12))
-        self.foot_contact = np.zeros((n, 4), dtype=bool)
-        self.other_contact = np.zeros(n, dtype=bool)
         self._graphs: dict[int, Any] = {}
 
     # -- configuration ---------------------------------------------------------------------------
@@ -125,9 +105,6 @@ class WarpWorlds:
     def simulated_base_mass(self, i: int) -> float:
         self._sync_model()
         return float(self.m.body_mass.numpy()[i, self._base])
-
-    def total_mass(self, i: int) -> float:
-        return self.total_mass0 - self.base_mass0 + float(self.base_mass[i])
 
     def _sync_model(self) -> None:
         if self._model_dirty:
@@ -158,13 +135,12 @@ class WarpWorlds:
 
     def set_base_state(self, i: int, pos, quat, lin_vel=None, ang_vel=None) -> None:
         self._download()
-        quat = np.asarray(quat, dtype=float)
         self._qpos[i, 0:3] = pos
-        self._qpos[i, 3:7] = [quat[3], quat[0], quat[1], quat[2]]
+        self._qpos[i, 3:7], local = free_base(quat, ang_vel)
         if lin_vel is not None:
             self._qvel[i, 0:3] = lin_vel
-        if ang_vel is not None:
-            self._qvel[i, 3:6] = quat_to_matrix(quat).T @ np.asarray(ang_vel, dtype=float)
+        if local is not None:
+            self._qvel[i, 3:6] = local
         self._state_dirty = True
 
     # -- stepping --------------------------------------------------------------------------------
@@ -186,10 +162,7 @@ class WarpWorlds:
              delay: np.ndarray | None = None) -> None:
         self._upload()
         if not self.pd:
-            for k in range(substeps):
-                self.read_joints()
-                aim = target if delay is None else np.where((k < delay)[:, None], previous, target)
-                self.step_torque(self.kp * (aim - self.q) - self.kd * self.dq)
+            self._python_pd(target, substeps, previous, delay)
             return
         target = np.asarray(target, dtype=np.float32)
         if delay is None or not np.any(delay):

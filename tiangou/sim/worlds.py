@@ -27,8 +27,9 @@ STATE_SLICES: dict[str, slice] = {"q": slice(0, 12), "dq": slice(12, 24), "pos":
 STATE_SIZE = 37
 
 
-class BulletWorlds:
-    """``n`` PyBullet worlds; state arrays have a leading axis of length n.
+class Worlds:
+    """What every backend's worlds hold (the seam of :mod:`tiangou.sim.backends`); arrays have a leading
+    axis of length n.
 
     State after :meth:`read_state`: ``q``/``dq`` (n, 12) [rad, rad/s], ``pos`` (n, 3) [m],
     ``quat`` (n, 4) (x, y, z, w), ``lin_vel``/``ang_vel`` (n, 3) world frame [m/s, rad/s],
@@ -39,13 +40,49 @@ class BulletWorlds:
     ``base_mass`` (n,) what :meth:`set_dynamics` last set.
     """
 
-    backend = "pybullet"
+    backend = ""
 
-    def __init__(self, spec: RobotSpec, n: int, sim_dt: float, kp: float, kd: float, torque_limit: np.ndarray):
+    def _init_arrays(self, spec: RobotSpec, n: int, kp: float, kd: float, torque_limit: np.ndarray) -> None:
         self.spec = spec
         self.n = n
         self.kp, self.kd = float(kp), float(kd)
         self.torque_limit = np.broadcast_to(np.asarray(torque_limit, dtype=float), (12,)).copy()
+        # one contiguous state row per world, so the reward takes all its differences in one go;
+        # q, dq, pos, quat, lin_vel and ang_vel are views into it (layout: STATE_SLICES)
+        self.state = np.zeros((n, STATE_SIZE))
+        for name, sl in STATE_SLICES.items():
+            setattr(self, name, self.state[:, sl])
+        self.rot = np.zeros((n, 3, 3))  # world-from-base rotation matrices
+        self._rot_flat = self.rot.reshape(n, 9)
+        self.tau = np.zeros((n, 12))
+        self.foot_contact = np.zeros((n, 4), dtype=bool)
+        self.other_contact = np.zeros(n, dtype=bool)
+        self.friction = np.ones(n)
+
+    def _init_masses(self, base_mass0: float, total_mass0: float) -> None:
+        self.base_mass0, self.total_mass0 = float(base_mass0), float(total_mass0)
+        self.base_mass = np.full(self.n, self.base_mass0)
+
+    def total_mass(self, i: int) -> float:
+        """Robot mass [kg] of world ``i`` including base-mass changes."""
+        return self.total_mass0 - self.base_mass0 + float(self.base_mass[i])
+
+    def _python_pd(self, target: np.ndarray, substeps: int, previous: np.ndarray | None,
+                   delay: np.ndarray | None) -> None:
+        """``substeps`` physics steps of the PD computed here at each one (joints read, torques applied)."""
+        for k in range(substeps):
+            self.read_joints()
+            aim = target if delay is None else np.where((k < delay)[:, None], previous, target)
+            self.step_torque(self.kp * (aim - self.q) - self.kd * self.dq)
+
+
+class BulletWorlds(Worlds):
+    """``n`` PyBullet worlds (the attributes of :class:`Worlds`)."""
+
+    backend = "pybullet"
+
+    def __init__(self, spec: RobotSpec, n: int, sim_dt: float, kp: float, kd: float, torque_limit: np.ndarray):
+        self._init_arrays(spec, n, kp, kd, torque_limit)
         self.clients: list[int] = []
         self.robots: list[BulletRobot] = []
         self.planes: list[int] = []
@@ -63,21 +100,9 @@ class BulletWorlds:
         self.feet = r0.feet.tolist()
         self._foot_set = set(self.feet)
         self.num_links = len(r0.joint_types)
-        self.base_mass0 = pb.getDynamicsInfo(r0.id, -1, physicsClientId=self.clients[0])[0]
-        self.total_mass0 = sum(pb.getDynamicsInfo(r0.id, j, physicsClientId=self.clients[0])[0]
-                               for j in range(-1, self.num_links))
-        self.base_mass = np.full(n, self.base_mass0)
-        self.friction = np.ones(n)
-        # one contiguous state row per world, so the reward takes all its differences in one go;
-        # q, dq, pos, quat, lin_vel and ang_vel are views into it (layout: STATE_SLICES)
-        self.state = np.zeros((n, STATE_SIZE))
-        for name, sl in STATE_SLICES.items():
-            setattr(self, name, self.state[:, sl])
-        self.rot = np.zeros((n, 3, 3))  # world-from-base rotation matrices
-        self._rot_flat = self.rot.reshape(n, 9)
-        self.tau = np.zeros((n, 12))
-        self.foot_contact = np.zeros((n, 4), dtype=bool)
-        self.other_contact = np.zeros(n, dtype=bool)
+        self._init_masses(pb.getDynamicsInfo(r0.id, -1, physicsClientId=self.clients[0])[0],
+                          sum(pb.getDynamicsInfo(r0.id, j, physicsClientId=self.clients[0])[0]
+                              for j in range(-1, self.num_links)))
 
     # -- configuration ---------------------------------------------------------------------------
     def set_dynamics(self, i: int, friction: float, base_mass: float) -> None:
@@ -100,10 +125,6 @@ class BulletWorlds:
     def simulated_base_mass(self, i: int) -> float:
         """Base mass [kg] of world ``i`` as the simulator has it."""
         return pb.getDynamicsInfo(self.ids[i], -1, physicsClientId=self.clients[i])[0]
-
-    def total_mass(self, i: int) -> float:
-        """Robot mass [kg] of world ``i`` including base-mass changes."""
-        return self.total_mass0 - self.base_mass0 + float(self.base_mass[i])
 
     def reset(self, i: int, q, dq, pos, quat, lin_vel, ang_vel) -> None:
         """Teleport world ``i`` to a full state (joint angles/velocities (12,), base pose and velocity)."""
