@@ -103,7 +103,7 @@ def export_task(checkpoint: Path, ppo: dict, train: dict, env: dict, clip_paths:
         result = export_checkpoint(checkpoint, p, out_dir)
         # what a robot needs beside the weights: the reference clips and the observation/action layout
         bundle = build_bundle(out_dir / BUNDLE_NAME, result.torchscript, reference_clips(clip_paths, e.robot), e,
-                              load_robot(e.robot), onnx=result.onnx)
+                              load_robot(e.robot), onnx=result.onnx, history=result.history)
         run.log_artifact(out_dir, "policy_files")
         run.log_metrics({"export.max_abs_diff_onnx": result.max_abs_diff_onnx,
                          "export.max_abs_diff_torchscript": result.max_abs_diff_torchscript,

@@ -18,3 +18,19 @@ value_loss_coef: 1.0
 max_grad_norm: 1.0
 init_noise_std: 0.5      # initial action std, in units of env.action_scale radians
 obs_normalization: true
+# The actor-critic architecture (tiangou/learn/models.py; `tiangou compare` trains them side by side):
+#   mlp          the paper's baseline and BO networks (actor_hidden_dims / critic_hidden_dims)
+#   ddpm         a DDPM actor: K reverse steps of a denoiser MLP (actor_hidden_dims), Gaussian last step; MLP critic
+#   transformer  Transformer actor and critic over the last `history` policy observations
+arch: mlp
+ddpm:
+  steps: 10              # K denoising steps per action (K denoiser passes forward, K backward)
+  schedule: cosine       # cosine | linear (Ho et al., rescaled to K steps)
+  embedding_dim: 16      # sinusoidal step embedding
+transformer:
+  history: 8             # H observations attended over (0.16 s at 50 Hz); the robot agent keeps the same window
+  d_model: 64
+  heads: 4
+  layers: 2
+  ff_dim: 128
+  pooling: last          # last: the newest observation's token; mean: all tokens

@@ -14,7 +14,8 @@ Modes, in order of precedence:
 - ``ramp``: from the measured pose to the default pose (+ gravity offset) over ``ramp_s``, after
   start-up and after every damping spell;
 - ``policy``: latest state → the training env's observation (:func:`tiangou.sim.observations.fill_observations`,
-  the same function) → policy → :func:`tiangou.sim.actions.action_targets` (the same function) →
+  the same function; for a policy with a history window, the last H of them, refilled with the
+  current one whenever the policy takes over, as at an episode start in training) → policy → :func:`tiangou.sim.actions.action_targets` (the same function) →
   safety layer → ``pd_tau_targets_lcmt`` with the training PD gains;
 - ``hold``: the default pose, when no policy has been pushed yet.
 
@@ -34,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from tiangou.deploy.bundle import Bundle, read_bundle
+from tiangou.deploy.bundle import Bundle, policy_history, read_bundle
 from tiangou.deploy.config import DeployConfig
 from tiangou.deploy.lcm_types import (
     leg_control_data_lcmt,
@@ -62,6 +63,7 @@ from tiangou.errors import DeployError
 from tiangou.paths import atomic_write
 from tiangou.robots.spec import RobotSpec, load_robot
 from tiangou.sim.actions import action_targets
+from tiangou.sim.history import ObsHistory
 from tiangou.sim.observations import critic_size, fill_observations, policy_layout, policy_size
 from tiangou.transforms import quat_to_matrix, yaw_of
 
@@ -93,6 +95,9 @@ class RobotAgent:
         self._next_tick: float | None = None
         self._prev_action = np.zeros(12)
         self._obs = np.zeros((1, 1), dtype=np.float32)
+        self._history: ObsHistory | None = None  # the policy's observation window (layout "history" > 1)
+        self._ticks = 0  # ticks run; a policy tick that does not follow a policy tick starts a new window
+        self._last_policy_tick = -2
         self._msg_id = 0
         self.sent = 0
         self.on_command: Callable[[Command, float], None] | None = None  # a hook for tests and the bench
@@ -212,6 +217,9 @@ class RobotAgent:
                                       self.acfg.root_leash_m, self.acfg.yaw_leash_rad)
         self._obs = np.zeros((1, critic_size(len(lay["ref_horizon"]))), dtype=np.float32)
         self._prev_action = np.zeros(12)
+        window = policy_history(lay)
+        self._history = ObsHistory(1, int(lay["obs_dim"]), window) if window > 1 else None
+        self._last_policy_tick = -2
         self.gravity_offset = self._offset()
 
     def _offset(self) -> np.ndarray:
@@ -250,6 +258,7 @@ class RobotAgent:
     def tick(self, now: float | None = None) -> Command | None:
         """One control step (call at ``control_hz``); returns what was sent (None while waiting)."""
         now = self.clock() if now is None else now
+        self._ticks += 1
         self._swap()
         st = self.state
         if not st.complete:
@@ -303,7 +312,12 @@ class RobotAgent:
         fixed, future = player.rows(st.pos, float(yaw_of(st.quat)), cmd_obs)
         fill_observations(self._obs, st.as_row()[None], quat_to_matrix(st.quat)[None],
                           (st.contact > 0.5)[None].astype(float), self._prev_action[None], fixed[None], future[None])
-        action = self.bundle.policy(self._obs[0, :int(lay["obs_dim"])])
+        obs = self._obs[:, :int(lay["obs_dim"])]
+        if self._history is not None:  # the window restarts whenever the policy (re)takes over, as an episode does
+            fresh = self._last_policy_tick != self._ticks - 1
+            obs = self._history.reset(obs) if fresh else self._history.push(obs)
+        self._last_policy_tick = self._ticks
+        action = self.bundle.policy(obs[0])
         player.advance()
         a, target = action_targets(action, player.q_target(), lay["action_mode"], lay["action_scale"],
                                    lay["action_clip"], self.spec.q_lower, self.spec.q_upper, self.gravity_offset)

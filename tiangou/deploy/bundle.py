@@ -3,6 +3,8 @@
 Members (read into memory, never extracted to disk by name, so a crafted zip cannot write files):
 
 - ``policy.pt`` — TorchScript, ``actions = policy(obs)`` (normaliser inside; :mod:`tiangou.learn.export`);
+  ``obs`` is the last ``layout["history"]`` policy observations, oldest first, flattened (1 for
+  an MLP or DDPM actor, H for the Transformer; :mod:`tiangou.sim.history`);
 - ``policy.onnx`` — the same in ONNX (optional);
 - ``reference.npz`` — per clip ``i``: ``q_i`` (K, 12), ``root_pos_i`` (K, 3), ``root_quat_i`` (K, 4),
   ``phase_command_i`` (K, 5), at the control rate (the training env's :class:`~tiangou.sim.motion_table.MotionTable`);
@@ -34,8 +36,11 @@ MAX_MEMBER_BYTES = 512 * 2**20
 _FIXED_TIME = (2020, 1, 1, 0, 0, 0)
 
 
-def policy_layout_of(env_cfg: Any, spec: Any) -> dict[str, Any]:
-    """The observation/action contract of a policy trained in env ``env_cfg`` on robot ``spec``."""
+def policy_layout_of(env_cfg: Any, spec: Any, history: int = 1) -> dict[str, Any]:
+    """The observation/action contract of a policy trained in env ``env_cfg`` on robot ``spec``.
+
+    history: policy observations per policy input (the Transformer's window H; 1 otherwise).
+    """
     from tiangou.sim.observations import policy_layout, policy_size
 
     horizon = [int(h) for h in env_cfg.ref_horizon]
@@ -45,6 +50,7 @@ def policy_layout_of(env_cfg: Any, spec: Any) -> dict[str, Any]:
         "obs_dim": policy_size(len(horizon)),
         "obs_layout": [list(b) for b in policy_layout(horizon)],
         "ref_horizon": horizon,
+        "history": int(history),
         "num_actions": 12,
         "action_mode": env_cfg.action_mode,
         "action_scale": float(env_cfg.action_scale),
@@ -58,16 +64,17 @@ def policy_layout_of(env_cfg: Any, spec: Any) -> dict[str, Any]:
 
 
 def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg: Any, spec: Any,
-                 onnx: str | Path | None = None) -> dict[str, Any]:
+                 onnx: str | Path | None = None, history: int = 1) -> dict[str, Any]:
     """Write the bundle to ``out``; returns ``{"path", "sha256", "size", "layout"}``.
 
-    ``clips``: the MotionClips the policy was trained on; ``env_cfg``: its env section.
+    ``clips``: the MotionClips the policy was trained on; ``env_cfg``: its env section;
+    ``history``: the policy's observation window (``ExportResult.history``).
     """
     from tiangou.robots.stand import static_stand_torque
     from tiangou.robots.urdf_model import parse_urdf
     from tiangou.sim.motion_table import MotionTable
 
-    layout = policy_layout_of(env_cfg, spec)
+    layout = policy_layout_of(env_cfg, spec, history)
     table = MotionTable.for_env(clips, env_cfg, spec.name)
     arrays: dict[str, np.ndarray] = {}
     meta = []
@@ -156,6 +163,11 @@ class _Members:
         return info
 
 
+def policy_history(layout: dict[str, Any]) -> int:
+    """The layout's observation window (bundles from before the Transformer have none: 1)."""
+    return int(layout.get("history", 1))
+
+
 def bundle_info(data: bytes, where: str = "bundle") -> dict[str, Any]:
     """``deploy.json`` of a bundle (layout, clips, gravity offset) without loading the policy."""
     return _Members(data, where).info()
@@ -184,8 +196,13 @@ def read_bundle(data: bytes, runtime: str = "torchscript", where: str = "bundle"
         except RuntimeError as exc:
             raise DeployError(f"{where}: policy.pt is not a TorchScript module ({exc})") from None
     policy = Policy(runtime, model)
-    probe = policy(np.zeros(int(layout["obs_dim"])))
+    inputs = int(layout["obs_dim"]) * policy_history(layout)
+    try:
+        probe = policy(np.zeros(inputs))
+    except Exception as exc:  # a policy of another input size: TorchScript and onnxruntime raise their own errors
+        raise DeployError(f"{where}: the policy does not take {inputs} inputs ({layout['obs_dim']} observations × "
+                          f"history {policy_history(layout)}, as the layout says): {str(exc).splitlines()[0]}") from None
     if probe.shape != (int(layout["num_actions"]),):
-        raise DeployError(f"{where}: the policy maps {layout['obs_dim']} observations to shape {probe.shape}, "
+        raise DeployError(f"{where}: the policy maps {inputs} inputs to shape {probe.shape}, "
                           f"the layout says {layout['num_actions']} actions")
     return Bundle(info, clips, policy)

@@ -63,12 +63,21 @@ def read_checkpoint(path: str | Path, required: tuple[str, ...] = ACTOR_KEYS,
 
 
 def build_actor(ppo: PPOConfig, obs_dim: int, num_actions: int) -> torch.nn.Module:
-    """An rsl-rl ``MLPModel`` actor as :func:`~tiangou.learn.rsl_config.train_cfg` configures it."""
+    """The actor of ``ppo.arch`` as :func:`~tiangou.learn.rsl_config.train_cfg` configures it.
+
+    obs_dim: the size of one policy observation (the env's ``policy`` group); an actor that reads a
+    window of H of them (the Transformer) takes H·obs_dim inputs and has ``history`` H.
+    """
     from rsl_rl.utils import resolve_class
 
+    from tiangou.learn.rsl_config import default_obs_groups
+
     cls, kwargs = resolve_class(train_cfg_actor(ppo))
-    obs = TensorDict({"policy": torch.zeros(1, obs_dim)}, batch_size=[1])
-    return cls(obs, {"actor": ["policy"]}, "actor", num_actions, **kwargs)
+    groups = {"policy": torch.zeros(1, obs_dim)}
+    if ppo.history:
+        groups["policy_history"] = torch.zeros(1, ppo.history * obs_dim)
+    obs = TensorDict(groups, batch_size=[1])
+    return cls(obs, {"actor": default_obs_groups(ppo)["actor"]}, "actor", num_actions, **kwargs)
 
 
 def train_cfg_actor(ppo: PPOConfig) -> dict[str, Any]:
@@ -77,22 +86,39 @@ def train_cfg_actor(ppo: PPOConfig) -> dict[str, Any]:
     return train_cfg(ppo, TrainConfig(num_envs=1, num_steps_per_env=1))["actor"]
 
 
+def _actor_sizes(checkpoint: str | Path, data: dict[str, Any], ppo: PPOConfig) -> tuple[int, int]:
+    """(obs_dim per policy observation, num_actions) of a checkpoint's actor.
+
+    From ``infos`` where the trainer recorded them; older checkpoints (MLP only): from the weights.
+    """
+    infos = data.get("infos") or {}
+    if isinstance(infos, dict) and "obs_dim" in infos and "num_actions" in infos:
+        return int(infos["obs_dim"]), int(infos["num_actions"])
+    state = data["actor_state_dict"]
+    linear = sorted((k for k in state if k.startswith("mlp.") and k.endswith(".weight") and k.split(".")[1].isdigit()),
+                    key=lambda k: int(k.split(".")[1]))
+    if ppo.arch != "mlp" or not linear:
+        raise DataError(f"{checkpoint}: not a checkpoint of a {ppo.arch} actor (it records no observation size "
+                        f"and its actor_state_dict holds no MLP weights)")
+    return state[linear[0]].shape[1], state[linear[-1]].shape[0]
+
+
 def load_actor(checkpoint: str | Path, ppo: PPOConfig) -> torch.nn.Module:
     """The actor (normaliser included) of an rsl-rl checkpoint written by the trainer, in eval mode.
 
-    Input and output sizes are read from the weights; ``ppo`` gives the architecture, and a
-    mismatch (other hidden sizes or activation) raises :class:`DataError` naming the file. The file
-    is read by :func:`read_checkpoint` (no pickled code runs).
+    Input and output sizes come from the checkpoint (``infos``, or an MLP's weights); ``ppo``
+    gives the architecture, and a mismatch (another arch, hidden sizes or activation) raises
+    :class:`DataError` naming the file. The file is read by :func:`read_checkpoint` (no pickled code runs).
     """
-    state = read_checkpoint(checkpoint, ACTOR_KEYS)["actor_state_dict"]
+    data = read_checkpoint(checkpoint, ACTOR_KEYS)
+    state = data["actor_state_dict"]
     if not isinstance(state, dict) or not any(k.startswith("mlp.") for k in state):
-        raise DataError(f"{checkpoint}: not a training checkpoint (actor_state_dict holds no MLP weights)")
-    linear = sorted((k for k in state if k.startswith("mlp.") and k.endswith(".weight")),
-                    key=lambda k: int(k.split(".")[1]))
-    obs_dim, num_actions = state[linear[0]].shape[1], state[linear[-1]].shape[0]
+        raise DataError(f"{checkpoint}: not a training checkpoint (actor_state_dict holds no network weights)")
+    obs_dim, num_actions = _actor_sizes(checkpoint, data, ppo)
     actor = build_actor(ppo, obs_dim, num_actions)
     try:
         actor.load_state_dict(state)
     except RuntimeError as exc:
-        raise DataError(f"{checkpoint}: weights do not match the ppo config's architecture: {exc}") from exc
+        raise DataError(f"{checkpoint}: weights do not match the ppo config's architecture "
+                        f"(ppo.arch {ppo.arch}): {exc}") from exc
     return actor.eval()

@@ -11,16 +11,54 @@ from __future__ import annotations
 import math
 from typing import Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from tiangou.config import Section
 
 Activation = Literal["relu", "tanh", "elu"]
+Arch = Literal["mlp", "ddpm", "transformer"]
+
+
+class DDPMConfig(Section):
+    """The DDPM actor (``ppo.arch: ddpm``; :mod:`tiangou.learn.models`): its denoiser is an MLP of
+    ``actor_hidden_dims`` and ``activation``."""
+
+    steps: int = Field(10, ge=1, le=1000, description="K: reverse (denoising) steps per action.")
+    schedule: Literal["cosine", "linear"] = Field(
+        "cosine", description="Noise schedule: cosine (Nichol & Dhariwal) or Ho et al.'s linear, rescaled to K steps.")
+    embedding_dim: int = Field(16, ge=2, multiple_of=2, description="Sinusoidal step-embedding size.")
+
+
+class TransformerConfig(Section):
+    """The Transformer actor-critic (``ppo.arch: transformer``; :mod:`tiangou.learn.models`).
+
+    ``actor_hidden_dims``/``critic_hidden_dims`` do not apply to it; ``activation`` neither (GELU blocks).
+    """
+
+    history: int = Field(8, ge=1, le=256, description=(
+        "H: policy observations it attends over (the env's policy_history group; the robot-side "
+        "agent keeps the same window)."))
+    d_model: int = Field(64, ge=4, description="Token width.")
+    heads: int = Field(4, ge=1, description="Attention heads (d_model must be a multiple).")
+    layers: int = Field(2, ge=1, description="Encoder blocks.")
+    ff_dim: int = Field(128, ge=1, description="Feed-forward width of a block.")
+    pooling: Literal["last", "mean"] = Field("last", description="Output token: the newest observation's, or the mean.")
+
+    @model_validator(mode="after")
+    def _heads_divide(self) -> TransformerConfig:
+        if self.d_model % self.heads:
+            raise ValueError(f"d_model {self.d_model} is not a multiple of heads {self.heads}")
+        return self
 
 
 class PPOConfig(Section):
     """Network architecture and PPO hyperparameters (paper Tables I–III, Eq. 11)."""
 
+    arch: Arch = Field("mlp", description=(
+        "Actor-critic architecture: mlp (the paper's baseline and BO networks), ddpm (a DDPM actor, MLP critic) "
+        "or transformer (Transformer actor and critic over an observation history); see tiangou/learn/models.py."))
+    ddpm: DDPMConfig = Field(default_factory=DDPMConfig, description="Settings of arch ddpm.")
+    transformer: TransformerConfig = Field(default_factory=TransformerConfig, description="Settings of arch transformer.")
     activation: Activation = Field("relu", description="Hidden-layer activation of actor and critic.")
     actor_hidden_dims: list[int] = Field([512, 512], description="Hidden layer widths of the actor MLP.")
     critic_hidden_dims: list[int] = Field([512, 512], description="Hidden layer widths of the critic MLP.")
@@ -45,6 +83,11 @@ class PPOConfig(Section):
         if not v or any(w < 1 for w in v):
             raise ValueError("hidden sizes must be a non-empty list of positive integers")
         return v
+
+    @property
+    def history(self) -> int | None:
+        """The ``policy_history`` window the actor reads: H for the Transformer, None (only ``policy``) else."""
+        return self.transformer.history if self.arch == "transformer" else None
 
 
 class TrainConfig(Section):

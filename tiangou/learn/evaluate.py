@@ -22,6 +22,7 @@ import torch
 from tensordict import TensorDict
 
 from tiangou.motion.clip import MotionClip
+from tiangou.sim.history import ObsHistory
 from tiangou.sim.reward import TERM_NAMES, orientation_error
 from tiangou.transforms import yaw_of
 
@@ -70,10 +71,11 @@ def _forward_speed(lin_vel: np.ndarray, quat: np.ndarray) -> np.ndarray:
 @torch.no_grad()
 def evaluate_policy(policy: torch.nn.Module, clips: list[MotionClip], env_cfg: Any, episodes: int, seed: int = 0,
                     max_steps: int | None = None, device: str = "cpu") -> EvalResult:
-    """Run ``episodes`` deterministic episodes of ``policy`` (an rsl-rl ``MLPModel`` actor).
+    """Run ``episodes`` deterministic episodes of ``policy`` (an rsl-rl ``MLPModel`` actor or subclass).
 
-    ``policy`` is called on a TensorDict with the ``policy`` observation group (B, obs_dim) and
-    returns actions (B, 12). ``max_steps`` caps each episode (default: the env's time limit).
+    ``policy`` is called on a TensorDict with the ``policy`` observation group (B, obs_dim), and,
+    for an actor with a ``history`` window H (the Transformer), ``policy_history`` (B, H·obs_dim);
+    it returns actions (B, 12). ``max_steps`` caps each episode (default: the env's time limit).
     """
     from tiangou.sim.batch import ImitationBatch
 
@@ -87,10 +89,18 @@ def evaluate_policy(policy: torch.nn.Module, clips: list[MotionClip], env_cfg: A
         survived = np.zeros(n, dtype=bool)
         ret, length = np.zeros(n), np.zeros(n, dtype=int)
         sums = {k: np.zeros(n) for k in ("sq_q", "pos", "rot", "v", "v_ref", *TERM_NAMES)}
+        window = getattr(policy, "history", None)
+        history = ObsHistory(n, batch.policy_dim, window) if window else None
+        if history is not None:
+            history.reset(batch.obs[:, :batch.policy_dim])
         for _ in range(limit):
-            obs = torch.as_tensor(batch.obs[:, :batch.policy_dim], device=device)
-            actions = policy(TensorDict({"policy": obs}, batch_size=[n])).cpu().numpy().astype(float)
+            groups = {"policy": torch.as_tensor(batch.obs[:, :batch.policy_dim], device=device)}
+            if history is not None:
+                groups["policy_history"] = torch.as_tensor(history.flat, device=device)
+            actions = policy(TensorDict(groups, batch_size=[n])).cpu().numpy().astype(float)
             terminated, truncated = batch.step(actions, time_out=length + 1 >= limit)
+            if history is not None:  # ended episodes keep stepping uncounted: no refill needed
+                history.push(batch.obs[:, :batch.policy_dim])
             rows = t.row(batch.clip, batch.frame)
             m = alive.astype(float)
             ret += m * batch.reward

@@ -1,8 +1,10 @@
 """Export the actor, observation normaliser included, to TorchScript and ONNX and check both.
 
 The exported function is ``actions = policy(obs)``: ``obs`` is the actor's observation vector (the
-env's ``policy`` group, unnormalised, shape (B, obs_dim)), ``actions`` the deterministic action (the
-Gaussian mean, shape (B, num_actions), in the env's action units). The empirical normaliser of
+env's ``policy`` group, unnormalised, shape (B, obs_dim); for an actor with a history window H, the
+Transformer, the ``policy_history`` group, shape (B, H·obs_dim) with obs_dim = H × one observation),
+``actions`` the deterministic action (the Gaussian mean, shape (B, num_actions), in the env's action
+units). The DDPM actor's export is its K-step reverse chain unrolled (x_K = 0, so it is deterministic). The empirical normaliser of
 rsl-rl sits inside both files, so a robot-side runtime feeds raw observations.
 
 Both files are checked against the live actor on random observations drawn around the
@@ -35,11 +37,12 @@ class ExportResult:
 
     torchscript: str  #: path of the TorchScript module
     onnx: str  #: path of the ONNX model (input "obs", output "actions", dynamic batch)
-    obs_dim: int
+    obs_dim: int  #: inputs of the exported function (history × one policy observation)
     num_actions: int
     max_abs_diff_torchscript: float
     max_abs_diff_onnx: float
     samples: int
+    history: int = 1  #: policy observations per input (H of the Transformer, else 1)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -66,8 +69,8 @@ def export_policy(actor: nn.Module, out_dir: str | Path, samples: int = 256, ato
                   seed: int = 0, stem: str = "policy") -> ExportResult:
     """Write ``<stem>.pt`` (TorchScript) and ``<stem>.onnx`` of ``actor`` into ``out_dir`` and check them.
 
-    actor: an rsl-rl ``MLPModel`` (it provides ``as_jit``/``as_onnx``, which copy the normaliser,
-    the MLP and the deterministic head). Returns an :class:`ExportResult`; also writes
+    actor: an rsl-rl ``MLPModel`` or one of :mod:`tiangou.learn.models` (they provide
+    ``as_jit``/``as_onnx``, which copy the normaliser, the network and the deterministic head). Returns an :class:`ExportResult`; also writes
     ``<stem>.json`` with the same fields for the robot side.
     """
     import onnxruntime as ort
@@ -99,7 +102,8 @@ def export_policy(actor: nn.Module, out_dir: str | Path, samples: int = 256, ato
     from_onnx = session.run(["actions"], {"obs": x.numpy().astype(np.float32)})[0]
     d_jit = float(np.max(np.abs(from_jit - reference)))
     d_onnx = float(np.max(np.abs(from_onnx - reference)))
-    result = ExportResult(str(jit_path), str(onnx_path), obs_dim, int(reference.shape[1]), d_jit, d_onnx, samples)
+    result = ExportResult(str(jit_path), str(onnx_path), obs_dim, int(reference.shape[1]), d_jit, d_onnx, samples,
+                          int(getattr(actor, "history", None) or 1))
     with atomic_write(out / f"{stem}.json") as tmp:
         tmp.write_text(json.dumps(result.to_dict(), indent=2))
     if not (d_jit <= atol and d_onnx <= atol):

@@ -43,27 +43,57 @@ def minibatch_plan(num_envs: int, num_steps_per_env: int, batch_size: int) -> Mi
     return MiniBatchPlan(rollout, batch_size, count, size, rollout - count * size)
 
 
+#: ``ppo.arch`` → the rsl-rl model class of the actor and of the critic
+MODEL_CLASSES: dict[str, tuple[str, str]] = {
+    "mlp": ("rsl_rl.models:MLPModel", "rsl_rl.models:MLPModel"),
+    "ddpm": ("tiangou.learn.models:DDPMModel", "rsl_rl.models:MLPModel"),
+    "transformer": ("tiangou.learn.models:TransformerModel", "tiangou.learn.models:TransformerModel"),
+}
+
+
+def default_obs_groups(ppo: PPOConfig) -> dict[str, list[str]]:
+    """What each model reads: the Transformer the ``policy_history`` group (its critic also ``critic``)."""
+    if ppo.arch == "transformer":
+        return {"actor": ["policy_history"], "critic": ["policy_history", "critic"]}
+    return {"actor": ["policy"], "critic": ["critic"]}
+
+
+def model_cfgs(ppo: PPOConfig) -> tuple[dict[str, Any], dict[str, Any]]:
+    """rsl-rl's ``actor`` and ``critic`` model configs (without the distribution) for ``ppo.arch``."""
+    actor_cls, critic_cls = MODEL_CLASSES[ppo.arch]
+    base = {"activation": ppo.activation, "obs_normalization": ppo.obs_normalization}
+    actor = {"class_name": actor_cls, **base, "hidden_dims": list(ppo.actor_hidden_dims)}
+    critic = {"class_name": critic_cls, **base, "hidden_dims": list(ppo.critic_hidden_dims)}
+    if ppo.arch == "ddpm":
+        actor.update(ppo.ddpm.model_dump())
+    elif ppo.arch == "transformer":
+        t = ppo.transformer.model_dump()
+        actor.update(t)
+        critic.update(t)
+    return actor, critic
+
+
 def train_cfg(ppo: PPOConfig, train: TrainConfig, logger: dict[str, Any] | None = None,
               obs_groups: dict[str, list[str]] | None = None) -> dict[str, Any]:
     """rsl-rl's ``train_cfg`` for :class:`rsl_rl.runners.OnPolicyRunner`.
 
     ``obs_groups`` defaults to the env's groups: the actor sees ``policy``, the critic ``critic``
-    (the policy group plus privileged state: asymmetric actor-critic). ``logger`` is rsl-rl's writer
+    (the policy group plus privileged state: asymmetric actor-critic); the Transformer reads
+    ``policy_history`` instead (:func:`default_obs_groups`). The models are ``ppo.arch``'s
+    (:data:`MODEL_CLASSES`, :mod:`tiangou.learn.models`). ``logger`` is rsl-rl's writer
     config (``{"class_name": "module:Class", **kwargs}``); None means tensorboard if a log dir is
     given to the runner.
     """
     plan = minibatch_plan(train.num_envs, train.num_steps_per_env, ppo.batch_size)
-    model = {"class_name": "rsl_rl.models:MLPModel", "activation": ppo.activation,
-             "obs_normalization": ppo.obs_normalization}
+    actor, critic = model_cfgs(ppo)
     cfg: dict[str, Any] = {
         "num_steps_per_env": train.num_steps_per_env,
         "save_interval": train.save_interval,
-        "obs_groups": obs_groups or {"actor": ["policy"], "critic": ["critic"]},
+        "obs_groups": obs_groups or default_obs_groups(ppo),
         "check_for_nan": True,
-        "actor": {**model, "hidden_dims": list(ppo.actor_hidden_dims),
-                  "distribution_cfg": {"class_name": "rsl_rl.modules.distribution:GaussianDistribution",
-                                       "init_std": ppo.init_noise_std, "std_type": "scalar"}},
-        "critic": {**model, "hidden_dims": list(ppo.critic_hidden_dims)},
+        "actor": {**actor, "distribution_cfg": {"class_name": "rsl_rl.modules.distribution:GaussianDistribution",
+                                                "init_std": ppo.init_noise_std, "std_type": "scalar"}},
+        "critic": critic,
         "algorithm": {
             "class_name": "rsl_rl.algorithms:PPO",
             "learning_rate": ppo.learning_rate,

@@ -59,7 +59,7 @@ def train_policy(ppo: PPOConfig, train: TrainConfig, env_cfg: Any, clips: list[M
     if resume_from and not Path(resume_from).is_file():
         raise DataError(f"--resume {resume_from}: no such checkpoint file (a model_<iteration>.pt that training wrote)")
     start = time.perf_counter()
-    env = make_env(env_cfg, clips, train.num_envs, train.seed, train.workers, train.device)
+    env = make_env(env_cfg, clips, train.num_envs, train.seed, train.workers, train.device, ppo.history)
     try:
         trainer = PolicyTrainer(env, ppo, train, log_dir=log_dir, logger=logger, verbose=verbose)
         initial = None

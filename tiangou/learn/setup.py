@@ -29,8 +29,11 @@ def reference_clips(paths: Sequence[str | Path], robot: str = "tiangou") -> list
 
 
 def make_env(env_cfg: Any, clips: list[MotionClip], num_envs: int, seed: int, workers: int = 1,
-             device: str = "cpu") -> Any:
-    """A :class:`tiangou.sim.TiangouVecEnv` of ``num_envs`` envs over ``clips`` (an rsl-rl VecEnv)."""
+             device: str = "cpu", history: int | None = None) -> Any:
+    """A :class:`tiangou.sim.TiangouVecEnv` of ``num_envs`` envs over ``clips`` (an rsl-rl VecEnv).
+
+    history: the ``policy_history`` window (``PPOConfig.history``: H for the Transformer actor, else None).
+    """
     from tiangou.sim.vec_env import TiangouVecEnv
 
-    return TiangouVecEnv(clips, num_envs, env_cfg, device=device, workers=workers, seed=seed)
+    return TiangouVecEnv(clips, num_envs, env_cfg, device=device, workers=workers, seed=seed, history=history)

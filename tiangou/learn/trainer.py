@@ -126,7 +126,9 @@ class PolicyTrainer:
         runner.current_learning_iteration = self.iteration
         saved = runner.alg.save()
         saved["iter"] = runner.current_learning_iteration
-        saved["infos"] = {"env_steps": int(self.env_steps), "iterations": int(self.iteration)}
+        # the actor's sizes, so evaluation and export rebuild any architecture without the env
+        saved["infos"] = {"env_steps": int(self.env_steps), "iterations": int(self.iteration),
+                          "obs_dim": int(self.env.num_obs), "num_actions": int(self.env.num_actions)}
         with atomic_write(path) as tmp:
             torch.save(saved, tmp)
         with _quiet(self.quiet):

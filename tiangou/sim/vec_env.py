@@ -3,6 +3,9 @@
 - ``get_observations()`` → TensorDict with groups ``policy`` (num_envs, policy_dim) and ``critic``
   (num_envs, critic_dim) = policy + privileged (base linear velocity, foot contacts, height);
   a runner's ``obs_groups`` of ``{"actor": ["policy"], "critic": ["critic"]}`` is the intended use.
+  With ``history=H`` (not None) also ``policy_history`` (num_envs, H·policy_dim): the last H policy
+  observations, oldest first, refilled with the first observation of each new episode
+  (:class:`~tiangou.sim.history.ObsHistory`; the Transformer actor reads it).
 - ``step(actions)`` → (obs, rewards (N,), dones (N,) long 0/1, extras); finished environments are
   reset inside ``step`` and their new observation returned. ``extras["time_outs"]`` (N,) marks
   truncations (time limit via ``episode_length_buf``, or the clip's end) for value bootstrapping;
@@ -29,6 +32,7 @@ from tiangou.motion.clip import MotionClip
 from tiangou.robots.spec import RobotSpec, load_robot
 from tiangou.sim.batch import ImitationBatch
 from tiangou.sim.config import EnvConfig
+from tiangou.sim.history import ObsHistory
 from tiangou.sim.observations import critic_size, policy_size
 from tiangou.sim.reward import TERM_NAMES
 from tiangou.sim.termination import REASONS
@@ -39,7 +43,8 @@ class TiangouVecEnv(VecEnv):
     """``num_envs`` imitation environments of ``clips`` (see module docstring)."""
 
     def __init__(self, clips: list[MotionClip], num_envs: int, cfg: EnvConfig | None = None, device: str = "cpu",
-                 workers: int = 1, seed: int = 0, spec: RobotSpec | None = None, start_method: str = "fork"):
+                 workers: int = 1, seed: int = 0, spec: RobotSpec | None = None, start_method: str = "fork",
+                 history: int | None = None):
         self.cfg = cfg or EnvConfig()
         spec = spec or load_robot(self.cfg.robot)
         self.num_envs = int(num_envs)
@@ -64,6 +69,9 @@ class TiangouVecEnv(VecEnv):
             self._pool = WorkerPool(clips, [len(p) for p in parts], self.cfg.model_dump(mode="json"), spec.source,
                                     [[seeds[i] for i in p] for p in parts], start_method)
             obs = np.concatenate(self._pool.observations())
+        self._history = ObsHistory(self.num_envs, self.num_obs, history) if history else None
+        if self._history is not None:
+            self._history.reset(obs[:, :self.num_obs])
         self._obs = self._to_obs(obs)
 
     # -- VecEnv ----------------------------------------------------------------------------------
@@ -78,6 +86,8 @@ class TiangouVecEnv(VecEnv):
         else:
             obs = np.concatenate(self._pool.reset())
         self.episode_length_buf.zero_()
+        if self._history is not None:
+            self._history.reset(obs[:, :self.num_obs])
         self._obs = self._to_obs(obs)
         return self._obs
 
@@ -94,6 +104,8 @@ class TiangouVecEnv(VecEnv):
         done = r["terminated"] | r["truncated"]
         if done.any():
             lengths[done] = 0
+        if self._history is not None:
+            self._history.push(r["obs"][:, :self.num_obs], done)
         if not self._on_cpu:
             self.episode_length_buf.copy_(torch.from_numpy(lengths))
         self._obs = self._to_obs(r["obs"])
@@ -121,7 +133,10 @@ class TiangouVecEnv(VecEnv):
 
     def _to_obs(self, obs: np.ndarray) -> TensorDict:
         t = self._tensor(np.ascontiguousarray(obs, dtype=np.float32))
-        return TensorDict({"policy": t[:, :self.num_obs], "critic": t}, batch_size=[self.num_envs], device=self.device)
+        groups = {"policy": t[:, :self.num_obs], "critic": t}
+        if self._history is not None:
+            groups["policy_history"] = self._tensor(self._history.flat.copy())
+        return TensorDict(groups, batch_size=[self.num_envs], device=self.device)
 
     def _episode_log(self, r: dict[str, np.ndarray], done: np.ndarray) -> dict[str, float]:
         if not done.any():
