@@ -27,17 +27,13 @@ import numpy as np
 from prefect import task
 
 from tasks.tracking import TrackedRun, tracked_run
+from tiangou.bo.space import PPO_FIELDS  # search-space key -> ppo field
 from tiangou.errors import ConfigError, TrialFailed
 
 #: objectives ``bo.objective`` may name
 OBJECTIVES = ("train", "synthetic")
 #: attribute of an exception raised by a trial: the traceback formatted where it was raised (a str)
 TRACEBACK_ATTR = "tiangou_trial_traceback"
-
-#: search-space key -> PPO config (``tiangou.learn.PPOConfig``) field
-PPO_FIELDS = {"activation": "activation", "actor_hidden": "actor_hidden_dims", "critic_hidden": "critic_hidden_dims",
-              "learning_rate": "learning_rate", "clip": "clip_param", "epochs": "num_learning_epochs",
-              "batch_size": "batch_size", "gamma": "gamma", "lam": "lam"}
 
 
 def ppo_overrides(config: dict[str, Any], source: str = "the search space") -> dict[str, Any]:

@@ -47,7 +47,7 @@ from tiangou.paths import PROJECT_ROOT
 PLATFORM_PACKAGES = ("tiangou", "tasks", "flows")
 #: distributions whose versions are part of every key (they decide the numbers a stage produces)
 COMPUTE_PACKAGES = ("torch", "rsl-rl-lib", "pybullet", "numpy", "scipy", "pandas", "pyarrow", "gymnasium", "osqp",
-                    "onnx", "onnxruntime")
+                    "onnx", "onnxruntime", "mujoco", "mujoco-warp")
 #: a stage whose code closure includes this module also covers the shipped robot descriptions
 _ROBOT_LOADER = "tiangou.robots.spec"
 

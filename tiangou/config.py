@@ -48,6 +48,7 @@ SECTIONS: dict[str, str] = {
     "train": "tiangou.learn.config:TrainConfig",
     "deploy": "tiangou.deploy.config:DeployConfig",
     "evaluate": "tiangou.evaluate.config:EvaluateConfig",
+    "compare": "tiangou.learn.compare:CompareConfig",
 }
 
 #: section name -> its YAML file under conf/ (default: "<name>.yaml").

@@ -73,7 +73,7 @@ def test_resume_restores_what_rsl_rl_load_restores(trained, trot_clips, tmp_path
         ours.load(str(path))
         theirs = PolicyTrainer(env, PPO, train, log_dir=str(tmp_path / "theirs"))
         infos = theirs.runner.load(str(path), map_location="cpu")
-        assert infos == {"env_steps": 32, "iterations": 2}
+        assert infos == {"env_steps": 32, "iterations": 2, "obs_dim": env.num_obs, "num_actions": 12}
         assert ours.runner.current_learning_iteration == theirs.runner.current_learning_iteration == 2
         assert (ours.iteration, ours.env_steps) == (2, 32)
         for name in ("_raw_actor", "_raw_critic"):

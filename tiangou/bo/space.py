@@ -21,6 +21,11 @@ from tiangou.paths import conf_dir
 
 KINDS = ("categorical", "ordinal", "log", "log2", "widths")
 
+#: search-space key -> PPO config (``tiangou.learn.PPOConfig``) field
+PPO_FIELDS = {"activation": "activation", "actor_hidden": "actor_hidden_dims", "critic_hidden": "critic_hidden_dims",
+              "learning_rate": "learning_rate", "clip": "clip_param", "epochs": "num_learning_epochs",
+              "batch_size": "batch_size", "gamma": "gamma", "lam": "lam"}
+
 
 def _normalise(col: np.ndarray) -> np.ndarray:
     lo, hi = float(col.min()), float(col.max())

@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tiangou.learn.config import PPOConfig, TrainConfig
+
+if TYPE_CHECKING:  # rsl-rl imports the model classes by name (MODEL_CLASSES); this line puts their code in the
+    import tiangou.learn.models  # noqa: F401  training stage's cache key (tasks.caching's import scan)
 
 
 @dataclass(frozen=True)

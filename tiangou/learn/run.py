@@ -32,18 +32,22 @@ class TrainOutcome:
     plan: MiniBatchPlan
     learning_rate: float  #: at the end (moves only under the adaptive schedule)
     history: list[IterationStats] = field(default_factory=list)
+    actor_parameters: int = 0  #: trainable parameters of the actor (its std included)
+    critic_parameters: int = 0
 
     def curve(self) -> list[dict[str, Any]]:
-        """The learning curve: one row per iteration of this call."""
+        """The learning curve: one row per iteration of this call (wall times of its rollout and update [s])."""
         return [{"iteration": s.iteration, "env_steps": s.env_steps, "mean_return": s.mean_return,
                  "mean_episode_length": s.mean_episode_length, "mean_step_reward": s.mean_step_reward,
-                 "learning_rate": s.learning_rate, **{f"loss_{k}": v for k, v in s.losses.items()}}
+                 "learning_rate": s.learning_rate, "collect_s": s.collect_s, "learn_s": s.learn_s,
+                 **{f"loss_{k}": v for k, v in s.losses.items()}}
                 for s in self.history]
 
     def summary(self) -> dict[str, Any]:
         return {"checkpoint": self.checkpoint, "initial_checkpoint": self.initial_checkpoint,
                 "iterations": self.iterations, "env_steps": self.env_steps, "seconds": self.seconds,
-                "learning_rate": self.learning_rate, "minibatch_plan": asdict(self.plan)}
+                "learning_rate": self.learning_rate, "minibatch_plan": asdict(self.plan),
+                "actor_parameters": self.actor_parameters, "critic_parameters": self.critic_parameters}
 
 
 def train_policy(ppo: PPOConfig, train: TrainConfig, env_cfg: Any, clips: list[MotionClip], log_dir: str,
@@ -70,8 +74,10 @@ def train_policy(ppo: PPOConfig, train: TrainConfig, env_cfg: Any, clips: list[M
         history = trainer.learn(max(0, train.iterations - trainer.iteration), on_iteration)
         trainer.close()
         final = os.path.join(log_dir, f"model_{trainer.iteration}.pt")
+        alg = trainer.runner.alg
         return TrainOutcome(final, initial, trainer.iteration, trainer.env_steps, time.perf_counter() - start,
-                            trainer.plan, trainer.learning_rate, history)
+                            trainer.plan, trainer.learning_rate, history,
+                            sum(p.numel() for p in alg.actor.parameters()), sum(p.numel() for p in alg.critic.parameters()))
     finally:
         close = getattr(env, "close", None)
         if close is not None:

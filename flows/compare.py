@@ -1,0 +1,147 @@
+"""Flow ``compare``: policy architectures trained side by side, as the paper's §IV-B compares them.
+
+For each variant of ``compare.archs`` (:mod:`tiangou.learn.compare`: baseline MLP, BO-tuned MLP,
+DDPM actor, Transformer actor-critic, or any named set of ``ppo`` overrides) and each seed of
+``compare.seeds``: train (the cached ``train-policy`` stage, so a rerun with the same settings
+reads the trained policies back), evaluate with the same deterministic episodes, and export +
+register (``<train.register_name>-<variant>``, alias ``train.register_alias``) when ``compare.export``.
+
+Runs: one parent ``compare:<preset>`` in experiment ``<prefix>-compare``; under it one run per
+variant and seed (``arch:<variant>``, tag ``variant``), which holds the learning curve as step
+metrics (``curve.mean_return``, ``curve.loss_total``… against env steps: the MLflow UI overlays
+them when the children are selected) and the table's figures; its train, evaluate and export
+stages are its children. The parent holds ``comparison.json``/``.csv``/``.md``, the Fig. 9 and
+Fig. 10 analogues (``figures/fig9_returns.png``, ``figures/fig10_total_loss.png``), a metric per
+variant and figure (``<variant>.cost_ratio``…), and the table as its description.
+
+A cache hit gives the curve and wall times of the run that trained the policy (tag ``cached``).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import tempfile
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from prefect import flow
+
+from flows.stage_runner import run_stage
+from tasks.tracking import flow_experiment, markdown_table, tracked_run
+from tasks.train import evaluate_task, export_task, train_task
+from tiangou.config import load_config
+from tiangou.errors import ConfigError
+from tiangou.learn.compare import (
+    COLUMNS,
+    comparison_rows,
+    curve_figure,
+    run_figures,
+    variant_ppo,
+    with_total_loss,
+)
+
+#: the learning-curve columns logged as step metrics of a variant's run
+CURVE_KEYS = ("mean_return", "mean_step_reward", "mean_episode_length", "loss_total", "loss_surrogate", "loss_value",
+              "loss_entropy")
+
+
+def _csv(rows: list[dict[str, Any]]) -> str:
+    cols = list(dict.fromkeys(c for r in rows for c in r))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, cols)
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+@flow(name="compare", log_prints=False, validate_parameters=False)
+def compare_flow(preset: str | None = None, overrides: Sequence[str] = (), archs: Sequence[str] | None = None,
+                 steps: int | None = None, clips: Sequence[str] = (), refresh: bool = False,
+                 progress: Callable[[str, Any], None] | None = None) -> dict[str, Any]:
+    """Train, evaluate and export every variant; the comparison table and where it is recorded.
+
+    progress: called as ``progress(label, stats)`` after every PPO iteration (``label`` is
+    ``variant`` or ``variant/seed``).
+    """
+    cfg = load_config(preset, list(overrides))
+    cc = cfg.section("compare")
+    names = list(archs or cc.archs)
+    if not names:
+        raise ConfigError("compare: no variants to train (compare.archs or --archs is empty)")
+    if len(set(names)) != len(names):
+        raise ConfigError(f"compare: variant named twice in {names}")
+    variants = {n: variant_ppo(cfg.ppo, cc, n) for n in names}  # every variant checked before anything trains
+    budget = steps or cc.total_env_steps or cfg.train.total_env_steps
+    train_base = cfg.train.model_copy(update={"total_env_steps": budget})
+    env = cfg.env.model_dump(mode="json")
+    clip_paths = [str(c) for c in (clips or cfg.train.clips)]
+    experiment = flow_experiment("compare", cfg.run.experiment_prefix)
+    settings = {"compare": cc.model_dump(mode="json") | {"archs": names, "total_env_steps": budget},
+                "train": train_base.model_dump(mode="json"), "env": env,
+                "variants": {n: p.model_dump(mode="json") for n, p in variants.items()}}
+    figures: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
+    curves: dict[str, list[list[dict[str, Any]]]] = {n: [] for n in names}
+    per_run: list[dict[str, Any]] = []
+    with tracked_run(experiment, f"compare:{preset or 'default'}", config=settings,
+                     tags={"stage": "compare", "variants": ",".join(names),
+                           "clips": ",".join(clip_paths) or "synthetic-trot"}) as parent:
+        for seed in cc.seeds:
+            train = train_base.model_copy(update={"seed": seed})
+            t = train.model_dump(mode="json")
+            for name in names:
+                ppo_cfg = variants[name]
+                ppo = ppo_cfg.model_dump(mode="json")
+                label = name if len(cc.seeds) == 1 else f"{name}/{seed}"
+                with tracked_run(experiment, f"arch:{label}", parent_run_id=parent.run_id,
+                                 config={"ppo": ppo, "train": t},
+                                 tags={"stage": "compare-variant", "variant": name, "arch": ppo_cfg.arch,
+                                       "seed": seed}) as child:
+                    common = {"_experiment": experiment, "_parent_run_id": child.run_id}
+                    hook = (lambda stats, _label=label: progress(_label, stats)) if progress else None
+                    stage = run_stage("train", train_task, refresh=refresh, ppo=ppo, train=t, env=env,
+                                      clip_paths=clip_paths, resume_from=None, _progress=hook, **common)
+                    trained = stage.result
+                    evaluation = evaluate_task(trained["checkpoint"], ppo, t, env, clip_paths, "trained", **common)
+                    curve = with_total_loss(trained["curve"], ppo_cfg)
+                    row = run_figures(curve, ppo_cfg, trained["seconds"], trained["env_steps"], evaluation, cc.tail,
+                                      trained.get("actor_parameters"))
+                    for r in curve:
+                        child.log_metrics({f"curve.{k}": r[k] for k in CURVE_KEYS if r.get(k) is not None},
+                                          step=int(r["env_steps"]))
+                    child.log_metrics({k: v for k, v in row.items() if isinstance(v, (int, float)) and v is not None
+                                       and not isinstance(v, bool)})
+                    child.log_dict(curve, "learning_curve.json")
+                    exported = None
+                    if cc.export:
+                        t_export = {**t, "register_name": f"{train.register_name}-{name}"}
+                        exported = export_task(trained["checkpoint"], ppo, t_export, env, clip_paths, **common)
+                        child.set_tags({"registered": f"{exported['registered_name']} v{exported['version']}"})
+                    child.set_tags({"cached": stage.cached, "checkpoint": trained["checkpoint"],
+                                    "train_run_id": trained["mlflow_run_id"]})
+                figures[name].append(row)
+                curves[name].append(curve)
+                per_run.append({"variant": name, "seed": seed, "run_id": child.run_id, "cached": stage.cached,
+                                "checkpoint": trained["checkpoint"], "evaluation": evaluation, "figures": row,
+                                "export": exported})
+        rows = comparison_rows(figures, cc.reference)
+        columns = [c for c in COLUMNS if any(c in r for r in rows)]
+        table_md = markdown_table(rows, columns, digits=3)
+        parent.log_dict({"rows": rows, "runs": per_run, "settings": settings}, "comparison.json")
+        parent.log_text(_csv(rows), "comparison.csv")
+        parent.log_text(table_md + "\n", "comparison.md")
+        with tempfile.TemporaryDirectory() as tmp:
+            tmp_path = Path(tmp)
+            fig9 = curve_figure(curves, "mean_return", "mean episode return", "Episode return (cf. paper Fig. 9)",
+                                tmp_path / "fig9_returns.png")
+            fig10 = curve_figure(curves, "loss_total", "total PPO loss", "Total loss (cf. paper Fig. 10)",
+                                 tmp_path / "fig10_total_loss.png")
+            parent.log_artifact(fig9, "figures")
+            parent.log_artifact(fig10, "figures")
+        parent.log_metrics({f"{r['variant']}.{k}": r[k] for r in rows for k in columns[4:]
+                            if isinstance(r.get(k), float)})
+        parent.set_description(f"### Architectures compared ({budget} env steps each, seeds {cc.seeds})\n\n"
+                               + table_md)
+    return {"parent_run_id": parent.run_id, "experiment": experiment, "rows": rows, "runs": per_run,
+            "env_steps": budget}
