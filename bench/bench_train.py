@@ -25,7 +25,6 @@ import argparse
 import time
 
 import torch
-from tensordict import TensorDict
 
 from tiangou.config import load_config
 from tiangou.learn import PolicyTrainer, make_env, reference_clips
@@ -41,7 +40,7 @@ def measure(cfg, iterations: int) -> dict:
     """Env-only and training rates of one configuration (module docstring)."""
     ppo, train, env_cfg = cfg.ppo, cfg.train.model_copy(update={"workers": 1}), cfg.env
     clips = reference_clips(train.clips, env_cfg.robot)
-    env = make_env(env_cfg, clips, train.num_envs, seed=train.seed)
+    env = make_env(env_cfg, clips, train.num_envs, seed=train.seed, history=ppo.history)
     trainer = PolicyTrainer(env, ppo, train)
     steps = iterations * train.batch_per_iteration
     trainer.learn(1)  # warm-up: first-call allocations, normaliser initialisation
@@ -51,7 +50,7 @@ def measure(cfg, iterations: int) -> dict:
         obs = env.get_observations()
         with torch.inference_mode():
             for _ in range(iterations * train.num_steps_per_env):
-                obs, _, _, _ = env.step(actor(TensorDict({"policy": obs["policy"]}, batch_size=[env.num_envs])))
+                obs, _, _, _ = env.step(actor(obs))
 
     env_wall, env_cpu = timed(env_only)
     tr_wall, tr_cpu = timed(lambda: trainer.learn(iterations))

@@ -136,7 +136,7 @@ def compare_flow(preset: str | None = None, overrides: Sequence[str] = (), archs
             fig9 = curve_figure(curves, "mean_return", "mean episode return", "Episode return (cf. paper Fig. 9)",
                                 tmp_path / "fig9_returns.png")
             fig10 = curve_figure(curves, "loss_total", "total PPO loss", "Total loss (cf. paper Fig. 10)",
-                                 tmp_path / "fig10_total_loss.png")
+                                 tmp_path / "fig10_total_loss.png", log=True)
             parent.log_artifact(fig9, "figures")
             parent.log_artifact(fig10, "figures")
         parent.log_metrics({f"{r['variant']}.{k}": r[k] for r in rows for k in columns[4:]

@@ -85,6 +85,8 @@ def test_layout_checks_name_what_differs(memq_agent, tiny_bundle):
     assert "observation layout" in agent.check_layout({**layout, "obs_dim": layout["obs_dim"] + 1})
     assert "control_dt" in agent.check_layout({**layout, "control_dt": 0.01})
     assert "incomplete layout" in agent.check_layout({"robot": "tiangou"})
+    assert "observation history 0" in agent.check_layout({**layout, "history": 0})
+    assert agent.check_layout({k: v for k, v in layout.items() if k != "history"}) is None  # bundles before it: 1
 
 
 def test_agent_restores_the_last_good_policy(memq_agent, tiny_bundle, deploy_cfg, tiangou_spec):

@@ -183,6 +183,13 @@ def test_each_architecture_runs_through_the_robot_agent(trained, trot_clips, tia
     window = np.random.default_rng(0).normal(size=ex.obs_dim).astype(np.float32)
     np.testing.assert_allclose(onnx.policy(window), read_bundle(data).policy(window), atol=1e-5)
 
+    if arch == "transformer":  # a layout that misstates the window is refused when the bundle is read
+        from tiangou.errors import DeployError
+
+        build_bundle(tmp_path / "wrong.zip", ex.torchscript, trot_clips, EnvConfig(), tiangou_spec, history=1)
+        with pytest.raises(DeployError, match=r"does not take 77 inputs \(77 observations × history 1"):
+            read_bundle((tmp_path / "wrong.zip").read_bytes())
+
     step = Lockstep(cfg.deploy, KEY, tiangou_spec)
     try:
         assert step.push(data).accepted
@@ -206,3 +213,13 @@ def test_each_architecture_runs_through_the_robot_agent(trained, trot_clips, tia
             assert np.array_equal(h, np.broadcast_to(h[-1], h.shape))
     finally:
         step.close()
+
+
+def test_the_bo_trial_objective_takes_any_architecture():
+    """BO's trial (train + evaluate in one MLflow run) runs a Transformer unchanged."""
+    from tasks.train import train_and_evaluate
+
+    ppo = _ppo("transformer").model_dump(mode="json")
+    out = train_and_evaluate(ppo, TrainConfig(**TINY_TRAIN).model_dump(mode="json"), EnvConfig().model_dump(mode="json"),
+                             [], _experiment="tiangou-test-train")
+    assert out["status"] == "ok" and out["env_steps"] == 32 and np.isfinite(out["average_return"])

@@ -68,6 +68,10 @@ from tiangou.sim.observations import critic_size, fill_observations, policy_layo
 from tiangou.transforms import quat_to_matrix, yaw_of
 
 
+#: the longest observation window a policy may ask the agent to keep (the Transformer's H)
+MAX_HISTORY = 256
+
+
 class RobotAgent:
     """See the module docstring. ``lc``: an ``lcm.LCM``; ``key``: the shared HMAC key;
     ``clock``: seconds, monotonic (a test may pass simulated time)."""
@@ -146,6 +150,8 @@ class RobotAgent:
                 return f"control_dt {layout['control_dt']} s, this agent runs at {self.acfg.control_hz:g} Hz"
             if layout["action_mode"] not in ("offset", "absolute"):
                 return f"unknown action_mode {layout['action_mode']!r}"
+            if not 1 <= policy_history(layout) <= MAX_HISTORY:
+                return f"observation history {layout['history']}, expected 1 to {MAX_HISTORY} observations"
         except (KeyError, TypeError, ValueError) as exc:
             return f"incomplete layout ({exc!r})"
         return None

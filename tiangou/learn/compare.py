@@ -207,8 +207,11 @@ def comparison_rows(runs: Mapping[str, Sequence[Mapping[str, Any]]], reference: 
 
 
 def curve_figure(curves: Mapping[str, Sequence[Sequence[Mapping[str, Any]]]], key: str, ylabel: str, title: str,
-                 path: str | Path) -> Path:
-    """One line per variant and seed of ``key`` against env steps (Fig. 9: mean_return; Fig. 10: loss_total)."""
+                 path: str | Path, log: bool = False) -> Path:
+    """One line per variant and seed of ``key`` against env steps (Fig. 9: mean_return; Fig. 10: loss_total).
+
+    log: a symmetric-log y axis (linear below 0.1), so a loss's first updates do not flatten its tail.
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -222,6 +225,8 @@ def curve_figure(curves: Mapping[str, Sequence[Sequence[Mapping[str, Any]]]], ke
             x = [r["env_steps"] for r in curve if r.get(key) is not None]
             y = [r[key] for r in curve if r.get(key) is not None]
             ax.plot(x, y, color=f"C{i}", alpha=1.0 if j == 0 else 0.5, label=name if j == 0 else None)
+    if log:
+        ax.set_yscale("symlog", linthresh=0.1)
     ax.set_xlabel("env steps")
     ax.set_ylabel(ylabel)
     ax.set_title(title)

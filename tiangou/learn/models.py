@@ -115,7 +115,6 @@ class DDPMModel(MLPModel):
         head_out = self.distribution.input_dim if self.distribution is not None else output_dim
         self.mlp = DenoisingChain(self._get_latent_dim(), head_out, list(hidden_dims), activation, steps, schedule,
                                   embedding_dim)
-        self.history = 1
 
 
 class _Attention(nn.Module):
