@@ -15,7 +15,7 @@ from tensordict import TensorDict
 from tests.deploy.conftest import KEY
 from tests.learn.conftest import TINY_PPO, TINY_TRAIN
 from tiangou.errors import ConfigError, DataError
-from tiangou.learn import EnvConfig, PPOConfig, TrainConfig, build_actor, load_actor
+from tiangou.learn import EnvConfig, PPOConfig, TrainConfig, load_actor
 from tiangou.learn.models import DenoisingChain, HistoryTransformer, cosine_schedule
 from tiangou.learn.rsl_config import train_cfg
 from tiangou.sim.history import ObsHistory

@@ -67,7 +67,6 @@ from tiangou.sim.history import ObsHistory
 from tiangou.sim.observations import critic_size, fill_observations, policy_layout, policy_size
 from tiangou.transforms import quat_to_matrix, yaw_of
 
-
 #: the longest observation window a policy may ask the agent to keep (the Transformer's H)
 MAX_HISTORY = 256
 
