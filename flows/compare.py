@@ -14,7 +14,9 @@ stages are its children. The parent holds ``comparison.json``/``.csv``/``.md``, 
 Fig. 10 analogues (``figures/fig9_returns.png``, ``figures/fig10_total_loss.png``), a metric per
 variant and figure (``<variant>.cost_ratio``…), and the table as its description.
 
-A cache hit gives the curve and wall times of the run that trained the policy (tag ``cached``).
+A cache hit gives the curve and wall times of the run that trained the policy (tag ``cached``). A
+variant whose training diverges (NaN/inf) ends its run FAILED and appears in the table with
+``status: diverged`` and the reason; the others go on.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from flows.stage_runner import run_stage
 from tasks.tracking import flow_experiment, markdown_table, tracked_run
 from tasks.train import evaluate_task, export_task, train_task
 from tiangou.config import load_config
-from tiangou.errors import ConfigError
+from tiangou.errors import ConfigError, TrainingDiverged
 from tiangou.learn.compare import (
     COLUMNS,
     comparison_rows,
@@ -45,6 +47,44 @@ from tiangou.learn.compare import (
 #: the learning-curve columns logged as step metrics of a variant's run
 CURVE_KEYS = ("mean_return", "mean_step_reward", "mean_episode_length", "loss_total", "loss_surrogate", "loss_value",
               "loss_entropy")
+
+
+def _run_variant(experiment: str, parent_id: str, name: str, label: str, ppo_cfg: Any, train: Any,
+                 env: dict[str, Any], clip_paths: list[str], cc: Any, refresh: bool,
+                 hook: Callable | None) -> tuple[dict[str, Any], list[dict[str, Any]], dict[str, Any]]:
+    """Train, evaluate and export one variant under its own child run: (table figures, curve, record).
+
+    A diverged training ends the child run FAILED (its ``error`` tag says why) and raises
+    :class:`~tiangou.errors.TrainingDiverged`.
+    """
+    ppo, t = ppo_cfg.model_dump(mode="json"), train.model_dump(mode="json")
+    with tracked_run(experiment, f"arch:{label}", parent_run_id=parent_id, config={"ppo": ppo, "train": t},
+                     tags={"stage": "compare-variant", "variant": name, "arch": ppo_cfg.arch,
+                           "seed": train.seed}) as child:
+        common = {"_experiment": experiment, "_parent_run_id": child.run_id}
+        stage = run_stage("train", train_task, refresh=refresh, ppo=ppo, train=t, env=env, clip_paths=clip_paths,
+                          resume_from=None, _progress=hook, **common)
+        trained = stage.result
+        evaluation = evaluate_task(trained["checkpoint"], ppo, t, env, clip_paths, "trained", **common)
+        curve = with_total_loss(trained["curve"], ppo_cfg)
+        row = run_figures(curve, ppo_cfg, trained["seconds"], trained["env_steps"], evaluation, cc.tail,
+                          trained.get("actor_parameters"))
+        for r in curve:
+            child.log_metrics({f"curve.{k}": r[k] for k in CURVE_KEYS if r.get(k) is not None},
+                              step=int(r["env_steps"]))
+        child.log_metrics({k: v for k, v in row.items() if isinstance(v, (int, float)) and v is not None
+                           and not isinstance(v, bool)})
+        child.log_dict(curve, "learning_curve.json")
+        exported = None
+        if cc.export:
+            t_export = {**t, "register_name": f"{train.register_name}-{name}"}
+            exported = export_task(trained["checkpoint"], ppo, t_export, env, clip_paths, **common)
+            child.set_tags({"registered": f"{exported['registered_name']} v{exported['version']}"})
+        child.set_tags({"cached": stage.cached, "checkpoint": trained["checkpoint"],
+                        "train_run_id": trained["mlflow_run_id"]})
+    record = {"run_id": child.run_id, "cached": stage.cached, "checkpoint": trained["checkpoint"],
+              "evaluation": evaluation, "figures": row, "export": exported}
+    return row, curve, record
 
 
 def _csv(rows: list[dict[str, Any]]) -> str:
@@ -83,49 +123,28 @@ def compare_flow(preset: str | None = None, overrides: Sequence[str] = (), archs
                 "variants": {n: p.model_dump(mode="json") for n, p in variants.items()}}
     figures: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
     curves: dict[str, list[list[dict[str, Any]]]] = {n: [] for n in names}
+    failed: dict[str, list[str]] = {n: [] for n in names}
     per_run: list[dict[str, Any]] = []
     with tracked_run(experiment, f"compare:{preset or 'default'}", config=settings,
                      tags={"stage": "compare", "variants": ",".join(names),
                            "clips": ",".join(clip_paths) or "synthetic-trot"}) as parent:
         for seed in cc.seeds:
             train = train_base.model_copy(update={"seed": seed})
-            t = train.model_dump(mode="json")
             for name in names:
                 ppo_cfg = variants[name]
-                ppo = ppo_cfg.model_dump(mode="json")
                 label = name if len(cc.seeds) == 1 else f"{name}/{seed}"
-                with tracked_run(experiment, f"arch:{label}", parent_run_id=parent.run_id,
-                                 config={"ppo": ppo, "train": t},
-                                 tags={"stage": "compare-variant", "variant": name, "arch": ppo_cfg.arch,
-                                       "seed": seed}) as child:
-                    common = {"_experiment": experiment, "_parent_run_id": child.run_id}
-                    hook = (lambda stats, _label=label: progress(_label, stats)) if progress else None
-                    stage = run_stage("train", train_task, refresh=refresh, ppo=ppo, train=t, env=env,
-                                      clip_paths=clip_paths, resume_from=None, _progress=hook, **common)
-                    trained = stage.result
-                    evaluation = evaluate_task(trained["checkpoint"], ppo, t, env, clip_paths, "trained", **common)
-                    curve = with_total_loss(trained["curve"], ppo_cfg)
-                    row = run_figures(curve, ppo_cfg, trained["seconds"], trained["env_steps"], evaluation, cc.tail,
-                                      trained.get("actor_parameters"))
-                    for r in curve:
-                        child.log_metrics({f"curve.{k}": r[k] for k in CURVE_KEYS if r.get(k) is not None},
-                                          step=int(r["env_steps"]))
-                    child.log_metrics({k: v for k, v in row.items() if isinstance(v, (int, float)) and v is not None
-                                       and not isinstance(v, bool)})
-                    child.log_dict(curve, "learning_curve.json")
-                    exported = None
-                    if cc.export:
-                        t_export = {**t, "register_name": f"{train.register_name}-{name}"}
-                        exported = export_task(trained["checkpoint"], ppo, t_export, env, clip_paths, **common)
-                        child.set_tags({"registered": f"{exported['registered_name']} v{exported['version']}"})
-                    child.set_tags({"cached": stage.cached, "checkpoint": trained["checkpoint"],
-                                    "train_run_id": trained["mlflow_run_id"]})
+                hook = (lambda stats, _label=label: progress(_label, stats)) if progress else None
+                try:
+                    row, curve, record = _run_variant(experiment, parent.run_id, name, label, ppo_cfg, train, env,
+                                                      clip_paths, cc, refresh, hook)
+                except TrainingDiverged as exc:  # a failed variant is a finding, not the end of the comparison
+                    failed[name].append(f"seed {seed}: {exc}")
+                    per_run.append({"variant": name, "seed": seed, "status": "diverged", "reason": str(exc)})
+                    continue
                 figures[name].append(row)
                 curves[name].append(curve)
-                per_run.append({"variant": name, "seed": seed, "run_id": child.run_id, "cached": stage.cached,
-                                "checkpoint": trained["checkpoint"], "evaluation": evaluation, "figures": row,
-                                "export": exported})
-        rows = comparison_rows(figures, cc.reference)
+                per_run.append({"variant": name, "seed": seed, "status": "ok", **record})
+        rows = comparison_rows(figures, cc.reference, {n: variants[n].arch for n in names}, failed)
         columns = [c for c in COLUMNS if any(c in r for r in rows)]
         table_md = markdown_table(rows, columns, digits=3)
         parent.log_dict({"rows": rows, "runs": per_run, "settings": settings}, "comparison.json")
@@ -139,7 +158,7 @@ def compare_flow(preset: str | None = None, overrides: Sequence[str] = (), archs
                                  tmp_path / "fig10_total_loss.png", log=True)
             parent.log_artifact(fig9, "figures")
             parent.log_artifact(fig10, "figures")
-        parent.log_metrics({f"{r['variant']}.{k}": r[k] for r in rows for k in columns[4:]
+        parent.log_metrics({f"{r['variant']}.{k}": r[k] for r in rows for k in columns
                             if isinstance(r.get(k), float)})
         parent.set_description(f"### Architectures compared ({budget} env steps each, seeds {cc.seeds})\n\n"
                                + table_md)

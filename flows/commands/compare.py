@@ -12,7 +12,7 @@ from rich.table import Table
 from flows.commands._common import Overrides, Preset, console, mlflow_run_link, overrides_of
 
 #: the table's columns the terminal shows (all of them are in comparison.json)
-SHOWN = (("variant", "variant", "{}"), ("arch", "arch", "{}"), ("actor_parameters", "actor params", "{:.0f}"),
+SHOWN = (("variant", "variant", "{}"), ("arch", "arch", "{}"), ("status", "status", "{}"), ("actor_parameters", "actor params", "{:.0f}"),
          ("us_per_env_step", "µs/env step", "{:.0f}"), ("update_us_per_env_step", "update µs/step", "{:.0f}"),
          ("cost_ratio", "cost ×", "{:.2f}"), ("update_cost_ratio", "update ×", "{:.2f}"),
          ("final_return", "final return", "{:.2f}"), ("return_fluctuation", "return fluct.", "{:.2f}"),

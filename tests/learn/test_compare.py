@@ -81,15 +81,20 @@ def test_compare_flow_one_parent_a_child_per_variant_and_the_cache():
     from flows.compare import compare_flow
 
     seen: list[str] = []
-    out = compare_flow(None, _overrides(), ["baseline", "bo", "ddpm", "transformer"],
+    boom = ['compare.variants.boom={"learning_rate": 1.0e30}']  # Adam steps of ~1e30: it diverges at once
+    out = compare_flow(None, _overrides() + boom, ["baseline", "bo", "ddpm", "transformer", "boom"],
                        progress=lambda label, stats: seen.append(label))
-    assert seen == ["baseline", "baseline", "bo", "bo", "ddpm", "ddpm", "transformer", "transformer"]
+    assert seen == ["baseline", "baseline", "bo", "bo", "ddpm", "ddpm", "transformer", "transformer"]  # boom: none
     rows = {r["variant"]: r for r in out["rows"]}
-    assert list(rows) == ["baseline", "bo", "ddpm", "transformer"] and out["env_steps"] == 32
+    assert list(rows) == ["baseline", "bo", "ddpm", "transformer", "boom"] and out["env_steps"] == 32
+    # a diverged variant is a row of the table, not the end of the comparison
+    assert rows["boom"]["status"] == "diverged" and rows["boom"]["seeds"] == 0 and "cost_ratio" not in rows["boom"]
+    assert "NaN" in rows["boom"]["reason"] or "inf" in rows["boom"]["reason"]
+    assert all(rows[n]["status"] == "ok" for n in ("baseline", "bo", "ddpm", "transformer"))
     assert rows["baseline"]["cost_ratio"] == 1.0
     assert rows["ddpm"]["arch"] == "ddpm" and rows["ddpm"]["update_cost_ratio"] > 0
     assert rows["bo"]["actor_parameters"] != rows["baseline"]["actor_parameters"]
-    assert all(r["us_per_env_step"] > 0 and "average_return" in r for r in rows.values())
+    assert all(r["us_per_env_step"] > 0 and "average_return" in r for n, r in rows.items() if n != "boom")
 
     c = client()
     parent = c.get_run(out["parent_run_id"])
@@ -100,8 +105,10 @@ def test_compare_flow_one_parent_a_child_per_variant_and_the_cache():
     assert {"comparison.json", "comparison.csv", "comparison.md", "figures/fig9_returns.png",
             "figures/fig10_total_loss.png"} <= artifacts
     children = c.search_runs([parent.info.experiment_id], f"tags.mlflow.parentRunId = '{parent.info.run_id}'")
-    assert sorted(r.data.tags["variant"] for r in children) == ["baseline", "bo", "ddpm", "transformer"]
-    for child in children:
+    assert sorted(r.data.tags["variant"] for r in children) == ["baseline", "bo", "boom", "ddpm", "transformer"]
+    failed = [r for r in children if r.data.tags["variant"] == "boom"]
+    assert failed[0].info.status == "FAILED" and failed[0].data.tags["error"].startswith("TrainingDiverged")
+    for child in (r for r in children if r.data.tags["variant"] != "boom"):
         history = c.get_metric_history(child.info.run_id, "curve.loss_total")
         assert [m.step for m in history] == [16, 32]  # one point per iteration, against env steps
         stages = c.search_runs([parent.info.experiment_id], f"tags.mlflow.parentRunId = '{child.info.run_id}'")

@@ -179,27 +179,39 @@ def run_figures(curve: Sequence[Mapping[str, Any]], ppo: PPOConfig, train_second
 
 
 #: the columns of the table, in order
-COLUMNS = ("variant", "arch", "seeds", "actor_parameters", "us_per_env_step", "collect_us_per_env_step",
+COLUMNS = ("variant", "arch", "seeds", "status", "diverged", "actor_parameters", "us_per_env_step", "collect_us_per_env_step",
            "update_us_per_env_step", "cost_ratio", "update_cost_ratio", "final_return", "return_fluctuation",
            "final_total_loss", "loss_fluctuation", "average_return", "survival_rate", "joint_rmse_rad")
 
 
-def comparison_rows(runs: Mapping[str, Sequence[Mapping[str, Any]]], reference: str) -> list[dict[str, Any]]:
-    """One row per variant (mean over its seeds' :func:`run_figures`), with cost ratios to ``reference``."""
+def comparison_rows(runs: Mapping[str, Sequence[Mapping[str, Any]]], reference: str,
+                    archs: Mapping[str, str] | None = None,
+                    failed: Mapping[str, Sequence[str]] | None = None) -> list[dict[str, Any]]:
+    """One row per variant (mean over its seeds' :func:`run_figures`), with cost ratios to ``reference``.
+
+    ``failed``: per variant, why each diverged seed failed; a variant without a finished seed gets a row
+    with ``status: diverged`` and no figures. ``archs`` names the arch of such a variant.
+    """
+    failed = failed or {}
     rows = []
     for name, per_seed in runs.items():
-        row: dict[str, Any] = {"variant": name, "arch": per_seed[0]["arch"], "seeds": len(per_seed),
-                               "actor_parameters": per_seed[0].get("actor_parameters")}
-        for key in COLUMNS[4:]:
+        arch = per_seed[0]["arch"] if per_seed else (archs or {}).get(name)
+        row: dict[str, Any] = {"variant": name, "arch": arch, "seeds": len(per_seed),
+                               "status": "ok" if per_seed else "diverged",
+                               "actor_parameters": per_seed[0].get("actor_parameters") if per_seed else None}
+        if failed.get(name):
+            row["diverged"] = len(failed[name])
+            row["reason"] = failed[name][0]
+        for key in COLUMNS[6:]:
             vals = [r[key] for r in per_seed if r.get(key) is not None]
             if vals:
                 row[key] = float(np.mean(vals))
                 if len(vals) > 1:
                     row[f"{key}_sd"] = float(np.std(vals, ddof=1))
         rows.append(row)
-    ref = next((r for r in rows if r["variant"] == reference), None)
+    ref = next((r for r in rows if r["variant"] == reference and "us_per_env_step" in r), None)
     for row in rows:
-        if ref is not None:
+        if ref is not None and "us_per_env_step" in row:
             row["cost_ratio"] = row["us_per_env_step"] / ref["us_per_env_step"]
             if ref.get("update_us_per_env_step"):
                 row["update_cost_ratio"] = row["update_us_per_env_step"] / ref["update_us_per_env_step"]
