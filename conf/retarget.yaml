@@ -21,6 +21,7 @@ ik:
   refine: true
 checks:
   max_penetration: 0.01   # [m]
+  max_stance_gap: 0.03    # [m] median stance-foot gap to the ground (feet that never come down fail)
   joint_tolerance: 1.0e-6 # [rad]
   root_height_range: [0.6, 1.3]   # x standing height
 ablation:

@@ -40,6 +40,7 @@ def register(app: typer.Typer) -> None:
         from tiangou.config import load_config
         from tiangou.retarget import retarget
         from tiangou.retarget.ablation import cell_row
+        from tiangou.retarget.checks import failed_checks
         from tiangou.retarget.sources import load_source
         from tiangou.robots import load_robot
 
@@ -52,7 +53,7 @@ def register(app: typer.Typer) -> None:
         res = retarget(clip, src, tgt, cfg, variant)
         res.clip.save(out)
         print_rows([cell_row(gait or ",".join(clip.gaits), res)])
-        failed = [k for k, v in res.checks.items() if v is False]
+        failed = failed_checks(res.checks)
         console.print(f"{len(res.clip)} frames of {tgt.name} written to {out}"
                       + (f" — [red]failed checks: {', '.join(failed)}[/]" if failed else " — all physical checks pass"))
 

@@ -1,4 +1,9 @@
-"""Physical checks of a retargeted clip: feet above ground, joints within limits, root height plausible."""
+"""Physical checks of a retargeted clip: feet above the ground, stance feet on it, joints within limits, root
+height plausible.
+
+:data:`CHECKS` names the checks (booleans); the rest of :func:`physical_checks`'s dict is measurements,
+and ``passed`` is their conjunction. :func:`failed_checks` lists the failed ones by name.
+"""
 
 from __future__ import annotations
 
@@ -9,17 +14,40 @@ import numpy as np
 from tiangou.retarget.config import ChecksConfig
 from tiangou.robots.spec import RobotSpec
 
+#: the checks, in order (each a bool in :func:`physical_checks`'s result)
+CHECKS = ("feet_above_ground", "stance_feet_on_ground", "joint_limits", "root_height_plausible")
+
+
+def failed_checks(checks: dict[str, Any]) -> list[str]:
+    """The names of the checks that failed (never the aggregate ``passed`` nor a measurement)."""
+    return [name for name in CHECKS if checks.get(name) is False]
+
+
+def stance_gap(spec: RobotSpec, foot_pos: np.ndarray, contacts: np.ndarray | None) -> float:
+    """How far stance feet stay off the ground [m]: per foot, the median foot-sphere gap over its stance
+    frames (``contacts`` (T, 4), the source's; a foot never in stance, or no flags: its lowest gap), and
+    the largest of the four. A clip whose feet never come down to the ground shows here, not below it."""
+    gap = foot_pos[..., 2] - spec.foot_radius  # (T, 4)
+    per_foot = []
+    for f in range(gap.shape[1]):
+        stance = contacts[:, f] > 0.5 if contacts is not None else np.zeros(len(gap), dtype=bool)
+        per_foot.append(float(np.median(gap[stance, f])) if stance.any() else float(gap[:, f].min()))
+    return max(per_foot)
+
 
 def physical_checks(spec: RobotSpec, foot_pos: np.ndarray, q: np.ndarray, root_pos: np.ndarray,
-                    standing_height: float, cfg: ChecksConfig | None = None) -> dict[str, Any]:
+                    standing_height: float, cfg: ChecksConfig | None = None,
+                    contacts: np.ndarray | None = None) -> dict[str, Any]:
     """Checks of one clip for robot ``spec``; every entry has its measured value and a verdict.
 
     foot_pos (T, 4, 3) [m] foot-link origins; q (T, 12) [rad]; root_pos (T, 3) [m];
-    standing_height [m]: the robot's base height at its default pose. Penetration is measured on
-    the foot sphere (origin height − radius). ``passed`` is True only when all checks pass.
+    standing_height [m]: the robot's base height at its default pose; contacts (T, 4): the source's
+    stance flags. Penetration and the stance gap are measured on the foot sphere (origin height −
+    radius). ``passed`` is True only when all :data:`CHECKS` pass.
     """
     cfg = cfg or ChecksConfig()
     lowest = float((foot_pos[..., 2] - spec.foot_radius).min())
+    gap = stance_gap(spec, foot_pos, contacts)
     below = float(np.maximum(spec.q_lower - q, 0).max())
     above = float(np.maximum(q - spec.q_upper, 0).max())
     ratio = root_pos[:, 2] / standing_height
@@ -27,11 +55,13 @@ def physical_checks(spec: RobotSpec, foot_pos: np.ndarray, q: np.ndarray, root_p
     out: dict[str, Any] = {
         "lowest_foot_m": lowest,
         "feet_above_ground": lowest >= -cfg.max_penetration,
+        "stance_foot_gap_m": gap,
+        "stance_feet_on_ground": gap <= cfg.max_stance_gap,
         "joint_limit_excess_rad": max(below, above),
         "joint_limits": max(below, above) <= cfg.joint_tolerance,
         "root_height_min_m": float(root_pos[:, 2].min()),
         "root_height_max_m": float(root_pos[:, 2].max()),
         "root_height_plausible": bool(ratio.min() >= lo and ratio.max() <= hi),
     }
-    out["passed"] = bool(out["feet_above_ground"] and out["joint_limits"] and out["root_height_plausible"])
+    out["passed"] = all(bool(out[name]) for name in CHECKS)
     return out

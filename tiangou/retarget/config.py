@@ -45,6 +45,9 @@ class ChecksConfig(Section):
     """Physical plausibility checks of a retargeted clip."""
 
     max_penetration: float = Field(0.01, ge=0, description="Deepest allowed foot-sphere penetration of the ground [m].")
+    max_stance_gap: float = Field(0.03, ge=0, description=(
+        "Largest allowed median gap between a stance foot's sphere and the ground [m] (stance: the source's "
+        "flags); catches feet that never come down. 0.03 m is CAR's contact epsilon."))
     joint_tolerance: float = Field(1e-6, ge=0, description="Slack on joint limits [rad].")
     root_height_range: tuple[float, float] = Field((0.6, 1.3), description="Root height / standing height bounds.")
 

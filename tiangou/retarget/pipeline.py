@@ -133,7 +133,7 @@ def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: Retarg
                      target.name, {**clip.meta, "source_robot": source.name, "variant": variant,
                                    "components": comp.model_dump()})
     metrics = retarget_metrics(feet, targets, raw_targets, q_out, clip.contacts, clip.dt or 1.0, seconds)
-    checks = physical_checks(target, feet, q_out, base_pos, tar_kin.standing_height(), cfg.checks)
+    checks = physical_checks(target, feet, q_out, base_pos, tar_kin.standing_height(), cfg.checks, clip.contacts)
     return RetargetResult(out, variant, comp, targets, raw_targets, q_ik, metrics, checks, trace)
 
 
