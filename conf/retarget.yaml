@@ -5,7 +5,7 @@ frame_stride: 1           # use every k-th source frame (1: the source's own rat
 components:               # the five CAR components of variant "car"; car-<c> turns one off, ik all
   warm_start: true        # WS: IK starts from / rests at the previous frame's solution
   contact_consistency: true  # CC, Eq. 7: stance feet keep last frame's XY target
-  hybrid_z: true          # HZ, Eq. 8: stance Z hip-relative from the initial height, swing Z absolute
+  hybrid_z: true          # HZ, Eq. 8: stance Z held from touchdown (hz.mode), swing Z absolute
   root_smoothing: true    # RS, Eq. 9: alpha (position EMA), beta (orientation slerp)
   joint_lowpass: true     # JL, Eq. 10: eta (joint EMA) + soft clipping to limits
 contact_eps: 0.03         # [m] stance when source foot z < eps
@@ -15,6 +15,10 @@ eta: 0.12
 soft_clip_margin: 0.05    # [rad]
 leg_scale: 1.0            # Eq. 3 source leg vector scale (1: Go1 step geometry kept, see foot_targets.py)
 ik:
+  backend: exact          # exact (platform: per-foot null-space + polish) | genloco (the paper's baseline: one IK2 call)
+  seed: rest              # start from the rest pose (default, or q_t-1 under WS) | previous (last frame's solution)
+  zero_abduction: false   # abduction joints set to 0 after the IK (GenLoco)
+  genloco_damping: [0.1, 0.05, 0.01]   # genloco: per-leg jointDamping (abduction, hip, knee)
   max_iterations: 200
   residual_threshold: 1.0e-6
   joint_damping: 0.1
@@ -29,3 +33,11 @@ ablation:
   variants: [ik, car, car-ws, car-cc, car-hz, car-rs, car-jl]
   seconds: 4.0
   source: mpc
+  readings: [platform]    # readings of the paper's open equations: platform, paper_reading, paper_printed (presets)
+  rates: []               # [Hz] resample the source first, e.g. [100, 60, 30]; []: its own rate
+# How the paper's open equations are read (docs/retarget_readings.md; the presets paper_reading / paper_printed)
+rs: {weight: new}                   # Eq. 9: alpha, beta weight the new raw pose (as printed) | previous
+jl: {weight: new}                   # Eq. 10: eta weights the new IK solution (as printed) | previous
+cc: {reference: previous_target}    # Eq. 7: lock to last frame's target | previous_fk (Algorithm 1's prev_toe_fk)
+hz: {mode: touchdown_height}        # Eq. 8: hold the touchdown height | hip_increment (+ change of z_src - z_src,hip)
+metrics: {slip_contact: source_height}  # paper's Eq. 6 contact set: source_height (z < eps) | target_height | source_flags

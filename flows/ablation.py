@@ -1,7 +1,8 @@
 """Flow ``ablation``: gaits × variants of retargeting (paper §IV-A, Fig. 3–6).
 
-source (Go1 under MPC, or a clip file) → one cached ``retarget-cell`` task per (gait, variant)
-→ the table (parquet, CSV), its summary and the figures as artifacts of the parent run.
+source (Go1 under MPC, or a clip file) → one cached ``retarget-cell`` task per (reading, rate, gait,
+variant) → the table (parquet, CSV), its summary, the reproduction table of §IV-A's claims
+(:mod:`tiangou.retarget.reproduction`) and the figures as artifacts of the parent run.
 
 Runs: the flow's parent run → the source stage's run and the ``retarget`` stage's run → one run
 per cell under the latter. The per-variant summary is the parent run's description, the table of
@@ -20,6 +21,7 @@ from tasks.go1 import go1_source
 from tasks.retarget import ablation_report, retarget_cell
 from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_run
 from tiangou.config import Config, load_config
+from tiangou.retarget.readings import apply_reading
 from tiangou.paths import state_dir
 
 
@@ -34,30 +36,46 @@ def source_stage(cfg: Config, gaits: list[str], experiment: str, parent_run_id: 
 
 @flow(name="ablation", log_prints=False)
 def ablation_flow(preset: str | None = None, overrides: list[str] | None = None, gaits: list[str] | None = None,
-                  variants: list[str] | None = None, out_dir: str | None = None, parallel: bool = False) -> dict[str, Any]:
-    """Run the ablation; returns the rows, the report's files and the parent run id."""
+                  variants: list[str] | None = None, out_dir: str | None = None, parallel: bool = False,
+                  readings: list[str] | None = None, rates: list[float] | None = None) -> dict[str, Any]:
+    """Run the ablation; returns the rows, the report's files and the parent run id.
+
+    readings (default ``retarget.ablation.readings``) × rates (default ``retarget.ablation.rates``; none: the
+    source's own) × gaits × variants cells; with several readings or any rate the rows carry ``reading`` and
+    ``rate_hz`` and the relative changes are taken within each (reading, rate)."""
     cfg = load_config(preset, list(overrides or []))
     rc = cfg.retarget
     gaits = list(gaits or rc.ablation.gaits)
     variants = list(variants or rc.ablation.variants)
     for v in variants:
         rc.components_of(v)  # unknown variant -> ConfigError before anything runs
+    readings = list(readings or rc.ablation.readings)
+    rates: list[float | None] = [float(r) for r in (rates or rc.ablation.rates)] or [None]
+    # every reading resolves (a typo or a bad option is a ConfigError) before anything runs
+    configs = {name: apply_reading(rc, name).model_dump(mode="json") for name in readings}
+    several = len(readings) > 1 or rates != [None]
+    cells = [(name, rate, g, v) for name in readings for rate in rates for g in gaits for v in variants]
     experiment = flow_experiment("ablation", cfg.run.experiment_prefix)
-    rc_dict = rc.model_dump(mode="json")
-    with tracked_run(experiment, "ablation", config=cfg.to_dict(["run", "retarget"]),
-                     tags={"gaits": ",".join(gaits), "variants": ",".join(variants)}) as parent:
+
+    def args(name: str, rate: float | None, g: str, v: str) -> tuple:
+        extra = (rate, name) if several else (None, None)
+        return (source, g, v, configs[name], experiment, stage.run_id, *extra)
+
+    tags = {"gaits": ",".join(gaits), "variants": ",".join(variants), "readings": ",".join(readings),
+            "rates": ",".join("source" if r is None else f"{r:g}" for r in rates)}
+    with tracked_run(experiment, "ablation", config=cfg.to_dict(["run", "retarget"]), tags=tags) as parent:
         source = source_stage(cfg, gaits, experiment, parent.run_id)
-        with stage_run(experiment, "retarget", parent.run_id, tags={"cells": len(gaits) * len(variants)}) as stage:
+        with stage_run(experiment, "retarget", parent.run_id, tags={"cells": len(cells)}) as stage:
             if parallel:  # one task per cell on the flow's task runner (Dask workers, see run_ablation)
-                futures = [retarget_cell.submit(source, g, v, rc_dict, experiment, stage.run_id)
-                           for g in gaits for v in variants]
+                futures = [retarget_cell.submit(*args(*c)) for c in cells]
                 rows = [f.result() for f in futures]
             else:
-                rows = [retarget_cell(source, g, v, rc_dict, experiment, stage.run_id) for g in gaits for v in variants]
+                rows = [retarget_cell(*args(*c)) for c in cells]
             stage.set_description(cells_markdown(rows))
         out = out_dir or str(state_dir() / "ablation" / parent.run_id)
         report = ablation_report(rows, out, experiment, parent.run_id)
-        parent.set_description(summary_markdown(report["summary"], len(rows)))
+        parent.set_description(summary_markdown(report["summary"], len(rows))
+                               + "\n\n### Reproduction of §IV-A\n\n" + Path(report["reproduction_md"]).read_text())
     return {"rows": rows, "report": report, "parent_run_id": parent.run_id, "stage_run_id": stage.run_id,
             "experiment": experiment, "source": source}
 
@@ -66,7 +84,8 @@ def cells_markdown(rows: list[dict[str, Any]]) -> str:
     """The retarget stage's description: one line per cell (gait, variant, metrics, checks)."""
     from tiangou.retarget.ablation import METRICS
 
-    columns = ["gait", "variant", *[m for m in METRICS if any(m in r for r in rows)], "checks_passed"]
+    keys = [k for k in ("reading", "rate_hz") if any(k in r for r in rows)]
+    columns = [*keys, "gait", "variant", *[m for m in METRICS if any(m in r for r in rows)], "checks_passed"]
     return f"### Cells ({len(rows)})\n\n" + markdown_table(rows, columns)
 
 
@@ -83,12 +102,14 @@ def summary_markdown(summary_csv: str, cells: int) -> str:
 
 def run_ablation(preset: str | None = None, overrides: Sequence[str] = (), gaits: Sequence[str] | None = None,
                  variants: Sequence[str] | None = None, out_dir: str | None = None, workers: int = 1,
-                 dask_address: str | None = None) -> dict[str, Any]:
+                 dask_address: str | None = None, readings: Sequence[str] | None = None,
+                 rates: Sequence[float] | None = None) -> dict[str, Any]:
     """``ablation_flow`` with its cells on Dask when ``workers > 1`` or ``dask_address`` is given."""
     from flows.runners import make_task_runner
 
     runner = make_task_runner(workers, dask_address)
+    args = (preset, list(overrides), list(gaits or []) or None, list(variants or []) or None, out_dir)
+    more = {"readings": list(readings or []) or None, "rates": [float(r) for r in rates or []] or None}
     if runner is None:
-        return ablation_flow(preset, list(overrides), list(gaits or []) or None, list(variants or []) or None, out_dir)
-    return ablation_flow.with_options(task_runner=runner)(preset, list(overrides), list(gaits or []) or None,
-                                                          list(variants or []) or None, out_dir, True)
+        return ablation_flow(*args, **more)
+    return ablation_flow.with_options(task_runner=runner)(*args, True, **more)

@@ -18,27 +18,47 @@ from tiangou.paths import atomic_write, state_dir
 from tiangou.retarget import RetargetConfig, retarget
 from tiangou.retarget.ablation import ablation_table, cell_row, summary
 from tiangou.retarget.figures import ablation_figures
+from tiangou.retarget.reproduction import reproduction_markdown, reproduction_table
 from tiangou.retarget.sources import load_source
 from tiangou.robots import load_robot
 
 
+#: the report's files (under ``ablation/`` of the flow's run), besides the figures
+REPORT_FILES = ("ablation.parquet", "ablation.csv", "ablation_summary.csv", "reproduction.csv", "reproduction.md")
+
+
 @stage_task("retarget-cell")
 def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: dict[str, Any], _experiment: str,
-                  _parent_run_id: str | None = None) -> dict[str, Any]:
-    """Retarget the ``gait`` frames of ``source_clip`` with ``variant``; its table row, checks and clip path."""
+                  _parent_run_id: str | None = None, rate_hz: float | None = None,
+                  reading: str | None = None) -> dict[str, Any]:
+    """Retarget the ``gait`` frames of ``source_clip`` with ``variant``; its table row, checks and clip path.
+
+    rate_hz: resample the source to this rate first (None: its own); reading: the name of the reading whose
+    options ``retarget_config`` already holds (recorded in the row, with the rate, when given)."""
+    from tiangou.motion.resample import resample
+
     cfg = RetargetConfig.model_validate(retarget_config)
     source, target = load_robot(cfg.source), load_robot(cfg.target)
     clip = load_source(source_clip, source).select_gait(gait)
-    with tracked_run(_experiment, f"{gait}:{variant}", parent_run_id=_parent_run_id,
-                     tags={"stage": "retarget", "gait": gait, "variant": variant}) as run:
+    if rate_hz is not None and abs(rate_hz - clip.fps) > 1e-6:
+        clip = resample(clip, rate_hz)
+    keys: dict[str, Any] = {}
+    if reading is not None or rate_hz is not None:
+        keys = {"reading": reading or "platform", "rate_hz": float(rate_hz if rate_hz is not None else round(clip.fps, 6))}
+    label = "".join(f"{v}@" if k == "reading" else f"{v:g}Hz:" for k, v in keys.items())
+    with tracked_run(_experiment, f"{label}{gait}:{variant}", parent_run_id=_parent_run_id,
+                     tags={"stage": "retarget", "gait": gait, "variant": variant,
+                           **{k: str(v) for k, v in keys.items()}}) as run:
         res = retarget(clip, source, target, cfg, variant)
-        folder = state_dir() / "retarget" / stable_hash([file_hash(source_clip), retarget_config])
+        folder = state_dir() / "retarget" / stable_hash([file_hash(source_clip), retarget_config, rate_hz])
         path = res.clip.save(folder / f"{gait.replace(' ', '_')}_{variant}.parquet")
-        run.log_params({"gait": gait, "variant": variant, **res.components.model_dump()})
+        run.log_params({"gait": gait, "variant": variant, **keys, **res.components.model_dump(),
+                        "ik.backend": cfg.ik.backend, "rs.weight": cfg.rs.weight, "jl.weight": cfg.jl.weight,
+                        "cc.reference": cfg.cc.reference, "hz.mode": cfg.hz.mode})
         run.log_metrics({**res.metrics, "checks_passed": float(res.checks["passed"])})
         run.log_dict(res.checks, "checks.json")
         run.log_artifact(path, "clips")
-        return {**cell_row(gait, res), "checks": res.checks, "clip": str(path), "mlflow_run_id": run.run_id}
+        return {**cell_row(gait, res, **keys), "checks": res.checks, "clip": str(path), "mlflow_run_id": run.run_id}
 
 
 @task(name="ablation-report")
@@ -64,6 +84,9 @@ def ablation_report(rows: list[dict[str, Any]], out_dir: str, _experiment: str, 
             table.to_parquet(part / "ablation.parquet", index=False)
             table.to_csv(part / "ablation.csv", index=False, float_format="%.6g")
             summary(table).to_csv(part / "ablation_summary.csv", float_format="%.4g")
+            repro = reproduction_table(table)
+            repro.to_csv(part / "reproduction.csv", index=False, float_format="%.4g")
+            (part / "reproduction.md").write_text(reproduction_markdown(repro))
             ablation_figures(table, part / "figures")
             (part / "complete").write_text("")
             try:
@@ -74,7 +97,7 @@ def ablation_report(rows: list[dict[str, Any]], out_dir: str, _experiment: str, 
             shutil.rmtree(part, ignore_errors=True)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for name in ("ablation.parquet", "ablation.csv", "ablation_summary.csv"):
+    for name in REPORT_FILES:
         with atomic_write(out / name) as tmp:
             shutil.copyfile(built / name, tmp)
     figures = []
@@ -84,9 +107,10 @@ def ablation_report(rows: list[dict[str, Any]], out_dir: str, _experiment: str, 
         figures.append(out / "figures" / fig.name)
     avg = pd.read_csv(out / "ablation_summary.csv", index_col=0)
     run = TrackedRun(_run_id)
-    for name in ("ablation.parquet", "ablation.csv", "ablation_summary.csv"):
+    for name in REPORT_FILES:
         run.log_artifact(out / name, "ablation")
     run.log_artifact(out / "figures", "figures")
     run.log_metrics({f"{v}.{c}": float(x) for v, row in avg.iterrows() for c, x in row.items() if x == x})
     return {"table": str(out / "ablation.csv"), "parquet": str(out / "ablation.parquet"),
-            "summary": str(out / "ablation_summary.csv"), "figures": [str(p) for p in figures]}
+            "summary": str(out / "ablation_summary.csv"), "reproduction": str(out / "reproduction.csv"),
+            "reproduction_md": str(out / "reproduction.md"), "figures": [str(p) for p in figures]}

@@ -27,6 +27,7 @@ joint_limits:
 torque_limits: [23.7, 23.7, 35.55]      # [N·m]
 pd: {kp: 100.0, kd: 2.0}
 foot_radius: 0.02
+# base_rotation: [0, 0, 0]  # URDF base orientation when standing x-forward z-up (motion_imitation INIT_ROT); rpy [rad] or quaternion xyzw
 markers:                                # base frame [m]; head/tail at the front/rear hip line
   centre: [0.0, 0.0, 0.0]
   head: [0.1881, 0.0, 0.0]

@@ -10,17 +10,33 @@ from rich.table import Table
 
 from flows.commands._common import Overrides, Preset, console, overrides_of
 
-_SHOWN = (("ee_pos_l2", "EE_Pos_L2 [m]", 1.0), ("ee_pos_l2_raw", "vs Eq.3 [m]", 1.0),
+_SHOWN = (("paper_ee_pos_l2_mm", "EE_Pos_L2 [mm]", 1.0), ("paper_ee_pos_l2_raw_mm", "vs Eq.3 [mm]", 1.0),
           ("joint_vel_l2", "JointVel mean [rad/s]", 1.0), ("joint_vel_l2_peak", "JointVel peak [rad/s]", 1.0),
-          ("foot_slip", "Foot_Slip [mm]", 1000.0), ("ms_per_frame", "ms/frame", 1.0))
+          ("paper_foot_slip_mm", "Foot_Slip [mm/frame]", 1.0), ("paper_foot_slip_cum_mm", "Foot_Slip cum [mm]", 1.0),
+          ("foot_slip", "slip, source flags [mm]", 1000.0), ("ms_per_frame", "ms/frame", 1.0))
 
 
 def print_rows(rows: list[dict]) -> None:
     """Ablation rows (or one retarget result) as a rich table."""
-    table = Table("gait", "variant", *[label for _, label, _ in _SHOWN], "checks")
+    keys = [k for k in ("reading", "rate_hz") if any(k in r for r in rows)]
+    table = Table(*keys, "gait", "variant", *[label for _, label, _ in _SHOWN], "checks")
     for r in rows:
-        table.add_row(str(r["gait"]), str(r["variant"]), *[f"{r[k] * s:.4g}" for k, _, s in _SHOWN],
-                      "pass" if r["checks_passed"] else "[red]FAIL[/]")
+        table.add_row(*[f"{r[k]:g}" if k == "rate_hz" else str(r[k]) for k in keys], str(r["gait"]), str(r["variant"]),
+                      *[f"{r[k] * s:.4g}" for k, _, s in _SHOWN], "pass" if r["checks_passed"] else "[red]FAIL[/]")
+    console.print(table)
+
+
+def print_reproduction(path: str) -> None:
+    """The reproduction table (reproduction.csv) as a rich table: one row per claim of §IV-A."""
+    import pandas as pd
+
+    repro = pd.read_csv(path)
+    labels = [c[:-4] for c in repro.columns if c.endswith(" [%]")]
+    table = Table("paper's claim", *labels, "status", title="Reproduction of §IV-A")
+    for _, r in repro.iterrows():
+        cells = [("n/a" if r[f"{lab} [%]"] != r[f"{lab} [%]"] else f"{r[f'{lab} [%]']:+.1f} %") + f" {r[f'{lab} verdict']}"
+                 for lab in labels]
+        table.add_row(str(r["paper"]), *cells, str(r["status"]))
     console.print(table)
 
 
@@ -64,18 +80,34 @@ def register(app: typer.Typer) -> None:
         out: Annotated[Path | None, typer.Option("--out", "-o", help="Folder for the table and figures.")] = None,
         workers: Annotated[int, typer.Option(help="Dask workers for the cells (>1: a local Dask cluster).")] = 1,
         dask_address: Annotated[str | None, typer.Option(help="An existing Dask scheduler, tcp://host:port.")] = None,
+        readings: Annotated[list[str] | None, typer.Option("--readings", "-r", help=(
+            "Readings of the paper's open equations (repeatable or comma-separated): platform, paper_reading, "
+            "paper_printed, or any preset with retarget options; default: retarget.ablation.readings."))] = None,
+        rates: Annotated[list[str] | None, typer.Option("--rates", help=(
+            "Source rates [Hz] to resample to (repeatable or comma-separated, e.g. 100,60,30); default: "
+            "retarget.ablation.rates, else the source's own."))] = None,
         preset: Preset = None,
         set_: Overrides = None,
     ) -> None:
-        """Ablation of CAR: gaits × {IK, CAR, CAR−WS, CAR−CC, CAR−HZ, CAR−RS, CAR−JL}; table and Fig. 3–6 analogues."""
+        """Ablation of CAR: readings × rates × gaits × {IK, CAR, CAR−WS, CAR−CC, CAR−HZ, CAR−RS, CAR−JL}; the table,
+        the reproduction table of the paper's §IV-A claims and Fig. 3–6 analogues."""
         from flows.ablation import run_ablation
+        from tiangou.errors import ConfigError
 
         def split(values: list[str] | None) -> list[str] | None:
             return [s.strip() for v in values for s in v.split(",") if s.strip()] if values else None
 
+        try:
+            rate_values = [float(r) for r in split(rates) or []]
+        except ValueError:
+            raise ConfigError(f"--rates: expected numbers in Hz, got {', '.join(rates or [])}") from None
+        if any(r <= 0 for r in rate_values):
+            raise ConfigError(f"--rates: expected positive rates in Hz, got {rate_values}")
         result = run_ablation(preset, overrides_of(set_), split(gaits), split(variants), str(out) if out else None,
-                              workers=workers, dask_address=dask_address)
+                              workers=workers, dask_address=dask_address, readings=split(readings), rates=rate_values)
         print_rows(result["rows"])
         rep = result["report"]
-        console.print(f"table: {rep['table']}\nsummary: {rep['summary']}\nfigures: {', '.join(rep['figures'])}\n"
+        print_reproduction(rep["reproduction"])
+        console.print(f"table: {rep['table']}\nsummary: {rep['summary']}\nreproduction: {rep['reproduction_md']}\n"
+                      f"figures: {len(rep['figures'])} in {Path(rep['figures'][0]).parent if rep['figures'] else '-'}\n"
                       f"MLflow parent run: {result['parent_run_id']} (experiment {result['experiment']})")

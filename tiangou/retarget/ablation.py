@@ -1,6 +1,6 @@
 """The ablation table: one row per (gait, variant), each metric and its change relative to IK and CAR.
 
-Columns: ``gait``, ``variant``, the metrics of :mod:`tiangou.retarget.metrics`, the physical check
+Columns: ``reading`` and ``rate_hz`` (when the ablation runs several), ``gait``, ``variant``, the metrics of :mod:`tiangou.retarget.metrics`, the physical check
 verdict ``checks_passed``, and for each metric m in :data:`METRICS` ``m_vs_ik_pct`` =
 100·(m − m_IK)/m_IK and ``m_vs_car_pct`` = 100·(m − m_CAR)/m_CAR within the same gait (NaN when
 the reference is missing or zero). :func:`summary` averages those percentages over the gaits, the
@@ -17,13 +17,19 @@ import pandas as pd
 
 from tiangou.retarget.pipeline import RetargetResult
 
-METRICS: tuple[str, ...] = ("ee_pos_l2", "ee_pos_l2_raw", "joint_vel_l2", "joint_vel_l2_peak", "foot_slip",
-                            "ms_per_frame")
+METRICS: tuple[str, ...] = ("ee_pos_l2", "ee_pos_l2_raw", "joint_vel_l2", "joint_vel_l2_peak", "joint_vel_l2_rms",
+                            "foot_slip", "ms_per_frame", "paper_ee_pos_l2_mm", "paper_ee_pos_l2_raw_mm",
+                            "paper_foot_slip_mm", "paper_foot_slip_cum_mm")
 
 
-def cell_row(gait: str, result: RetargetResult) -> dict[str, Any]:
-    """The table row of one retargeted gait."""
-    return {"gait": gait, "variant": result.variant, **result.metrics, "checks_passed": bool(result.checks["passed"])}
+#: the columns that, with ``gait``, identify a group of cells compared with each other (when present)
+GROUP_KEYS: tuple[str, ...] = ("reading", "rate_hz")
+
+
+def cell_row(gait: str, result: RetargetResult, **keys: Any) -> dict[str, Any]:
+    """The table row of one retargeted gait; ``keys``: e.g. ``reading`` and ``rate_hz`` of the cell."""
+    return {**keys, "gait": gait, "variant": result.variant, **result.metrics,
+            "checks_passed": bool(result.checks["passed"])}
 
 
 def _relative(values: pd.Series, reference: pd.Series) -> pd.Series:
@@ -31,28 +37,50 @@ def _relative(values: pd.Series, reference: pd.Series) -> pd.Series:
     return 100.0 * (values - ref) / ref
 
 
+def _order(df: pd.DataFrame, column: str) -> None:
+    df[column] = pd.Categorical(df[column], list(dict.fromkeys(df[column])), ordered=True)
+
+
 def ablation_table(rows: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
-    """The table of module docstring from rows of :func:`cell_row` (any order; sorted by gait then variant)."""
+    """The table of module docstring from rows of :func:`cell_row` (any order; sorted by reading, rate, gait
+    then variant, each in order of first appearance). Changes are relative within the same reading, rate and
+    gait."""
     df = pd.DataFrame(list(rows))
-    gait_order = list(dict.fromkeys(df["gait"]))
-    variant_order = list(dict.fromkeys(df["variant"]))
+    keys = [k for k in GROUP_KEYS if k in df] + ["gait"]
     for ref, tag in (("ik", "ik"), ("car", "car")):
-        base = df[df["variant"] == ref].set_index("gait")
+        base = df[df["variant"] == ref]
         for m in METRICS:
             if m not in df:
                 continue
-            reference = df["gait"].map(base[m]) if m in base else pd.Series(np.nan, index=df.index)
+            if base.empty:
+                reference = pd.Series(np.nan, index=df.index)
+            else:
+                lookup = base.drop_duplicates(keys).set_index(keys)[m]
+                reference = pd.Series(lookup.reindex(pd.MultiIndex.from_frame(df[keys])).to_numpy(), index=df.index)
             df[f"{m}_vs_{tag}_pct"] = _relative(df[m], reference.astype(float))
-    df["gait"] = pd.Categorical(df["gait"], gait_order, ordered=True)
-    df["variant"] = pd.Categorical(df["variant"], variant_order, ordered=True)
-    df = df.sort_values(["gait", "variant"]).reset_index(drop=True)
-    df["gait"] = df["gait"].astype(str)
-    df["variant"] = df["variant"].astype(str)
+    sort = [*keys, "variant"]
+    kinds = {c: df[c].dtype for c in sort}
+    for c in sort:
+        _order(df, c)
+    df = df.sort_values(sort).reset_index(drop=True)
+    for c in sort:
+        df[c] = df[c].astype(kinds[c])
     return df
 
 
+def _key(name: str, value: Any) -> str:
+    return f"{float(value):g}Hz" if name == "rate_hz" else str(value)
+
+
 def summary(table: pd.DataFrame) -> pd.DataFrame:
-    """Per variant: the mean over gaits of every ``*_pct`` column (the paper's "on average")."""
+    """Per variant (and reading and rate, when the table has them): the mean over gaits of every ``*_pct``
+    column (the paper's "on average")."""
     pct = [c for c in table.columns if c.endswith("_pct")]
-    order = list(dict.fromkeys(table["variant"]))
-    return table.groupby("variant", sort=False)[pct].mean().reindex(order)
+    keys = [k for k in GROUP_KEYS if k in table]
+    if not keys:
+        order = list(dict.fromkeys(table["variant"]))
+        return table.groupby("variant", sort=False)[pct].mean().reindex(order)
+    out = table.groupby([*keys, "variant"], sort=False)[pct].mean()
+    out.index = ["/".join(_key(k, v) for k, v in zip([*keys, "variant"], idx, strict=True)) for idx in out.index]
+    out.index.name = "variant"
+    return out

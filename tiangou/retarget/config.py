@@ -7,6 +7,8 @@ all on by default) and ``car-<c>`` (``car`` with component ``<c>`` off: ws, cc, 
 
 from __future__ import annotations
 
+from typing import Annotated, Literal
+
 from pydantic import Field
 
 from tiangou.config import Section
@@ -33,12 +35,68 @@ class Components(Section):
 
 
 class IKConfig(Section):
-    """PyBullet IK settings. PyBullet's defaults (20 iterations, 1e-4) leave ~1 cm of residual."""
+    """PyBullet IK settings (``backend``: which solver; the rest: its settings).
 
-    max_iterations: int = Field(200, ge=1, description="maxNumIterations per PyBullet IK call.")
-    residual_threshold: float = Field(1e-6, gt=0, description="residualThreshold [m].")
-    joint_damping: float = Field(0.1, ge=0, description="jointDamping of every DoF.")
-    refine: bool = Field(True, description="Polish the per-foot null-space solution with calculateInverseKinematics2.")
+    ``exact``: the platform's solver (per-foot null-space IK, then an all-feet polish; residual < 1e-6 m on a
+    reachable pose). ``genloco``: the paper's baseline "inspired by GenLoco's retargeting", as GenLoco and
+    motion_imitation call PyBullet: one ``calculateInverseKinematics2`` call for the four feet with per-DoF
+    damping ``genloco_damping``, joint limits and rest poses, at PyBullet's default iterations (20) and threshold
+    (1e-4). See docs/retarget_readings.md.
+    """
+
+    backend: Literal["exact", "genloco"] = Field("exact", description="IK solver: exact (platform) | genloco (paper's baseline).")
+    max_iterations: int = Field(200, ge=1, description="exact: maxNumIterations per PyBullet IK call.")
+    residual_threshold: float = Field(1e-6, gt=0, description="exact: residualThreshold [m].")
+    joint_damping: float = Field(0.1, ge=0, description="exact: jointDamping of every DoF.")
+    refine: bool = Field(True, description="exact: polish the per-foot null-space solution with calculateInverseKinematics2.")
+    genloco_damping: tuple[float, float, float] = Field(
+        (0.1, 0.05, 0.01), description="genloco: jointDamping per leg joint (abduction, hip, knee), GenLoco's values.")
+    seed: Literal["rest", "previous"] = Field("rest", description=(
+        "Where the solver starts: 'rest' (the rest pose: the default pose, or q_t-1 under warm start) or "
+        "'previous' (always the previous frame's solution, as GenLoco's loop leaves its robot)."))
+    zero_abduction: bool = Field(False, description="Set the abduction joints to 0 after the IK (as GenLoco does).")
+
+
+class RSReading(Section):
+    """How Eq. 9's constants are read."""
+
+    weight: Literal["new", "previous"] = Field("new", description=(
+        "'new': alpha/beta weight the new raw pose, as Eq. 9 is printed (p = (1-a) p_t-1 + a p_raw); "
+        "'previous': they weight the previous smoothed value (p = a p_t-1 + (1-a) p_raw), the reading under which "
+        "'smaller values ensure a quick response' holds."))
+
+
+class JLReading(Section):
+    """How Eq. 10's constant is read."""
+
+    weight: Literal["new", "previous"] = Field("new", description=(
+        "'new': eta weights the new IK solution, as Eq. 10 is printed; 'previous': it weights the previous "
+        "filtered value (q = eta q_t-1 + (1-eta) q_IK)."))
+
+
+class CCReading(Section):
+    """Which previous position Eq. 7 locks a stance foot to."""
+
+    reference: Literal["previous_target", "previous_fk"] = Field("previous_target", description=(
+        "'previous_target': last frame's foot target (the lock holds the target exactly); 'previous_fk': last "
+        "frame's forward-kinematics foot, Algorithm 1's prev_toe_fk."))
+
+
+class HZReading(Section):
+    """How Eq. 8 builds a stance foot's height."""
+
+    mode: Literal["touchdown_height", "hip_increment"] = Field("touchdown_height", description=(
+        "'touchdown_height': the ground-referenced height at touchdown, held; 'hip_increment': that height plus "
+        "the change since touchdown of the paper's dz = z_src - z_src,hip (Eq. 8 as printed)."))
+
+
+class MetricsConfig(Section):
+    """How the paper's metrics (Eq. 4-6 in the paper's units) are measured."""
+
+    slip_contact: Literal["source_height", "target_height", "source_flags"] = Field("source_height", description=(
+        "Contact set of the paper's Eq. 6: 'source_height' (the source foot below contact_eps, CAR's stance), "
+        "'target_height' (the retargeted foot sphere within contact_eps of the ground) or 'source_flags' (the "
+        "source clip's contact flags), at t-1 and t."))
 
 
 class ChecksConfig(Section):
@@ -59,6 +117,12 @@ class AblationConfig(Section):
     variants: list[str] = Field(default_factory=lambda: list(VARIANTS))
     seconds: float = Field(4.0, gt=0, description="Seconds of source motion per gait.")
     source: str = Field("mpc", description="'mpc' (simulated Go1 under MPC) or a clip file with gait labels.")
+    readings: list[str] = Field(default_factory=lambda: ["platform"], description=(
+        "Readings of the paper's open equations to run: 'platform' (this configuration) or a preset name "
+        "(conf/presets/<name>.yaml) whose retarget section is applied on top (e.g. paper_reading, paper_printed)."))
+    rates: list[Annotated[float, Field(gt=0)]] = Field(default_factory=list, description=(
+        "Source rates [Hz] the source is resampled to before retargeting (eta, alpha, beta are per-frame "
+        "constants); empty: the source's own rate."))
 
 
 class RetargetConfig(Section):
@@ -75,6 +139,11 @@ class RetargetConfig(Section):
     soft_clip_margin: float = Field(0.05, ge=0, description="Soft clipping starts this far inside a joint limit [rad].")
     leg_scale: float = Field(1.0, gt=0, description="Scale of the source leg vector in Eq. 3 (1: same step geometry).")
     ik: IKConfig = Field(default_factory=IKConfig)
+    rs: RSReading = Field(default_factory=RSReading)
+    jl: JLReading = Field(default_factory=JLReading)
+    cc: CCReading = Field(default_factory=CCReading)
+    hz: HZReading = Field(default_factory=HZReading)
+    metrics: MetricsConfig = Field(default_factory=MetricsConfig)
     checks: ChecksConfig = Field(default_factory=ChecksConfig)
     ablation: AblationConfig = Field(default_factory=AblationConfig)
 

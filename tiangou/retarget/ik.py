@@ -16,6 +16,17 @@ Two details measured on Tiangou (``bench/bench_retarget.py`` reproduces them):
 
 ``rest`` is both the null-space rest pose and the state the solver starts from: the baseline
 passes the default pose every frame, warm start passes the previous frame's solution.
+
+That is ``ik.backend = exact``. ``genloco`` is the baseline the paper compares against ("inspired by
+GenLoco's retargeting"), called as GenLoco and motion_imitation call it: one
+``calculateInverseKinematics2`` for the four feet with per-DoF ``jointDamping`` (GenLoco's 0.1, 0.05, 0.01
+per leg), ``lowerLimits``/``upperLimits`` and ``restPoses``, at PyBullet's default iterations and
+threshold. Without ``jointRanges`` PyBullet's IK2 ignores the limits and the rest poses (with them it
+returns the rest poses unchanged), so the solution is the damped least-squares step from the starting
+state, 20 iterations; the pipeline's hard clip then enforces the limits. ``ik.seed = previous`` starts
+every frame from the previous frame's solution (GenLoco's robot keeps its last pose between frames);
+``rest`` starts from the rest pose. ``ik.zero_abduction`` sets the abduction joints to 0 afterwards, as
+GenLoco does for its robots.
 """
 
 from __future__ import annotations
@@ -59,6 +70,10 @@ class BulletIK:
         self.lower[self.leg_dofs] = spec.q_lower
         self.upper[self.leg_dofs] = spec.q_upper
         self.damping = [self.cfg.joint_damping] * len(movable)
+        genloco = np.full(len(movable), max(self.cfg.genloco_damping))  # other DoFs (wheels): the stiffest
+        genloco[self.leg_dofs] = np.tile(self.cfg.genloco_damping, 4)
+        self.genloco_damping = genloco.tolist()
+        self.last: np.ndarray | None = None  # the previous frame's solution (12,) [rad]
 
     def _set(self, dofs: np.ndarray) -> None:
         for j, v in zip(self.movable, dofs, strict=True):
@@ -73,10 +88,35 @@ class BulletIK:
         c = self.cfg
         pb.resetBasePositionAndOrientation(self.body, list(map(float, base_pos)), list(map(float, base_quat)),
                                            physicsClientId=self.client)
+        start = self.last if (c.seed == "previous" and self.last is not None) else rest
+        q = self._genloco(targets, rest, start) if c.backend == "genloco" else self._exact(targets, rest, start)
+        if c.zero_abduction:
+            q[0::3] = 0.0
+        self.last = q.copy()
+        return q
+
+    def _genloco(self, targets: np.ndarray, rest: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """One calculateInverseKinematics2 call, GenLoco's (see module docstring)."""
         dofs = np.zeros(len(self.movable))
         dofs[self.leg_dofs] = rest
+        rest_list = dofs.tolist()
+        dofs[self.leg_dofs] = start
         self._set(dofs)
-        rest_list, lower, upper = dofs.tolist(), self.lower.tolist(), self.upper.tolist()
+        sol = pb.calculateInverseKinematics2(
+            self.body, self.feet, [list(map(float, p)) for p in targets], jointDamping=self.genloco_damping,
+            lowerLimits=self.lower.tolist(), upperLimits=self.upper.tolist(), restPoses=rest_list,
+            physicsClientId=self.client)
+        return np.asarray(sol)[self.leg_dofs].copy()
+
+    def _exact(self, targets: np.ndarray, rest: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """Per-foot null-space IK from ``start`` towards ``rest``, then the all-feet polish."""
+        c = self.cfg
+        dofs = np.zeros(len(self.movable))
+        dofs[self.leg_dofs] = rest
+        rest_list = dofs.tolist()
+        dofs[self.leg_dofs] = start
+        self._set(dofs)
+        lower, upper = self.lower.tolist(), self.upper.tolist()
         ranges = (self.upper - self.lower).tolist()
         for leg, foot in enumerate(self.feet):
             sol = pb.calculateInverseKinematics(
@@ -94,6 +134,17 @@ class BulletIK:
                 physicsClientId=self.client)
             dofs[self.leg_dofs] = np.asarray(sol)[self.leg_dofs]
         return dofs[self.leg_dofs].copy()
+
+    def foot_positions(self, base_pos: np.ndarray, base_quat: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Forward kinematics of the feet [m] (4, 3) (link-frame origins, world) at base pose and joints ``q``
+        (12,) [rad], computed by PyBullet on the solver's body (much cheaper per frame than numpy's batched FK;
+        the same to rounding)."""
+        pb.resetBasePositionAndOrientation(self.body, list(map(float, base_pos)), list(map(float, base_quat)),
+                                           physicsClientId=self.client)
+        for j, v in zip([self.movable[i] for i in self.leg_dofs], q, strict=True):
+            pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.client)
+        states = pb.getLinkStates(self.body, self.feet, computeForwardKinematics=True, physicsClientId=self.client)
+        return np.array([s[4] for s in states], dtype=float)
 
     def close(self) -> None:
         if self.client is not None and pb.isConnected(self.client):

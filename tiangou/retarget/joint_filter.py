@@ -2,7 +2,9 @@
 
     q_t = (1 − η) q_t−1 + η q_t,IK          η = 0.12
 
-A step of size s in the IK solution reaches s(1 − (1 − η)^n) after n frames. The filtered angles
+A step of size s in the IK solution reaches s(1 − (1 − η)^n) after n frames (78 ms time constant at
+100 Hz). ``weight`` (``retarget.jl.weight``) chooses what η weights: ``new`` (as printed) or ``previous``
+(q_t = η q_t−1 + (1 − η) q_t,IK: the step reaches s(1 − η^n), 4.7 ms at 100 Hz). The filtered angles
 then pass a soft clip: inside ``[lower + m, upper − m]`` they are unchanged; beyond, they are
 squashed by tanh into the last margin m, so they approach a limit smoothly and never cross it
 (a hard clip would leave a velocity kink exactly where a heavy leg can least afford one).
@@ -27,8 +29,10 @@ def soft_clip(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, margin: float
 class JointLowPass:
     """Stateful Eq. 10 over the frames of one clip (the first frame passes unfiltered)."""
 
-    def __init__(self, eta: float = 0.12) -> None:
-        self.eta = eta
+    def __init__(self, eta: float = 0.12, weight: str = "new") -> None:
+        if weight not in ("new", "previous"):
+            raise ValueError(f"jl.weight: expected 'new' or 'previous', got {weight!r}")
+        self.eta = eta if weight == "new" else 1.0 - eta  # the fraction of the new IK solution per frame
         self.q: np.ndarray | None = None
 
     def step(self, q_ik: np.ndarray) -> np.ndarray:

@@ -13,6 +13,8 @@ Per frame t (each component applied only when its switch is on):
 9. assemble the frame, update the states
 
 The baseline ``ik`` variant is steps 1, 3, 6 (from the default rest pose every frame) and 8.
+How each component reads its equation (``retarget.rs/jl/cc/hz``) and which IK solves step 6
+(``retarget.ik.backend``) are options: see docs/retarget_readings.md.
 Stance for HZ and CC is the source foot's height below ``contact_eps``; the metrics' foot slip
 uses the source clip's own contact flags (see :mod:`tiangou.retarget.metrics`).
 """
@@ -34,10 +36,10 @@ from tiangou.retarget.hybrid_z import HybridZ
 from tiangou.retarget.ik import BulletIK
 from tiangou.retarget.joint_filter import JointLowPass, soft_clip
 from tiangou.retarget.markers import clip_markers, hips, toes
-from tiangou.retarget.metrics import retarget_metrics
+from tiangou.retarget.metrics import retarget_metrics, slip_contact_set
 from tiangou.retarget.root_pose import root_point, root_pose, target_base
 from tiangou.retarget.root_smoothing import RootSmoothing
-from tiangou.robots.kinematics import Kinematics
+from tiangou.robots.kinematics import Kinematics, urdf_base_quat
 from tiangou.robots.spec import RobotSpec
 from tiangou.transforms import quat_to_matrix
 
@@ -89,8 +91,11 @@ def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: Retarg
     raw_pos, raw_quat = root_pose(markers)
     src_toes, src_hips = toes(markers), hips(markers)
     stance_all = src_toes[..., 2] < cfg.contact_eps
-    rs, hz, cc = RootSmoothing(cfg.alpha, cfg.beta), HybridZ(mapping.source_ground, mapping.target_ground), ContactConsistency()
-    jl = JointLowPass(cfg.eta)
+    rs = RootSmoothing(cfg.alpha, cfg.beta, cfg.rs.weight)
+    hz = HybridZ(mapping.source_ground, mapping.target_ground, cfg.hz.mode)
+    cc = ContactConsistency(cfg.cc.reference)
+    jl = JointLowPass(cfg.eta, cfg.jl.weight)
+    prev_fk: np.ndarray | None = None  # last frame's FK feet, for cc.reference = previous_fk
     base_pos, base_quat = np.empty((n, 3)), np.empty((n, 4))
     targets, raw_targets = np.empty((n, 4, 3)), np.empty((n, 4, 3))
     q_ik, q_out = np.empty((n, 12)), np.empty((n, 12))
@@ -110,13 +115,14 @@ def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: Retarg
             tgt = raw
             if comp.hybrid_z:
                 mark("hybrid_z")
-                tgt = hz.step(tgt, src_toes[t, :, 2], stance_all[t])
+                tgt = hz.step(tgt, src_toes[t, :, 2], stance_all[t], src_hips[t, :, 2])
             if comp.contact_consistency:
                 mark("contact_consistency")
-                tgt = cc.step(tgt, stance_all[t])
+                tgt = cc.step(tgt, stance_all[t], prev_fk)
             mark("ik")
             rest = prev_q if (comp.warm_start and prev_q is not None) else target.default_q
-            q_ik[t] = ik.solve(bpos, quat, tgt, rest)
+            uquat = urdf_base_quat(target, quat) if target.has_base_rotation else quat  # the URDF base's
+            q_ik[t] = ik.solve(bpos, uquat, tgt, rest)
             q = q_ik[t]
             if comp.joint_lowpass:
                 mark("joint_lowpass")
@@ -125,14 +131,19 @@ def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: Retarg
             q = np.clip(q, target.q_lower, target.q_upper)
             mark("assemble")
             jl.q = q.copy()  # the filter's state is the frame as assembled (Algorithm 1, step 12)
-            base_pos[t], base_quat[t], targets[t], raw_targets[t], q_out[t] = bpos, quat, tgt, raw, q
+            base_pos[t], base_quat[t], targets[t], raw_targets[t], q_out[t] = bpos, uquat, tgt, raw, q
             prev_q = q
+            if comp.contact_consistency and cfg.cc.reference == "previous_fk":
+                prev_fk = ik.foot_positions(bpos, uquat, q)
     seconds = time.perf_counter() - start
     feet = tar_kin.foot_positions(q_out, base_pos, base_quat)
     out = MotionClip(clip.t.copy(), base_pos, base_quat, q_out, feet, clip.contacts.copy(), clip.gait.copy(),
                      target.name, {**clip.meta, "source_robot": source.name, "variant": variant,
                                    "components": comp.model_dump()})
-    metrics = retarget_metrics(feet, targets, raw_targets, q_out, clip.contacts, clip.dt or 1.0, seconds)
+    paper_contacts = slip_contact_set(cfg.metrics.slip_contact, stance_all, feet, target.foot_radius,
+                                      cfg.contact_eps, clip.contacts)
+    metrics = retarget_metrics(feet, targets, raw_targets, q_out, clip.contacts, clip.dt or 1.0, seconds,
+                               paper_contacts)
     checks = physical_checks(target, feet, q_out, base_pos, tar_kin.standing_height(), cfg.checks, clip.contacts)
     return RetargetResult(out, variant, comp, targets, raw_targets, q_ik, metrics, checks, trace)
 

@@ -5,6 +5,12 @@
 
 (the slerp written out in Eq. 9 with Ω = acos(R_t−1 · R_t,raw), shortest arc). The first frame is
 taken as it is. A step of size s in the raw root therefore decays as s(1 − α)^n after n frames.
+
+``weight`` chooses which value α and β weight (``retarget.rs.weight``): ``new`` (Eq. 9 as printed: the
+new raw pose gets α) or ``previous`` (the previous smoothed pose gets α, the raw one 1 − α; a step then
+decays as s·α^n, so "smaller values ensure a quick response" holds). At 100 Hz α = 0.18 is a 50 ms time
+constant under ``new`` and 6 ms under ``previous``; the constants are per frame, so the lag in seconds
+grows as the rate falls.
 """
 
 from __future__ import annotations
@@ -17,9 +23,12 @@ from tiangou.transforms import slerp
 class RootSmoothing:
     """Stateful Eq. 9 over the frames of one clip."""
 
-    def __init__(self, alpha: float = 0.18, beta: float = 0.2) -> None:
-        self.alpha = alpha
-        self.beta = beta
+    def __init__(self, alpha: float = 0.18, beta: float = 0.2, weight: str = "new") -> None:
+        if weight not in ("new", "previous"):
+            raise ValueError(f"rs.weight: expected 'new' or 'previous', got {weight!r}")
+        # the fraction of the new raw pose taken per frame
+        self.alpha = alpha if weight == "new" else 1.0 - alpha
+        self.beta = beta if weight == "new" else 1.0 - beta
         self.pos: np.ndarray | None = None
         self.quat: np.ndarray | None = None
 

@@ -3,7 +3,17 @@
 Markers (paper §III-B), shape (..., 19, 3), in this order: for each leg FR, FL, RR, RL the hip
 (abduction joint), thigh (thigh joint), knee (calf joint) and toe (foot link origin) = 16, then the
 body centre, head and tail. Positions are in the world frame when a base pose is given, else in
-the base frame. The chains come from the robot's URDF, so a user-supplied robot works the same.
+the base (body) frame, see Frames below. The chains come from the robot's URDF, so a user-supplied robot works the same.
+
+Frames. A world base pose (``base_pos``, ``base_quat``) is the pose of the URDF base link, as a
+simulator of that URDF logs it (and as :class:`~tiangou.motion.clip.MotionClip` keeps it). "Base
+frame" results (no base pose given: ``foot_positions(q)``, ``markers(q)``, ``hip_positions``,
+``standing_height``, ``foot_jacobian``, :func:`body_leg_ratio`, :func:`leg_length`) are in the
+platform's x-forward, z-up *body frame*: the chain starts at the spec's R_c
+(:attr:`RobotSpec.base_rotation`, identity unless the YAML declares ``base_rotation``) instead of the
+identity. The body markers are declared in the body frame, so in the world they turn with the body
+orientation R(base_quat) · R_cᵀ (:func:`body_quat`); :func:`urdf_base_quat` maps back. For a robot
+without ``base_rotation`` every result is what it would be without this convention.
 """
 
 from __future__ import annotations
@@ -16,7 +26,7 @@ import numpy as np
 from tiangou.errors import RobotSpecError
 from tiangou.robots.spec import LEG_ORDER, RobotSpec
 from tiangou.robots.urdf_model import parse_urdf
-from tiangou.transforms import axis_angle_matrix, quat_to_matrix
+from tiangou.transforms import axis_angle_matrix, quat_conjugate, quat_multiply, quat_to_matrix
 
 MARKER_NAMES: list[str] = [f"{leg}_{part}" for leg in LEG_ORDER for part in ("hip", "thigh", "knee", "toe")] + [
     "centre", "head", "tail"
@@ -53,12 +63,16 @@ class Kinematics:
             self.chains.append(steps)
 
     def _walk(self, q: np.ndarray, base_pos: np.ndarray | None, base_quat: np.ndarray | None) -> np.ndarray:
-        """Positions (B, 4, 4, 3): per leg hip, thigh, knee, toe."""
+        """Positions (B, 4, 4, 3): per leg hip, thigh, knee, toe.
+
+        ``base_quat`` is the URDF base link's world orientation; without it the chain starts at R_c
+        (:attr:`RobotSpec.base_rotation`), i.e. the result is in the x-forward, z-up body frame.
+        """
         q = np.atleast_2d(np.asarray(q, dtype=float))
         if q.shape[-1] != 12:
             raise ValueError(f"q: expected shape (..., 12), got {q.shape}")
         b = q.shape[0]
-        base_r = quat_to_matrix(np.broadcast_to(base_quat, (b, 4))) if base_quat is not None else np.broadcast_to(np.eye(3), (b, 3, 3))
+        base_r = quat_to_matrix(np.broadcast_to(base_quat, (b, 4))) if base_quat is not None else np.broadcast_to(self.spec.base_rotation, (b, 3, 3))
         base_p = np.broadcast_to(base_pos, (b, 3)).astype(float) if base_pos is not None else np.zeros((b, 3))
         out = np.empty((b, 4, 4, 3))
         for li, steps in enumerate(self.chains):
@@ -75,18 +89,24 @@ class Kinematics:
     def foot_positions(self, q: np.ndarray, base_pos: np.ndarray | None = None, base_quat: np.ndarray | None = None) -> np.ndarray:
         """Foot-link origins [m], shape (B, 4, 3), for joint angles q (B, 12) [rad].
 
-        ``base_pos`` (B, 3) [m] and ``base_quat`` (B, 4) (x, y, z, w) give world coordinates;
-        without them the result is in the base frame.
+        ``base_pos`` (B, 3) [m] and ``base_quat`` (B, 4) (x, y, z, w), the URDF base link's world
+        pose, give world coordinates; without them the result is in the x-forward, z-up body frame.
         """
         return self._walk(q, base_pos, base_quat)[:, :, 3]
 
     def markers(self, q: np.ndarray, base_pos: np.ndarray | None = None, base_quat: np.ndarray | None = None) -> np.ndarray:
-        """The 19 markers [m], shape (B, 19, 3) (order: :data:`MARKER_NAMES`)."""
+        """The 19 markers [m], shape (B, 19, 3) (order: :data:`MARKER_NAMES`).
+
+        With ``base_quat`` (the URDF base link's) the body markers turn with R(base_quat) · R_cᵀ;
+        without a base pose everything is in the x-forward, z-up body frame.
+        """
         legs = self._walk(q, base_pos, base_quat).reshape(-1, 16, 3)
         b = legs.shape[0]
-        body = self.spec.body_markers  # (3, 3) in the base frame
+        body = self.spec.body_markers  # (3, 3) in the body frame
         if base_quat is not None:
             r = quat_to_matrix(np.broadcast_to(base_quat, (b, 4)))
+            if self.spec.has_base_rotation:
+                r = r @ self.spec.base_rotation.T
             body = np.einsum("bij,mj->bmi", r, body)
         else:
             body = np.broadcast_to(body, (b, 3, 3))
@@ -95,7 +115,7 @@ class Kinematics:
         return np.concatenate([legs, body], axis=1)
 
     def foot_jacobian(self, q: np.ndarray, eps: float = 1e-6) -> np.ndarray:
-        """Jacobians d(foot position in base frame)/d(leg joints), shape (B, 4, 3, 3), by central differences."""
+        """Jacobians d(foot position in body frame)/d(leg joints), shape (B, 4, 3, 3), by central differences."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
         jac = np.empty((q.shape[0], 4, 3, 3))
         for k in range(3):
@@ -107,14 +127,41 @@ class Kinematics:
 
     @cached_property
     def hip_positions(self) -> np.ndarray:
-        """Abduction-joint positions in the base frame [m], shape (4, 3) (they do not depend on q)."""
+        """Abduction-joint positions in the body frame [m], shape (4, 3) (they do not depend on q)."""
         return self._walk(np.zeros((1, 12)), None, None)[0, :, 0]
 
     def standing_height(self, q: np.ndarray | None = None) -> float:
-        """Base height [m] above flat ground with all feet down at joint angles q (default pose)."""
+        """Base height [m] above flat ground with all feet down at joint angles q (default pose).
+
+        Measured along the body frame's z (the robot standing x-forward, z-up).
+        """
         q = self.spec.default_q if q is None else q
         feet = self.foot_positions(q)[0]
         return float(-feet[:, 2].min() + self.spec.foot_radius)
+
+
+def body_quat(spec: RobotSpec, urdf_base_quat: np.ndarray) -> np.ndarray:
+    """World orientation (..., 4) (x, y, z, w) of the x-forward, z-up body: R(q) · R_cᵀ.
+
+    ``urdf_base_quat`` (..., 4): the URDF base link's world orientation (what a clip keeps). For a
+    robot without ``base_rotation`` it is returned unchanged (as a float array).
+    """
+    q = np.array(urdf_base_quat, dtype=float)
+    if not spec.has_base_rotation:
+        return q
+    return quat_multiply(q, quat_conjugate(np.broadcast_to(spec.base_quat_offset, q.shape)))
+
+
+def urdf_base_quat(spec: RobotSpec, body_quat: np.ndarray) -> np.ndarray:
+    """World orientation (..., 4) (x, y, z, w) of the URDF base link given the body's: R(q) · R_c.
+
+    The inverse of :func:`body_quat`: what to give a simulator of the URDF (or a clip) when the
+    x-forward, z-up body has orientation ``body_quat`` (..., 4).
+    """
+    q = np.array(body_quat, dtype=float)
+    if not spec.has_base_rotation:
+        return q
+    return quat_multiply(q, np.broadcast_to(spec.base_quat_offset, q.shape))
 
 
 def body_leg_ratio(spec: RobotSpec) -> float:

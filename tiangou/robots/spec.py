@@ -26,6 +26,7 @@ from tiangou.config import Section, describe_validation_error, read_yaml
 from tiangou.errors import RobotSpecError
 from tiangou.paths import atomic_write, conf_dir, state_dir
 from tiangou.robots.geometry import QuadrupedGeometry
+from tiangou.transforms import matrix_to_quat, quat_to_matrix, rpy_to_matrix
 
 LEG_ORDER: tuple[str, ...] = ("FR", "FL", "RR", "RL")
 JOINT_KINDS: tuple[str, ...] = ("abduction", "thigh", "calf")
@@ -86,6 +87,11 @@ class RobotSpecFile(Section):
     pd: PDSpec
     markers: BodyMarkers
     foot_radius: float = Field(gt=0, description="Foot sphere radius [m].")
+    base_rotation: tuple[float, ...] | None = Field(
+        None, description="Orientation of the URDF base link when the robot stands x-forward, z-up "
+                          "(motion_imitation's INIT_ROT): roll, pitch, yaw [rad] (URDF rpy, "
+                          "R = Rz(yaw) Ry(pitch) Rx(roll)) or a quaternion x, y, z, w (normalised); "
+                          "default none (identity).")
     reference_figures: dict[str, float] = Field(default_factory=dict, description="Figures quoted in the paper.")
 
     @field_validator("legs")
@@ -101,6 +107,23 @@ class RobotSpecFile(Section):
         if len(pose) not in (3, 12):
             raise ValueError(f"expected 3 (per leg) or 12 angles, got {len(pose)}")
         return pose
+
+    @field_validator("base_rotation")
+    @classmethod
+    def _rotation(cls, rot: tuple[float, ...] | None) -> tuple[float, ...] | None:
+        if rot is None:
+            return None
+        if len(rot) not in (3, 4):
+            raise ValueError(f"expected 3 numbers (roll, pitch, yaw [rad]) or 4 (quaternion x, y, z, w), got {len(rot)}")
+        arr = np.asarray(rot, dtype=float)
+        if not np.all(np.isfinite(arr)):
+            raise ValueError("values must be finite numbers")
+        if len(rot) == 4:
+            norm = float(np.linalg.norm(arr))
+            if norm < 1e-9:
+                raise ValueError("quaternion (x, y, z, w) must not be zero")
+            return tuple(float(v) for v in arr / norm)
+        return tuple(float(v) for v in arr)
 
     @model_validator(mode="after")
     def _one_source(self) -> RobotSpecFile:
@@ -174,6 +197,35 @@ class RobotSpec:
         """Centre, head and tail in the base frame [m], shape (3, 3)."""
         m = self.model.markers
         return np.array([m.centre, m.head, m.tail], dtype=float)
+
+    @property
+    def has_base_rotation(self) -> bool:
+        """Whether the YAML declares a ``base_rotation`` (else the URDF base is x-forward, z-up)."""
+        return self.model.base_rotation is not None
+
+    @cached_property
+    def base_rotation(self) -> np.ndarray:
+        """R_c (3, 3): the URDF base link's orientation when the robot stands x-forward, z-up.
+
+        Identity unless the YAML declares ``base_rotation``. A body-frame vector v is R_c · v_urdf
+        for v_urdf in the URDF base frame; the body's world orientation is R(base_quat) · R_cᵀ.
+        """
+        rot = self.model.base_rotation
+        if rot is None:
+            return np.eye(3)
+        if len(rot) == 3:
+            return rpy_to_matrix(np.asarray(rot, dtype=float))
+        return quat_to_matrix(np.asarray(rot, dtype=float))
+
+    @cached_property
+    def base_quat_offset(self) -> np.ndarray:
+        """R_c as a unit quaternion (x, y, z, w), shape (4,): (0, 0, 0, 1) by default."""
+        rot = self.model.base_rotation
+        if rot is None:
+            return np.array([0.0, 0.0, 0.0, 1.0])
+        if len(rot) == 4:
+            return np.asarray(rot, dtype=float)
+        return matrix_to_quat(self.base_rotation)
 
     # -- files -----------------------------------------------------------------------------------
     @cached_property

@@ -1,0 +1,171 @@
+"""The reproduction table: each claim of the paper's §IV-A against the ablation, under each reading and rate.
+
+A claim is one figure the paper quotes (e.g. "CAR reduces the foot position error by 37 % on average against
+IK") with the ablation column and the gaits it is measured on. :func:`reproduction_table` computes the same
+figure from an ablation table (:func:`tiangou.retarget.ablation.ablation_table`) for every (reading, rate)
+group, and a verdict per group:
+
+- ``holds``: the sign is the paper's and the size is within a factor :data:`SIZE_FACTOR` of it (for an
+  "under x %" claim: the magnitude is under x; for "down in every gait": it is down in every gait run);
+- ``sign only``: the sign is the paper's, the size is not;
+- ``no``: the sign is not the paper's (or the figure cannot be computed: ``n/a``).
+
+The claim's ``status`` sums its row up: ``reproduced`` (holds in every group), ``reproduced only under
+<groups>``, ``sign only`` (the sign holds somewhere, the size nowhere) or ``not reproduced``. The figures are
+what this platform measures; nothing is tuned towards the paper's numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from tiangou.retarget.ablation import GROUP_KEYS
+
+#: "rough size": the measured change is within this factor of the paper's
+SIZE_FACTOR = 3.0
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One quoted figure of §IV-A.
+
+    kind: ``change`` (a signed % change of ``column`` of ``variant``), ``under`` (|change| below ``paper``
+    %, the largest over ``variant``'s alternatives separated by '|') or ``every_gait`` (``column`` of
+    ``variant`` lower than the reference in every gait). gaits: where it is measured (empty: the mean over
+    all gaits run; several: their mean); the first gait of the list that was run is used when ``pick`` is
+    ``first``.
+    """
+
+    name: str
+    text: str
+    variant: str
+    column: str
+    paper: float
+    kind: str = "change"
+    gaits: tuple[str, ...] = ()
+    pick: str = "mean"
+
+
+#: error: Eq. 4 against the targets each method aims at (the paper's column); joint velocity: Eq. 5 mean;
+#: slip: Eq. 6 over the contact set z < eps, cumulative (the relative changes do not depend on the rate's
+#: normalisation)
+CLAIMS: tuple[Claim, ...] = (
+    Claim("car_vs_ik_error", "CAR vs IK: foot position error −37 % (mean over gaits)", "car",
+          "paper_ee_pos_l2_mm_vs_ik_pct", -37.0),
+    Claim("car_vs_ik_joint_vel", "CAR vs IK: joint velocity −45 % (mean over gaits)", "car",
+          "joint_vel_l2_vs_ik_pct", -45.0),
+    Claim("car_vs_ik_slip", "CAR vs IK: foot slip down in every gait", "car", "paper_foot_slip_cum_mm_vs_ik_pct",
+          0.0, kind="every_gait"),
+    Claim("cc_error", "CC removed: foot position error +138 % (Trot)", "car-cc", "paper_ee_pos_l2_mm_vs_car_pct",
+          138.0, gaits=("Trot",), pick="first"),
+    Claim("cc_slip", "CC removed: foot slip +101 % (Pace)", "car-cc", "paper_foot_slip_cum_mm_vs_car_pct", 101.0,
+          gaits=("Pace",), pick="first"),
+    Claim("jl_joint_vel", "JL removed: joint velocity +131 % (Trot)", "car-jl", "joint_vel_l2_vs_car_pct", 131.0,
+          gaits=("Trot",), pick="first"),
+    Claim("rs_slip_turns", "RS removed: foot slip +15 % in turns", "car-rs", "paper_foot_slip_cum_mm_vs_car_pct", 15.0,
+          gaits=("Turn Left", "Turn Right")),
+    Claim("rs_error", "RS removed: foot position error under 1 % (mean over gaits)", "car-rs",
+          "paper_ee_pos_l2_mm_vs_car_pct", 1.0, kind="under"),
+    Claim("ws_hz_joint_vel", "WS or HZ removed: joint velocity under 10 % (mean over gaits)", "car-ws|car-hz",
+          "joint_vel_l2_vs_car_pct", 10.0, kind="under"),
+)
+
+
+def _groups(table: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
+    keys = [k for k in GROUP_KEYS if k in table]
+    if not keys:
+        return [("all", table)]
+    out = []
+    for idx, sub in table.groupby(keys, sort=False):
+        idx = idx if isinstance(idx, tuple) else (idx,)
+        label = " @ ".join(f"{float(v):g} Hz" if k == "rate_hz" else str(v) for k, v in zip(keys, idx, strict=True))
+        out.append((label, sub))
+    return out
+
+
+def _value(claim: Claim, sub: pd.DataFrame) -> tuple[float, str]:
+    """The claim's figure in one group and its verdict."""
+    def cells(variant: str) -> pd.DataFrame:
+        rows = sub[sub["variant"] == variant]
+        if claim.gaits:
+            run = [g for g in claim.gaits if g in set(rows["gait"])]
+            run = run[:1] if claim.pick == "first" else run
+            rows = rows[rows["gait"].isin(run)]
+        return rows
+
+    if claim.column not in sub:
+        return float("nan"), "n/a"
+    if claim.kind == "every_gait":
+        rows = cells(claim.variant)
+        vals = rows[claim.column].to_numpy(float)
+        if not len(vals) or np.isnan(vals).all():
+            return float("nan"), "n/a"
+        down = int((vals < 0).sum())
+        mean = float(np.nanmean(vals))
+        verdict = "holds" if down == len(vals) else ("sign only" if mean < 0 else "no")
+        return mean, verdict + f" ({down}/{len(vals)} gaits down)"
+    if claim.kind == "under":
+        worst = float("nan")
+        for variant in claim.variant.split("|"):
+            vals = cells(variant)[claim.column].to_numpy(float)
+            if len(vals) and not np.isnan(vals).all():
+                v = float(np.nanmean(vals))
+                worst = v if np.isnan(worst) or abs(v) > abs(worst) else worst
+        if np.isnan(worst):
+            return worst, "n/a"
+        return worst, "holds" if abs(worst) < claim.paper else "no"
+    vals = cells(claim.variant)[claim.column].to_numpy(float)
+    if not len(vals) or np.isnan(vals).all():
+        return float("nan"), "n/a"
+    v = float(np.nanmean(vals))
+    if np.sign(v) != np.sign(claim.paper):
+        return v, "no"
+    ratio = v / claim.paper
+    return v, "holds" if 1.0 / SIZE_FACTOR <= ratio <= SIZE_FACTOR else "sign only"
+
+
+def reproduction_table(table: pd.DataFrame) -> pd.DataFrame:
+    """One row per claim: the paper's figure, per (reading, rate) group the measured one and its verdict, and
+    the claim's status (see module docstring)."""
+    groups = _groups(table)
+    rows: list[dict[str, Any]] = []
+    for claim in CLAIMS:
+        row: dict[str, Any] = {"claim": claim.name, "paper": claim.text, "column": claim.column}
+        held, signed = [], []
+        for label, sub in groups:
+            value, verdict = _value(claim, sub)
+            row[f"{label} [%]"] = value
+            row[f"{label} verdict"] = verdict
+            if verdict.startswith("holds"):
+                held.append(label)
+            if verdict.startswith(("holds", "sign only")):
+                signed.append(label)
+        if held and len(held) == len(groups):
+            status = "reproduced"
+        elif held:
+            status = "reproduced only under " + "; ".join(held)
+        elif signed:
+            status = "sign only"
+        else:
+            status = "not reproduced"
+        row["status"] = status
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def reproduction_markdown(repro: pd.DataFrame) -> str:
+    """The table as Markdown: one row per claim, one column per group ("value % (verdict)"), the status."""
+    labels = [c[:-4] for c in repro.columns if c.endswith(" [%]")]
+    head = "| claim | " + " | ".join(labels) + " | status |"
+    lines = [head, "|" + "---|" * (len(labels) + 2)]
+    for _, r in repro.iterrows():
+        cells = []
+        for lab in labels:
+            v = r[f"{lab} [%]"]
+            cells.append(("n/a" if v != v else f"{v:+.1f} %") + f" ({r[f'{lab} verdict']})")
+        lines.append(f"| {r['paper']} | " + " | ".join(cells) + f" | {r['status']} |")
+    return "\n".join(lines) + "\n"
