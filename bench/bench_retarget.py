@@ -1,4 +1,5 @@
-"""Frames per second of IK and of CAR on the same clip, and the PyBullet IK residuals behind the solver.
+"""Frames per second of IK and of CAR on the same clip for both IK backends (exact, genloco), CAR's cost over
+its own IK backend (goal: within 1.1x), and the PyBullet IK residuals behind the solver.
 
 Usage: .venv/bin/python bench/bench_retarget.py [SOURCE_CLIP.parquet] [--gait NAME] [--repeat N]
 
@@ -18,8 +19,9 @@ import numpy as np
 import pybullet as pb
 
 from tiangou.motion.clip import MotionClip
-from tiangou.retarget import retarget
+from tiangou.retarget import RetargetConfig, retarget
 from tiangou.retarget.config import IKConfig
+from tiangou.retarget.readings import apply_reading
 from tiangou.retarget.ik import BulletIK
 from tiangou.retarget.reference_gait import reference_gait
 from tiangou.robots import Kinematics, load_robot
@@ -33,7 +35,8 @@ def solver_residuals(spec) -> dict[str, float]:
     out = {}
     for name, cfg in (("pybullet defaults (20 it, 1e-4), per foot", IKConfig(max_iterations=20, residual_threshold=1e-4, refine=False)),
                       ("per foot null-space, 200 it, 1e-6", IKConfig(refine=False)),
-                      ("per foot + IK2 refine (used)", IKConfig())):
+                      ("per foot + IK2 refine (exact backend)", IKConfig()),
+                      ("one IK2 call, GenLoco's (genloco backend)", IKConfig(backend="genloco"))):
         with BulletIK(spec, cfg) as ik:
             q = ik.solve(base, quat, targets, spec.default_q)
         out[name] = float(np.linalg.norm(kin.foot_positions(q, base, quat)[0] - targets, axis=1).max())
@@ -62,14 +65,21 @@ def main() -> None:
     if args.gait:
         clip = clip.select_gait(args.gait)
     print(f"clip: {len(clip)} frames at {clip.fps:.0f} Hz ({args.source or 'constructed Go1 trot'})")
-    for variant in ("ik", "car", "car-ws"):
-        times, res = [], None
-        for _ in range(args.repeat):
-            res = retarget(clip, go1, tiangou, variant=variant)
-            times.append(res.metrics["ms_per_frame"])
-        ms = statistics.median(times)
-        print(f"  {variant:7s} {1000 / ms:7.1f} frames/s  ({ms:.2f} ms/frame, median of {args.repeat})  "
-              f"IK residual {np.linalg.norm(res.clip.foot_pos - res.targets, axis=-1).mean() * 1000:.3f} mm (after filtering)")
+    for backend, reading in (("exact", "platform"), ("genloco", "platform"), ("genloco", "paper_reading")):
+        cfg = apply_reading(RetargetConfig(), reading).model_copy(deep=True)
+        cfg.ik.backend = backend
+        print(f"ik.backend={backend}, reading {reading}:")
+        ms_of = {}
+        for variant in ("ik", "car", "car-ws"):
+            times, res = [], None
+            for _ in range(args.repeat):
+                res = retarget(clip, go1, tiangou, cfg, variant=variant)
+                times.append(res.metrics["ms_per_frame"])
+            ms = ms_of[variant] = statistics.median(times)
+            print(f"  {variant:7s} {1000 / ms:7.1f} frames/s  ({ms:.3f} ms/frame, median of {args.repeat})  "
+                  f"IK residual {np.linalg.norm(res.clip.foot_pos - res.targets, axis=-1).mean() * 1000:.3f} mm (after filtering)")
+        ratio = ms_of["car"] / ms_of["ik"]
+        print(f"  CAR / IK time per frame: {ratio:.2f}x (goal: within 1.1x) -> {'met' if ratio <= 1.1 else 'NOT met'}")
     print("IK residual on one reachable Tiangou pose (max over feet):")
     for name, r in solver_residuals(tiangou).items():
         print(f"  {name:45s} {r * 1000:9.4f} mm")

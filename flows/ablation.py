@@ -21,8 +21,8 @@ from tasks.go1 import go1_source
 from tasks.retarget import ablation_report, retarget_cell
 from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_run
 from tiangou.config import Config, load_config
-from tiangou.retarget.readings import apply_reading
 from tiangou.paths import state_dir
+from tiangou.retarget.readings import apply_reading
 
 
 def source_stage(cfg: Config, gaits: list[str], experiment: str, parent_run_id: str | None) -> str:

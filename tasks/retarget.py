@@ -22,7 +22,6 @@ from tiangou.retarget.reproduction import reproduction_markdown, reproduction_ta
 from tiangou.retarget.sources import load_source
 from tiangou.robots import load_robot
 
-
 #: the report's files (under ``ablation/`` of the flow's run), besides the figures
 REPORT_FILES = ("ablation.parquet", "ablation.csv", "ablation_summary.csv", "reproduction.csv", "reproduction.md")
 

@@ -18,7 +18,8 @@ from tiangou.config import Section
 
 #: retarget-section keys a sweep may vary (numbers the paper sets empirically)
 SWEEPABLE = ("contact_eps", "alpha", "beta", "eta", "soft_clip_margin", "leg_scale")
-METRICS = ("ee_pos_l2", "ee_pos_l2_raw", "joint_vel_l2", "joint_vel_l2_peak", "foot_slip")
+METRICS = ("ee_pos_l2", "ee_pos_l2_raw", "joint_vel_l2", "joint_vel_l2_peak", "foot_slip", "paper_ee_pos_l2_mm",
+           "paper_foot_slip_cum_mm")
 
 
 class SweepConfig(Section):

@@ -98,3 +98,46 @@ def test_cli_retarget_writes_a_tiangou_clip(source_file, tmp_path):
 def test_cli_bad_variant_exits_cleanly(source_file, tmp_path):
     res = _cli("retarget", str(source_file), "--variant", "car-zz", "--out", str(tmp_path / "x.parquet"))
     assert res.returncode == 2 and "unknown variant" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_ablation_over_readings_and_rates_writes_the_reproduction_table(source_file, tmp_path):
+    from mlflow import MlflowClient
+
+    from flows.ablation import ablation_flow
+
+    over = [f"retarget.ablation.source={source_file}"]
+    res = ablation_flow(None, over, ["Trot"], ["ik", "car", "car-cc"], str(tmp_path / "out"),
+                        readings=["platform", "paper_printed"], rates=[50.0, 25.0])
+    table = pd.read_csv(res["report"]["table"])
+    assert len(table) == 2 * 2 * 3
+    assert list(dict.fromkeys(table["reading"])) == ["platform", "paper_printed"]
+    assert set(table["rate_hz"]) == {50.0, 25.0}
+    frames = table.groupby("rate_hz")["frames"].first()
+    assert frames[25.0] < frames[50.0]  # resampled: half the frames
+    # changes are taken within each (reading, rate): every IK row is its own reference
+    assert np.allclose(table[table.variant == "ik"]["joint_vel_l2_vs_ik_pct"], 0.0)
+    ik_err = table[(table.variant == "ik")].set_index(["reading", "rate_hz"])["paper_ee_pos_l2_mm"]
+    assert ik_err[("platform", 50.0)] < 1e-3 < ik_err[("paper_printed", 50.0)]  # exact IK vs GenLoco's call
+    repro = pd.read_csv(res["report"]["reproduction"])
+    assert {"platform @ 50 Hz [%]", "paper_printed @ 25 Hz verdict", "status"} <= set(repro.columns)
+    assert repro.set_index("claim").loc["car_vs_ik_joint_vel", "platform @ 50 Hz [%]"] == pytest.approx(
+        table[(table.reading == "platform") & (table.rate_hz == 50.0) & (table.variant == "car")][
+            "joint_vel_l2_vs_ik_pct"].mean(), rel=1e-3)
+    assert Path(res["report"]["reproduction_md"]).read_text().startswith("| claim |")
+    assert len(res["report"]["figures"]) == 4 * 4  # one set per (reading, rate)
+    client = MlflowClient()
+    arts = {a.path for a in client.list_artifacts(res["parent_run_id"], "ablation")}
+    assert {"ablation/reproduction.csv", "ablation/reproduction.md"} <= arts
+    assert "### Reproduction of §IV-A" in client.get_run(res["parent_run_id"]).data.tags["mlflow.note.content"]
+    cells = client.search_runs([client.get_run(res["parent_run_id"]).info.experiment_id],
+                               f"tags.mlflow.parentRunId = '{res['stage_run_id']}'")
+    assert {(r.data.tags["reading"], r.data.tags["rate_hz"]) for r in cells} == {
+        ("platform", "50.0"), ("platform", "25.0"), ("paper_printed", "50.0"), ("paper_printed", "25.0")}
+    assert {r.data.params["ik.backend"] for r in cells} == {"exact", "genloco"}
+
+
+def test_cli_ablation_bad_reading_or_rate_exits_cleanly(source_file):
+    res = _cli("ablation", "--readings", "paper_typo", "--set", f"retarget.ablation.source={source_file}")
+    assert res.returncode == 2 and "unknown reading 'paper_typo'" in res.stderr and "Traceback" not in res.stderr
+    res = _cli("ablation", "--rates", "fast", "--set", f"retarget.ablation.source={source_file}")
+    assert res.returncode == 2 and "--rates" in res.stderr and "Traceback" not in res.stderr

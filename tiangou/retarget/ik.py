@@ -65,6 +65,7 @@ class BulletIK:
         except (ValueError, KeyError) as exc:
             raise RobotSpecError(f"{spec.source}: {exc} — joint or foot not in {spec.urdf_path}") from None
         self.movable = movable
+        self.leg_joints = [movable[i] for i in self.leg_dofs]
         self.lower = np.array(lower)
         self.upper = np.array(upper)
         self.lower[self.leg_dofs] = spec.q_lower
@@ -76,8 +77,8 @@ class BulletIK:
         self.last: np.ndarray | None = None  # the previous frame's solution (12,) [rad]
 
     def _set(self, dofs: np.ndarray) -> None:
-        for j, v in zip(self.movable, dofs, strict=True):
-            pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.client)
+        pb.resetJointStatesMultiDof(self.body, self.movable, [[float(v)] for v in dofs],
+                                    physicsClientId=self.client)
 
     def solve(self, base_pos: np.ndarray, base_quat: np.ndarray, targets: np.ndarray, rest: np.ndarray) -> np.ndarray:
         """Joint angles [rad] (12,) putting the feet on ``targets`` (4, 3) [m, world].
@@ -141,8 +142,7 @@ class BulletIK:
         the same to rounding)."""
         pb.resetBasePositionAndOrientation(self.body, list(map(float, base_pos)), list(map(float, base_quat)),
                                            physicsClientId=self.client)
-        for j, v in zip([self.movable[i] for i in self.leg_dofs], q, strict=True):
-            pb.resetJointState(self.body, j, float(v), 0.0, physicsClientId=self.client)
+        pb.resetJointStatesMultiDof(self.body, self.leg_joints, [[float(v)] for v in q], physicsClientId=self.client)
         states = pb.getLinkStates(self.body, self.feet, computeForwardKinematics=True, physicsClientId=self.client)
         return np.array([s[4] for s in states], dtype=float)
 

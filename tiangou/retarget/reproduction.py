@@ -8,7 +8,10 @@ group, and a verdict per group:
 - ``holds``: the sign is the paper's and the size is within a factor :data:`SIZE_FACTOR` of it (for an
   "under x %" claim: the magnitude is under x; for "down in every gait": it is down in every gait run);
 - ``sign only``: the sign is the paper's, the size is not;
-- ``no``: the sign is not the paper's (or the figure cannot be computed: ``n/a``).
+- ``no``: the sign is not the paper's;
+- ``n/a``: the figure cannot be computed (no such cells), or ``n/a (reference ≈ 0)``: the change is taken
+  against a reference that is zero but for rounding (the exact IK backend's foot error against its own
+  targets), so the percentage measures nothing.
 
 The claim's ``status`` sums its row up: ``reproduced`` (holds in every group), ``reproduced only under
 <groups>``, ``sign only`` (the sign holds somewhere, the size nowhere) or ``not reproduced``. The figures are
@@ -87,6 +90,21 @@ def _groups(table: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     return out
 
 
+def _reference_vanishes(claim: Claim, cells: Any) -> bool:
+    """Whether the change is taken against a reference that is zero in all but rounding (the exact IK's own
+    foot error, ~1e-4 mm): its relative change then measures nothing the paper's does."""
+    for tag, ref in (("_vs_ik_pct", "ik"), ("_vs_car_pct", "car")):
+        if claim.column.endswith(tag):
+            base = claim.column[: -len(tag)]
+            reference, variant = cells(ref), cells(claim.variant)
+            if base not in reference or not len(reference) or not len(variant):
+                return False
+            r = float(np.nanmean(np.abs(reference[base].to_numpy(float))))
+            v = float(np.nanmean(np.abs(variant[base].to_numpy(float))))
+            return r <= 1e-4 * v
+    return False
+
+
 def _value(claim: Claim, sub: pd.DataFrame) -> tuple[float, str]:
     """The claim's figure in one group and its verdict."""
     def cells(variant: str) -> pd.DataFrame:
@@ -99,6 +117,10 @@ def _value(claim: Claim, sub: pd.DataFrame) -> tuple[float, str]:
 
     if claim.column not in sub:
         return float("nan"), "n/a"
+    if claim.kind != "under" and _reference_vanishes(claim, cells):
+        rows = cells(claim.variant)
+        return float(np.nanmean(rows[claim.column].to_numpy(float))) if len(rows) else float("nan"), \
+            "n/a (reference ≈ 0)"
     if claim.kind == "every_gait":
         rows = cells(claim.variant)
         vals = rows[claim.column].to_numpy(float)
