@@ -252,7 +252,7 @@ def test_reproduction_verdicts_and_status():
     assert repro.loc["car_vs_ik_error", "a @ 100 Hz [%]"] == pytest.approx(-40.0)
     assert repro.loc["car_vs_ik_error", "a @ 100 Hz verdict"] == "holds"
     assert repro.loc["car_vs_ik_error", "b @ 100 Hz verdict"] == "no"  # CAR raised the error there
-    assert repro.loc["car_vs_ik_error", "status"] == "reproduced only under a @ 100 Hz"
+    assert repro.loc["car_vs_ik_error", "status"] == "reproduced only under a (100 Hz)"
     assert repro.loc["car_vs_ik_joint_vel", "status"] == "reproduced"  # -50 % against the paper's -45 %
     assert repro.loc["car_vs_ik_slip", "a @ 100 Hz verdict"] == "holds (2/2 gaits down)"
     assert repro.loc["cc_error", "a @ 100 Hz [%]"] == pytest.approx(140.0)

@@ -22,6 +22,8 @@ def soft_clip(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, margin: float
         return np.clip(q, lower, upper)
     m = np.minimum(margin, 0.5 * (upper - lower))
     hi, lo = upper - m, lower + m
+    if q.ndim == 1 and bool(np.all(q <= hi)) and bool(np.all(q >= lo)):
+        return q.copy()  # inside the soft band everywhere: unchanged (the common case, per frame)
     out = np.where(q > hi, hi + m * np.tanh((q - hi) / m), q)
     return np.where(q < lo, lo - m * np.tanh((lo - q) / m), out)
 

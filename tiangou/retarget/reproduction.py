@@ -150,6 +150,15 @@ def _value(claim: Claim, sub: pd.DataFrame) -> tuple[float, str]:
     return v, "holds" if 1.0 / SIZE_FACTOR <= ratio <= SIZE_FACTOR else "sign only"
 
 
+def _grouped(labels: list[str]) -> str:
+    """'a @ 100 Hz', 'a @ 60 Hz', 'b @ 100 Hz' -> 'a (100, 60 Hz); b (100 Hz)'."""
+    by: dict[str, list[str]] = {}
+    for label in labels:
+        head, _, rate = label.partition(" @ ")
+        by.setdefault(head, []).append(rate.removesuffix(" Hz"))
+    return "; ".join(f"{k} ({', '.join(v)} Hz)" if v[0] else k for k, v in by.items())
+
+
 def reproduction_table(table: pd.DataFrame) -> pd.DataFrame:
     """One row per claim: the paper's figure, per (reading, rate) group the measured one and its verdict, and
     the claim's status (see module docstring)."""
@@ -169,7 +178,7 @@ def reproduction_table(table: pd.DataFrame) -> pd.DataFrame:
         if held and len(held) == len(groups):
             status = "reproduced"
         elif held:
-            status = "reproduced only under " + "; ".join(held)
+            status = "reproduced only under " + _grouped(held)
         elif signed:
             status = "sign only"
         else:
@@ -188,6 +197,7 @@ def reproduction_markdown(repro: pd.DataFrame) -> str:
         cells = []
         for lab in labels:
             v = r[f"{lab} [%]"]
-            cells.append(("n/a" if v != v else f"{v:+.1f} %") + f" ({r[f'{lab} verdict']})")
+            verdict = r[f"{lab} verdict"]
+            cells.append(verdict if (v != v or verdict.startswith("n/a")) else f"{v:+.1f} % ({verdict})")
         lines.append(f"| {r['paper']} | " + " | ".join(cells) + f" | {r['status']} |")
     return "\n".join(lines) + "\n"
