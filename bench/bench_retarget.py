@@ -21,8 +21,8 @@ import pybullet as pb
 from tiangou.motion.clip import MotionClip
 from tiangou.retarget import RetargetConfig, retarget
 from tiangou.retarget.config import IKConfig
-from tiangou.retarget.readings import apply_reading
 from tiangou.retarget.ik import BulletIK
+from tiangou.retarget.readings import apply_reading
 from tiangou.retarget.reference_gait import reference_gait
 from tiangou.robots import Kinematics, load_robot
 

@@ -50,7 +50,7 @@ def test_bad_weight_is_refused():
     with pytest.raises(ConfigError, match=r"retarget.jl.weight"):
         from tiangou.config import load_config
 
-        load_config(None, ["retarget.jl.weight=newest"]).retarget
+        load_config(None, ["retarget.jl.weight=newest"]).section("retarget")
 
 
 # -- Eq. 7: the reference a planted foot is held to ---------------------------------------------------------
