@@ -1,7 +1,7 @@
 """Flow ``transfer``: the end-to-end pipeline.
 
 robots → source (Go1 under MPC, or an ingested log) → retarget (CAR clips of ``transfer.train_gaits``)
-→ ablation (gaits × variants, table and Fig. 3–6) → bo (when ``transfer.optimise``) → train
+→ ablation (readings × rates × gaits × variants, table, reproduction table and Fig. 3–6) → bo (when ``transfer.optimise``) → train
 → register (export, MLflow model ``train.register_name`` with ``train.register_alias``, with the deploy
 bundle) → evaluate (average return, trained vs untrained, in the env; then, when ``transfer.evaluate_policy``,
 the registered policy through the robot agent on the paper's tests, compared with the ``champion``,
@@ -111,9 +111,18 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
     from flows.ablation import summary_markdown
     from tiangou.paths import state_dir
 
+    from tasks.retarget import retarget_cell
+    from tiangou.retarget.readings import apply_reading
+
     ab = cfg.retarget.ablation
+    rates: list[float | None] = [float(r) for r in ab.rates] or [None]
+    several = len(ab.readings) > 1 or rates != [None]  # as the ablation flow: keys only when there are several
+    configs = {name: apply_reading(cfg.retarget, name).model_dump(mode="json") for name in ab.readings}
     with stage_run(ctx["experiment"], "ablation", ctx["parent_run_id"]) as stage:
-        outs = _cells(cfg, ctx, mode, "ablation", [(g, v) for g in ab.gaits for v in ab.variants], stage.run_id)
+        outs = [run_stage("ablation", retarget_cell, source_clip=ctx["source"]["clip"], gait=g, variant=v,
+                          retarget_config=configs[name], _experiment=ctx["experiment"], _parent_run_id=stage.run_id,
+                          **({"rate_hz": rate, "reading": name} if several else {}), **mode)
+                for name in ab.readings for rate in rates for g in ab.gaits for v in ab.variants]
         report = ablation_report([o.result for o in outs], str(state_dir() / "ablation" / stage.run_id),
                                  ctx["experiment"], stage.run_id)
         out = _combine("ablation", outs, report)

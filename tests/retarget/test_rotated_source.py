@@ -29,24 +29,24 @@ from tiangou.transforms import matrix_to_quat, quat_to_matrix, rpy_to_matrix
 JOINT_RPY = {"init_rot": (0.0, -np.pi / 2, -np.pi / 2), "generic": (0.3, -0.7, 1.1)}
 
 
-def _wrapped_go1(tmp_path, joint_rpy):
-    """Go1 under a rotated root link: (spec, Rw); base_rotation = Rwᵀ written as a quaternion."""
-    go1 = load_robot("go1")
+def _wrapped_go1(tmp_path, joint_rpy, robot="go1"):
+    """Go1 (or ``robot``) under a rotated root link: (spec, Rw); base_rotation = Rwᵀ written as a quaternion."""
+    go1 = load_robot(robot)
     rw = rpy_to_matrix(np.asarray(joint_rpy, dtype=float))
     root = ET.parse(go1.urdf_path).getroot()
     joint = ET.Element("joint", name="rot_base_to_trunk", type="fixed")
     ET.SubElement(joint, "parent", link="rot_base")
-    ET.SubElement(joint, "child", link="trunk")
+    ET.SubElement(joint, "child", link=go1.model.base_link)
     ET.SubElement(joint, "origin", xyz="0 0 0", rpy=" ".join(repr(float(v)) for v in joint_rpy))
     root.insert(0, joint)
     root.insert(0, ET.Element("link", name="rot_base"))
-    urdf = tmp_path / "go1_rot.urdf"
+    urdf = tmp_path / f"{robot}_rot.urdf"
     ET.ElementTree(root).write(urdf, xml_declaration=True, encoding="utf-8")
-    data = yaml.safe_load((conf_dir() / "robots" / "go1.yaml").read_text())
+    data = yaml.safe_load((conf_dir() / "robots" / f"{robot}.yaml").read_text())
     data.pop("build")
-    data.update(name="go1_rot", urdf=str(urdf), base_link="rot_base",
+    data.update(name=f"{robot}_rot", urdf=str(urdf), base_link="rot_base",
                 base_rotation=[float(v) for v in matrix_to_quat(rw.T)])
-    path = tmp_path / "go1_rot.yaml"
+    path = tmp_path / f"{robot}_rot.yaml"
     path.write_text(yaml.safe_dump(data))
     return load_robot(path), rw
 
@@ -101,3 +101,16 @@ def test_undeclared_rotation_retargets_differently(tmp_path, go1, tiangou_spec, 
     ours = LegMapping.between(Kinematics(undeclared), Kinematics(tiangou_spec))
     theirs = LegMapping.between(Kinematics(go1), Kinematics(tiangou_spec))
     assert abs(ours.height_offset - theirs.height_offset) > 0.05 or np.abs(ours.offset - theirs.offset).max() > 0.05
+
+
+def test_rotated_target_gets_the_same_motion(tmp_path, go1, tiangou_spec, plain_run):
+    """Tiangou wrapped in a rotated base as the target: the same joints and feet; the clip keeps its URDF base's
+    orientation (the IK is posed with it)."""
+    wrapped, rw = _wrapped_go1(tmp_path, JOINT_RPY["generic"], robot="tiangou")
+    clip, plain = plain_run
+    rotated = retarget(clip, go1, wrapped, RetargetConfig(), "car")
+    a, b = rotated.clip, plain.clip
+    np.testing.assert_allclose(a.q, b.q, atol=1e-6)
+    np.testing.assert_allclose(a.foot_pos, b.foot_pos, atol=1e-6)
+    np.testing.assert_allclose(a.root_pos, b.root_pos, atol=1e-9)
+    np.testing.assert_allclose(quat_to_matrix(a.root_quat), quat_to_matrix(b.root_quat) @ rw.T, atol=1e-9)
