@@ -18,9 +18,10 @@ from typing import Any
 from prefect import flow
 
 from tasks.go1 import go1_source
-from tasks.retarget import ablation_report, retarget_cell
+from tasks.retarget import ablation_report, retarget_cell, robot_files
 from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_run
 from tiangou.config import Config, load_config
+from tiangou.errors import ConfigError
 from tiangou.paths import state_dir
 from tiangou.retarget.readings import apply_reading
 
@@ -51,15 +52,19 @@ def ablation_flow(preset: str | None = None, overrides: list[str] | None = None,
         rc.components_of(v)  # unknown variant -> ConfigError before anything runs
     readings = list(readings or rc.ablation.readings)
     rates: list[float | None] = [float(r) for r in (rates or rc.ablation.rates)] or [None]
+    if any(r is not None and not r > 0 for r in rates):
+        raise ConfigError(f"retarget.ablation.rates: expected positive rates in Hz, got {rates}")
     # every reading resolves (a typo or a bad option is a ConfigError) before anything runs
     configs = {name: apply_reading(rc, name).model_dump(mode="json") for name in readings}
+    robots = {name: robot_files(c) or None for name, c in configs.items()}  # user robot files join the keys
     several = len(readings) > 1 or rates != [None]
     cells = [(name, rate, g, v) for name in readings for rate in rates for g in gaits for v in variants]
     experiment = flow_experiment("ablation", cfg.run.experiment_prefix)
 
-    def args(name: str, rate: float | None, g: str, v: str) -> tuple:
-        extra = (rate, name) if several else (None, None)
-        return (source, g, v, configs[name], experiment, stage.run_id, *extra)
+    def args(name: str, rate: float | None, g: str, v: str) -> dict[str, Any]:
+        extra = {"rate_hz": rate, "reading": name} if several else {}
+        return {"source_clip": source, "gait": g, "variant": v, "retarget_config": configs[name],
+                "_experiment": experiment, "_parent_run_id": stage.run_id, "robots": robots[name], **extra}
 
     tags = {"gaits": ",".join(gaits), "variants": ",".join(variants), "readings": ",".join(readings),
             "rates": ",".join("source" if r is None else f"{r:g}" for r in rates)}
@@ -67,10 +72,10 @@ def ablation_flow(preset: str | None = None, overrides: list[str] | None = None,
         source = source_stage(cfg, gaits, experiment, parent.run_id)
         with stage_run(experiment, "retarget", parent.run_id, tags={"cells": len(cells)}) as stage:
             if parallel:  # one task per cell on the flow's task runner (Dask workers, see run_ablation)
-                futures = [retarget_cell.submit(*args(*c)) for c in cells]
+                futures = [retarget_cell.submit(**args(*c)) for c in cells]
                 rows = [f.result() for f in futures]
             else:
-                rows = [retarget_cell(*args(*c)) for c in cells]
+                rows = [retarget_cell(**args(*c)) for c in cells]
             stage.set_description(cells_markdown(rows))
         out = out_dir or str(state_dir() / "ablation" / parent.run_id)
         report = ablation_report(rows, out, experiment, parent.run_id)

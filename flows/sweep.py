@@ -15,7 +15,7 @@ from typing import Any
 from prefect import flow
 
 from flows.ablation import source_stage
-from tasks.retarget import retarget_cell
+from tasks.retarget import retarget_cell, robot_files
 from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_run
 from tiangou.config import load_config
 from tiangou.paths import atomic_write, state_dir
@@ -37,7 +37,8 @@ def sweep_flow(preset: str | None = "quick", overrides: list[str] | None = None)
             for param, value in grid_points(sw):
                 rc = dict(base) if value is None else {**base, param: value}
                 for gait in sw.gaits:
-                    cell = retarget_cell(source, gait, sw.variant, rc, experiment, stage.run_id)
+                    cell = retarget_cell(source, gait, sw.variant, rc, experiment, stage.run_id,
+                                         robots=robot_files(rc) or None)
                     rows.append({"parameter": param, "value": value, **{
                         k: v for k, v in cell.items() if k not in ("checks", "clip", "mlflow_run_id", "variant")}})
             stage.set_tags({"cells": len(rows)})

@@ -69,11 +69,13 @@ def _source(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOut
 def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, pairs: list[tuple[str, str]],
            parent_run_id: str) -> list[StageOutcome]:
     """One cached retarget cell per (gait, variant), each a run under the stage's run ``parent_run_id``."""
-    from tasks.retarget import retarget_cell
+    from tasks.retarget import retarget_cell, robot_files
 
     rc = cfg.retarget.model_dump(mode="json")
+    robots = robot_files(rc) or None
     return [run_stage(stage, retarget_cell, source_clip=ctx["source"]["clip"], gait=g, variant=v, retarget_config=rc,
-                      _experiment=ctx["experiment"], _parent_run_id=parent_run_id, **mode) for g, v in pairs]
+                      _experiment=ctx["experiment"], _parent_run_id=parent_run_id, robots=robots, **mode)
+            for g, v in pairs]
 
 
 def _close_stage(stage: Any, out: StageOutcome, description: str | None = None, record: Any = None,
@@ -109,9 +111,8 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
     if not cfg.transfer.ablation:
         return StageOutcome("ablation", None, False, 0.0, {"skipped": "transfer.ablation=false"}, skipped=True)
     from flows.ablation import summary_markdown
+    from tasks.retarget import retarget_cell, robot_files
     from tiangou.paths import state_dir
-
-    from tasks.retarget import retarget_cell
     from tiangou.retarget.readings import apply_reading
 
     ab = cfg.retarget.ablation
@@ -121,6 +122,7 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
     with stage_run(ctx["experiment"], "ablation", ctx["parent_run_id"]) as stage:
         outs = [run_stage("ablation", retarget_cell, source_clip=ctx["source"]["clip"], gait=g, variant=v,
                           retarget_config=configs[name], _experiment=ctx["experiment"], _parent_run_id=stage.run_id,
+                          robots=robot_files(configs[name]) or None,
                           **({"rate_hz": rate, "reading": name} if several else {}), **mode)
                 for name in ab.readings for rate in rates for g in ab.gaits for v in ab.variants]
         report = ablation_report([o.result for o in outs], str(state_dir() / "ablation" / stage.run_id),

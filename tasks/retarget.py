@@ -26,14 +26,32 @@ from tiangou.robots import load_robot
 REPORT_FILES = ("ablation.parquet", "ablation.csv", "ablation_summary.csv", "reproduction.csv", "reproduction.md")
 
 
+def robot_files(retarget_config: dict[str, Any]) -> list[Path]:
+    """The description files of the cell's source and target robots that are not shipped in ``conf/robots``
+    (a YAML given by path, and the URDF it names), for the cell's cache key: the shipped ones are in every
+    stage's key already, these would otherwise be keyed by their path only."""
+    from tiangou.paths import conf_dir
+    from tiangou.robots.spec import robot_yaml
+
+    shipped = (conf_dir() / "robots").resolve()
+    out: list[Path] = []
+    for name in (retarget_config.get("source", "go1"), retarget_config.get("target", "tiangou")):
+        path = robot_yaml(name)
+        if path.resolve().parent != shipped:
+            spec = load_robot(path)
+            out += [path, spec.urdf_path] if spec.model.urdf is not None else [path]
+    return out
+
+
 @stage_task("retarget-cell")
 def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: dict[str, Any], _experiment: str,
                   _parent_run_id: str | None = None, rate_hz: float | None = None,
-                  reading: str | None = None) -> dict[str, Any]:
+                  reading: str | None = None, robots: list[Path] | None = None) -> dict[str, Any]:
     """Retarget the ``gait`` frames of ``source_clip`` with ``variant``; its table row, checks and clip path.
 
     rate_hz: resample the source to this rate first (None: its own); reading: the name of the reading whose
-    options ``retarget_config`` already holds (recorded in the row, with the rate, when given)."""
+    options ``retarget_config`` already holds (recorded in the row, with the rate, when given); robots:
+    :func:`robot_files` of the configuration (their contents join the cache key; not read here)."""
     from tiangou.motion.resample import resample
 
     cfg = RetargetConfig.model_validate(retarget_config)
@@ -42,8 +60,8 @@ def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: d
     if rate_hz is not None and abs(rate_hz - clip.fps) > 1e-6:
         clip = resample(clip, rate_hz)
     keys: dict[str, Any] = {}
-    if reading is not None or rate_hz is not None:
-        keys = {"reading": reading or "platform", "rate_hz": float(rate_hz if rate_hz is not None else round(clip.fps, 6))}
+    if reading is not None or rate_hz is not None:  # the rate the retargeting runs at: after frame_stride
+        keys = {"reading": reading or "platform", "rate_hz": round(clip.fps / cfg.frame_stride, 1)}
     label = "".join(f"{v}@" if k == "reading" else f"{v:g}Hz:" for k, v in keys.items())
     with tracked_run(_experiment, f"{label}{gait}:{variant}", parent_run_id=_parent_run_id,
                      tags={"stage": "retarget", "gait": gait, "variant": variant,

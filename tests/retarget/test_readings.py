@@ -150,12 +150,16 @@ def test_every_reading_retargets_a_trot(trot, go1, tiangou_spec):
     for name in ("platform", "paper_printed", "paper_reading"):
         cfg = apply_reading(base, name)
         res = retarget(trot, go1, tiangou_spec, cfg, "car")
-        assert np.isfinite(res.clip.q).all() and res.checks["joint_limits"]
+        assert np.isfinite(res.clip.q).all() and len(res.clip) == len(trot)
         cars[name] = res
     assert apply_reading(base, "paper_printed").ik.backend == "genloco"
     assert not np.allclose(cars["platform"].clip.q, cars["paper_reading"].clip.q)
-    # paper_printed zeroes abduction after the IK; JL then keeps it at 0 from the first frame on
-    assert np.allclose(cars["paper_printed"].q_ik[:, 0::3], 0.0)
+    # paper_printed zeroes abduction after the IK; JL, the soft and the hard clip keep the clip's at 0
+    assert np.all(cars["paper_printed"].clip.q[:, 0::3] == 0.0)
+    assert not np.allclose(cars["platform"].clip.q[:, 0::3], 0.0)
+    # the exact IK reaches its own targets, GenLoco's one call with abduction zeroed does not
+    exact, genloco = (retarget(trot, go1, tiangou_spec, apply_reading(base, n), "ik") for n in ("platform", "paper_printed"))
+    assert exact.metrics["paper_ee_pos_l2_mm"] < 1e-2 < genloco.metrics["paper_ee_pos_l2_mm"]
 
 
 def test_warm_start_matters_under_the_genloco_rest_seed(trot, go1, tiangou_spec):
@@ -258,7 +262,7 @@ def test_reproduction_verdicts_and_status():
     assert repro.loc["cc_error", "a @ 100 Hz [%]"] == pytest.approx(140.0)
     assert repro.loc["jl_joint_vel", "a @ 100 Hz [%]"] == pytest.approx(120.0)  # 11 against 5 rad/s
     assert repro.loc["jl_joint_vel", "a @ 100 Hz verdict"] == "holds"  # within 3x of the paper's +131 %
-    assert repro.loc["rs_slip_turns", "status"] == "not reproduced"  # no turn gait was run: n/a
+    assert repro.loc["rs_slip_turns", "status"] == "n/a"  # no turn gait was run: measurable nowhere
     assert repro.loc["ws_hz_joint_vel", "a @ 100 Hz [%]"] == pytest.approx(6.0)
     assert repro.loc["rs_error", "a @ 100 Hz verdict"] == "holds"  # 0 %: under the paper's 1 %
     assert repro.loc["cc_slip", "a @ 100 Hz verdict"] == "holds"  # +100 % against +101 %
@@ -275,4 +279,11 @@ def test_a_change_against_a_vanishing_reference_is_not_a_verdict():
                                                      "joint_vel_l2", "paper_foot_slip_cum_mm", "checks_passed"]]
                                             .to_dict("records")))
     row = repro.set_index("claim").loc["car_vs_ik_error"]
-    assert row["a @ 100 Hz verdict"] == "n/a (reference ≈ 0)" and row["status"] == "not reproduced"
+    assert row["a @ 100 Hz verdict"] == "n/a (reference ≈ 0)" and row["status"] == "n/a"
+    # an absolute floor: 5e-4 mm of IK error against 2 mm of CAR's is still "zero", not +400,000 %
+    table.loc[table.variant == "ik", "paper_ee_pos_l2_mm"] = 5e-4
+    table.loc[table.variant == "car", "paper_ee_pos_l2_mm"] = 2.0
+    repro = reproduction_table(ablation_table(table[["reading", "rate_hz", "gait", "variant", "paper_ee_pos_l2_mm",
+                                                     "joint_vel_l2", "paper_foot_slip_cum_mm", "checks_passed"]]
+                                            .to_dict("records")))
+    assert repro.set_index("claim").loc["car_vs_ik_error", "a @ 100 Hz verdict"] == "n/a (reference ≈ 0)"

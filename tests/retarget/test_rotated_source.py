@@ -114,3 +114,23 @@ def test_rotated_target_gets_the_same_motion(tmp_path, go1, tiangou_spec, plain_
     np.testing.assert_allclose(a.foot_pos, b.foot_pos, atol=1e-6)
     np.testing.assert_allclose(a.root_pos, b.root_pos, atol=1e-9)
     np.testing.assert_allclose(quat_to_matrix(a.root_quat), quat_to_matrix(b.root_quat) @ rw.T, atol=1e-9)
+
+
+def test_a_user_robot_file_joins_the_cell_cache_key(tmp_path):
+    """A robot given by YAML path is keyed by its contents: editing its base_rotation invalidates the cells."""
+    from tasks.caching import task_key
+    from tasks.retarget import retarget_cell, robot_files
+
+    wrapped, _ = _wrapped_go1(tmp_path, JOINT_RPY["generic"])
+    rc = RetargetConfig(source=str(wrapped.source)).model_dump(mode="json")
+    files = robot_files(rc)
+    assert files == [wrapped.source, wrapped.urdf_path]
+    assert robot_files(RetargetConfig().model_dump(mode="json")) == []  # shipped robots: in every key already
+    src = tmp_path / "clip.parquet"
+    src.write_bytes(b"x")
+    params = {"source_clip": src, "gait": "Trot", "variant": "car", "retarget_config": rc, "robots": files}
+    before = task_key(retarget_cell, params)
+    data = yaml.safe_load(wrapped.source.read_text())
+    data["base_rotation"] = [0.0, 0.0, 0.1]
+    wrapped.source.write_text(yaml.safe_dump(data))
+    assert task_key(retarget_cell, params) != before

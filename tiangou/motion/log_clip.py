@@ -11,6 +11,7 @@ from tiangou.motion.clip import MotionClip
 from tiangou.motion.odometry import leg_odometry
 from tiangou.motion.validate import validate_go1_log
 from tiangou.robots import Kinematics, load_robot
+from tiangou.robots.kinematics import body_quat
 
 
 def contacts_from_force(force: np.ndarray, threshold: float | None = None) -> np.ndarray:
@@ -53,7 +54,8 @@ def log_to_clip(df: pd.DataFrame, robot: str = "go1", source: str = "<log>", val
         meta["base_position"] = "ground truth"
     else:
         feet_b = kin.foot_positions(q)
-        pos = leg_odometry(quat, feet_b, contacts, kin.standing_height(q[0]))
+        # feet_b are in the x-forward, z-up body frame: rotate them with the body's orientation
+        pos = leg_odometry(body_quat(spec, quat), feet_b, contacts, kin.standing_height(q[0]))
         meta["base_position"] = "leg odometry"
     if all(c in df.columns for c in S.FOOT_POS):
         feet = df[S.FOOT_POS].to_numpy(float).reshape(n, 4, 3)

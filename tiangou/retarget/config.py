@@ -49,7 +49,7 @@ class IKConfig(Section):
     residual_threshold: float = Field(1e-6, gt=0, description="exact: residualThreshold [m].")
     joint_damping: float = Field(0.1, ge=0, description="exact: jointDamping of every DoF.")
     refine: bool = Field(True, description="exact: polish the per-foot null-space solution with calculateInverseKinematics2.")
-    genloco_damping: tuple[float, float, float] = Field(
+    genloco_damping: tuple[Annotated[float, Field(ge=0)], Annotated[float, Field(ge=0)], Annotated[float, Field(ge=0)]] = Field(
         (0.1, 0.05, 0.01), description="genloco: jointDamping per leg joint (abduction, hip, knee), GenLoco's values.")
     seed: Literal["rest", "previous"] = Field("rest", description=(
         "Where the solver starts: 'rest' (the rest pose: the default pose, or q_t-1 under warm start) or "

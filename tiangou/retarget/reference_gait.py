@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from tiangou.motion.clip import MotionClip
-from tiangou.robots.kinematics import Kinematics
+from tiangou.robots.kinematics import Kinematics, urdf_base_quat
 from tiangou.robots.spec import RobotSpec
 from tiangou.transforms import quat_to_matrix
 
@@ -74,6 +74,7 @@ def reference_gait(spec: RobotSpec, gait: str = "Trot", seconds: float = 2.0, ra
                 feet[i, leg, 2] = spec.foot_radius + swing_height * np.sin(np.pi * s)
     feet_base = np.einsum("tji,tlj->tli", rot, feet - root_pos[:, None, :])
     q = leg_ik(kin, feet_base, spec.default_q)
+    root_quat = urdf_base_quat(spec, root_quat)  # a clip keeps the URDF base's orientation (base_rotation)
     feet = kin.foot_positions(q, root_pos, root_quat)
     return MotionClip(t, root_pos, root_quat, q, feet, contacts, np.full(n, gait, dtype=object), spec.name,
                       {"source": "reference_gait", "vx": vx, "yaw_rate": yaw_rate})

@@ -13,8 +13,9 @@ group, and a verdict per group:
   against a reference that is zero but for rounding (the exact IK backend's foot error against its own
   targets), so the percentage measures nothing.
 
-The claim's ``status`` sums its row up: ``reproduced`` (holds in every group), ``reproduced only under
-<groups>``, ``sign only`` (the sign holds somewhere, the size nowhere) or ``not reproduced``. The figures are
+The claim's ``status`` sums its row up over the groups where it could be measured: ``reproduced`` (holds in
+every one), ``reproduced only under <groups>``, ``sign only`` (the sign holds somewhere, the size nowhere),
+``not reproduced``, or ``n/a`` (measurable nowhere: no such cells, or a vanishing reference everywhere). The figures are
 what this platform measures; nothing is tuned towards the paper's numbers.
 """
 
@@ -90,18 +91,25 @@ def _groups(table: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
     return out
 
 
+#: below these a reference metric is zero but for rounding (per gait): the exact IK's own foot error is ~5e-4 mm
+FLOORS: dict[str, float] = {"paper_ee_pos_l2_mm": 1e-2, "paper_ee_pos_l2_raw_mm": 1e-2, "ee_pos_l2": 1e-5,
+                            "ee_pos_l2_raw": 1e-5, "paper_foot_slip_mm": 1e-2, "paper_foot_slip_cum_mm": 1e-2,
+                            "foot_slip": 1e-5}
+
+
 def _reference_vanishes(claim: Claim, cells: Any) -> bool:
-    """Whether the change is taken against a reference that is zero in all but rounding (the exact IK's own
-    foot error, ~1e-4 mm): its relative change then measures nothing the paper's does."""
+    """Whether, in any gait of the claim, the change is taken against a reference that is zero in all but
+    rounding (below :data:`FLOORS`, or 1e-4 of the variant's value): its relative change then measures
+    nothing the paper's does."""
     for tag, ref in (("_vs_ik_pct", "ik"), ("_vs_car_pct", "car")):
         if claim.column.endswith(tag):
             base = claim.column[: -len(tag)]
             reference, variant = cells(ref), cells(claim.variant)
             if base not in reference or not len(reference) or not len(variant):
                 return False
-            r = float(np.nanmean(np.abs(reference[base].to_numpy(float))))
-            v = float(np.nanmean(np.abs(variant[base].to_numpy(float))))
-            return r <= 1e-4 * v
+            r = reference.groupby("gait")[base].mean().abs()
+            v = variant.groupby("gait")[base].mean().abs().reindex(r.index)
+            return bool(((r <= FLOORS.get(base, 0.0)) | (r <= 1e-4 * v)).any())
     return False
 
 
@@ -175,7 +183,10 @@ def reproduction_table(table: pd.DataFrame) -> pd.DataFrame:
                 held.append(label)
             if verdict.startswith(("holds", "sign only")):
                 signed.append(label)
-        if held and len(held) == len(groups):
+        measured = [label for label, _ in groups if not str(row[f"{label} verdict"]).startswith("n/a")]
+        if not measured:
+            status = "n/a"
+        elif held and len(held) == len(measured):
             status = "reproduced"
         elif held:
             status = "reproduced only under " + _grouped(held)

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from tiangou.motion.clip import MotionClip
-from tiangou.robots.kinematics import Kinematics
+from tiangou.robots.kinematics import Kinematics, urdf_base_quat
 from tiangou.robots.spec import RobotSpec
 
 #: phase offset (fraction of a cycle) per leg FR, FL, RR, RL: diagonal pairs move together.
@@ -49,6 +49,7 @@ def synthetic_trot_clip(spec: RobotSpec, seconds: float = 4.0, fps: float = 50.0
         x, y = speed * t, np.zeros(n)
     root_pos = np.stack([x, y, np.full(n, height)], axis=1)
     root_quat = np.stack([np.zeros(n), np.zeros(n), np.sin(yaw / 2), np.cos(yaw / 2)], axis=1)
+    root_quat = urdf_base_quat(spec, root_quat)  # a clip keeps the URDF base's orientation (base_rotation)
     feet = kin.foot_positions(q, root_pos, root_quat)
     contacts = s < np.pi
     return MotionClip(t, root_pos, root_quat, q, feet, contacts, np.full(n, "trot", dtype=object), spec.name,
