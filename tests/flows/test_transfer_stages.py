@@ -32,6 +32,24 @@ def test_retarget_change_reruns_retarget_not_source():
     assert refreshed["ablation"]["cached"]
 
 
+def test_transfer_ablation_runs_readings_and_rates():
+    from mlflow import MlflowClient
+
+    from flows.transfer import transfer_flow
+
+    over = [*SMALL, "retarget.ablation.readings=[platform, paper_printed]", "retarget.ablation.rates=[25]"]
+    result = transfer_flow("quick", over, until="ablation")
+    assert _stages(result)["ablation"]["metrics"]["cells"] == 2 * 1 * 1 * 2  # readings x rates x gaits x variants
+    client = MlflowClient()
+    exp = client.get_run(result["parent_run_id"]).info.experiment_id
+    cells = client.search_runs([exp], "tags.reading = 'paper_printed' and tags.stage = 'retarget'")
+    assert {r.data.tags["variant"] for r in cells} >= {"ik", "car"}
+    assert {r.data.tags["rate_hz"] for r in cells} == {"25.0"} and {r.data.params["ik.backend"] for r in cells} == {"genloco"}
+    stage = client.search_runs([exp], f"tags.mlflow.parentRunId = '{result['parent_run_id']}' and tags.stage = 'ablation'")
+    assert stage and {"ablation/reproduction.csv", "ablation/reproduction.md"} <= {
+        a.path for a in client.list_artifacts(stage[0].info.run_id, "ablation")}
+
+
 def test_stage_alone_needs_cached_upstream():
     from flows.transfer import transfer_flow
     from tiangou.errors import ConfigError
