@@ -23,6 +23,7 @@ from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_r
 from tiangou.config import Config, load_config
 from tiangou.errors import ConfigError
 from tiangou.paths import state_dir
+from tiangou.retarget.config import RetargetConfig
 from tiangou.retarget.readings import apply_reading
 
 
@@ -51,31 +52,20 @@ def ablation_flow(preset: str | None = None, overrides: list[str] | None = None,
     for v in variants:
         rc.components_of(v)  # unknown variant -> ConfigError before anything runs
     readings = list(readings or rc.ablation.readings)
-    rates: list[float | None] = [float(r) for r in (rates or rc.ablation.rates)] or [None]
-    if any(r is not None and not r > 0 for r in rates):
-        raise ConfigError(f"retarget.ablation.rates: expected positive rates in Hz, got {rates}")
-    # every reading resolves (a typo or a bad option is a ConfigError) before anything runs
-    configs = {name: apply_reading(rc, name).model_dump(mode="json") for name in readings}
-    robots = {name: robot_files(c) or None for name, c in configs.items()}  # user robot files join the keys
-    several = len(readings) > 1 or rates != [None]
-    cells = [(name, rate, g, v) for name in readings for rate in rates for g in gaits for v in variants]
+    rates = list(rates or rc.ablation.rates)
+    cells = cell_params(rc, readings, rates, gaits, variants)
     experiment = flow_experiment("ablation", cfg.run.experiment_prefix)
-
-    def args(name: str, rate: float | None, g: str, v: str) -> dict[str, Any]:
-        extra = {"rate_hz": rate, "reading": name} if several else {}
-        return {"source_clip": source, "gait": g, "variant": v, "retarget_config": configs[name],
-                "_experiment": experiment, "_parent_run_id": stage.run_id, "robots": robots[name], **extra}
-
     tags = {"gaits": ",".join(gaits), "variants": ",".join(variants), "readings": ",".join(readings),
-            "rates": ",".join("source" if r is None else f"{r:g}" for r in rates)}
+            "rates": ",".join(f"{r:g}" for r in rates) or "source"}
     with tracked_run(experiment, "ablation", config=cfg.to_dict(["run", "retarget"]), tags=tags) as parent:
         source = source_stage(cfg, gaits, experiment, parent.run_id)
         with stage_run(experiment, "retarget", parent.run_id, tags={"cells": len(cells)}) as stage:
+            run = {"source_clip": source, "_experiment": experiment, "_parent_run_id": stage.run_id}
             if parallel:  # one task per cell on the flow's task runner (Dask workers, see run_ablation)
-                futures = [retarget_cell.submit(**args(*c)) for c in cells]
+                futures = [retarget_cell.submit(**run, **c) for c in cells]
                 rows = [f.result() for f in futures]
             else:
-                rows = [retarget_cell(**args(*c)) for c in cells]
+                rows = [retarget_cell(**run, **c) for c in cells]
             stage.set_description(cells_markdown(rows))
         out = out_dir or str(state_dir() / "ablation" / parent.run_id)
         report = ablation_report(rows, out, experiment, parent.run_id)
@@ -83,6 +73,23 @@ def ablation_flow(preset: str | None = None, overrides: list[str] | None = None,
                                + "\n\n### Reproduction of §IV-A\n\n" + Path(report["reproduction_md"]).read_text())
     return {"rows": rows, "report": report, "parent_run_id": parent.run_id, "stage_run_id": stage.run_id,
             "experiment": experiment, "source": source}
+
+
+def cell_params(rc: RetargetConfig, readings: Sequence[str], rates: Sequence[float], gaits: Sequence[str],
+                variants: Sequence[str]) -> list[dict[str, Any]]:
+    """The ``retarget_cell`` parameters (but the source and the runs) of every (reading, rate, gait, variant)
+    cell, in that order. Every reading resolves and every rate is checked first (a ConfigError before anything
+    runs); ``rate_hz`` and ``reading`` are given only when there are several readings or any rate (empty
+    ``rates``: the source's own), so a plain ablation's cells are the transfer flow's and the sweep's."""
+    rate_list: list[float | None] = [float(r) for r in rates] or [None]
+    if any(r is not None and not r > 0 for r in rate_list):
+        raise ConfigError(f"retarget.ablation.rates: expected positive rates in Hz, got {list(rates)}")
+    configs = {name: apply_reading(rc, name).model_dump(mode="json") for name in readings}
+    robots = {name: robot_files(c) or None for name, c in configs.items()}  # user robot files join the keys
+    several = len(readings) > 1 or rate_list != [None]
+    return [{"gait": g, "variant": v, "retarget_config": configs[name], "robots": robots[name],
+             **({"rate_hz": rate, "reading": name} if several else {})}
+            for name in readings for rate in rate_list for g in gaits for v in variants]
 
 
 def cells_markdown(rows: list[dict[str, Any]]) -> str:

@@ -29,6 +29,7 @@ def sweep_flow(preset: str | None = "quick", overrides: list[str] | None = None)
     sw = cfg.section("sweep")
     experiment = flow_experiment("sweep", cfg.run.experiment_prefix)
     base = cfg.retarget.model_dump(mode="json")
+    robots = robot_files(base) or None  # source and target are not swept: their files, once
     cfg.retarget.components_of(sw.variant)  # unknown variant -> ConfigError before anything runs
     with tracked_run(experiment, "sweep", config=cfg.to_dict(["run", "retarget", "sweep"])) as parent:
         source = source_stage(cfg, list(sw.gaits), experiment, parent.run_id)
@@ -37,8 +38,7 @@ def sweep_flow(preset: str | None = "quick", overrides: list[str] | None = None)
             for param, value in grid_points(sw):
                 rc = dict(base) if value is None else {**base, param: value}
                 for gait in sw.gaits:
-                    cell = retarget_cell(source, gait, sw.variant, rc, experiment, stage.run_id,
-                                         robots=robot_files(rc) or None)
+                    cell = retarget_cell(source, gait, sw.variant, rc, experiment, stage.run_id, robots=robots)
                     rows.append({"parameter": param, "value": value, **{
                         k: v for k, v in cell.items() if k not in ("checks", "clip", "mlflow_run_id", "variant")}})
             stage.set_tags({"cells": len(rows)})

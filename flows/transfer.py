@@ -110,21 +110,15 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
 
     if not cfg.transfer.ablation:
         return StageOutcome("ablation", None, False, 0.0, {"skipped": "transfer.ablation=false"}, skipped=True)
-    from flows.ablation import summary_markdown
-    from tasks.retarget import retarget_cell, robot_files
+    from flows.ablation import cell_params, summary_markdown
+    from tasks.retarget import retarget_cell
     from tiangou.paths import state_dir
-    from tiangou.retarget.readings import apply_reading
 
     ab = cfg.retarget.ablation
-    rates: list[float | None] = [float(r) for r in ab.rates] or [None]
-    several = len(ab.readings) > 1 or rates != [None]  # as the ablation flow: keys only when there are several
-    configs = {name: apply_reading(cfg.retarget, name).model_dump(mode="json") for name in ab.readings}
+    cells = cell_params(cfg.retarget, ab.readings, ab.rates, ab.gaits, ab.variants)
     with stage_run(ctx["experiment"], "ablation", ctx["parent_run_id"]) as stage:
-        outs = [run_stage("ablation", retarget_cell, source_clip=ctx["source"]["clip"], gait=g, variant=v,
-                          retarget_config=configs[name], _experiment=ctx["experiment"], _parent_run_id=stage.run_id,
-                          robots=robot_files(configs[name]) or None,
-                          **({"rate_hz": rate, "reading": name} if several else {}), **mode)
-                for name in ab.readings for rate in rates for g in ab.gaits for v in ab.variants]
+        outs = [run_stage("ablation", retarget_cell, source_clip=ctx["source"]["clip"], _experiment=ctx["experiment"],
+                          _parent_run_id=stage.run_id, **c, **mode) for c in cells]
         report = ablation_report([o.result for o in outs], str(state_dir() / "ablation" / stage.run_id),
                                  ctx["experiment"], stage.run_id)
         out = _combine("ablation", outs, report)

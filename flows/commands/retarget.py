@@ -30,13 +30,14 @@ def print_reproduction(path: str) -> None:
     """The reproduction table (reproduction.csv) as a rich table: one row per claim of §IV-A."""
     import pandas as pd
 
+    from tiangou.retarget.reproduction import cell_text
+
     repro = pd.read_csv(path)
     labels = [c[:-4] for c in repro.columns if c.endswith(" [%]")]
     table = Table("paper's claim", *labels, "status", title="Reproduction of §IV-A")
     for _, r in repro.iterrows():
-        cells = [("n/a" if r[f"{lab} [%]"] != r[f"{lab} [%]"] else f"{r[f'{lab} [%]']:+.1f} %") + f" {r[f'{lab} verdict']}"
-                 for lab in labels]
-        table.add_row(str(r["paper"]), *cells, str(r["status"]))
+        table.add_row(str(r["paper"]), *[cell_text(r[f"{lab} [%]"], r[f"{lab} verdict"]) for lab in labels],
+                      str(r["status"]))
     console.print(table)
 
 
@@ -97,12 +98,10 @@ def register(app: typer.Typer) -> None:
         def split(values: list[str] | None) -> list[str] | None:
             return [s.strip() for v in values for s in v.split(",") if s.strip()] if values else None
 
-        try:
+        try:  # their range is checked by the flow
             rate_values = [float(r) for r in split(rates) or []]
         except ValueError:
             raise ConfigError(f"--rates: expected numbers in Hz, got {', '.join(rates or [])}") from None
-        if any(r <= 0 for r in rate_values):
-            raise ConfigError(f"--rates: expected positive rates in Hz, got {rate_values}")
         result = run_ablation(preset, overrides_of(set_), split(gaits), split(variants), str(out) if out else None,
                               workers=workers, dask_address=dask_address, readings=split(readings), rates=rate_values)
         print_rows(result["rows"])

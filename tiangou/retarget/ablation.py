@@ -68,8 +68,22 @@ def ablation_table(rows: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     return df
 
 
-def _key(name: str, value: Any) -> str:
-    return f"{float(value):g}Hz" if name == "rate_hz" else str(value)
+def groups(table: pd.DataFrame) -> list[tuple[dict[str, Any], pd.DataFrame]]:
+    """The table's (reading, rate) groups in order of appearance: (their :data:`GROUP_KEYS` values, rows); one
+    group with no values when the table has no such columns."""
+    keys = [k for k in GROUP_KEYS if k in table]
+    if not keys:
+        return [({}, table)]
+    out = []
+    for idx, sub in table.groupby(keys, sort=False):
+        idx = idx if isinstance(idx, tuple) else (idx,)
+        out.append((dict(zip(keys, idx, strict=True)), sub))
+    return out
+
+
+def group_label(values: Mapping[str, Any], sep: str = " @ ", hz: str = " Hz") -> str:
+    """A group's name, e.g. ``paper_reading @ 60 Hz`` (``sep``, ``hz``: how parts and the rate's unit are written)."""
+    return sep.join(f"{float(v):g}{hz}" if k == "rate_hz" else str(v) for k, v in values.items())
 
 
 def summary(table: pd.DataFrame) -> pd.DataFrame:
@@ -81,6 +95,6 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
         order = list(dict.fromkeys(table["variant"]))
         return table.groupby("variant", sort=False)[pct].mean().reindex(order)
     out = table.groupby([*keys, "variant"], sort=False)[pct].mean()
-    out.index = ["/".join(_key(k, v) for k, v in zip([*keys, "variant"], idx, strict=True)) for idx in out.index]
+    out.index = [group_label(dict(zip([*keys, "variant"], idx, strict=True)), "/", "Hz") for idx in out.index]
     out.index.name = "variant"
     return out

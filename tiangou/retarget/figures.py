@@ -58,19 +58,12 @@ def bar_chart(table: pd.DataFrame, column: str, ylabel: str, path: Path, scale: 
 def ablation_figures(table: pd.DataFrame, out_dir: str | Path) -> list[Path]:
     """Fig. 3–6 analogues as PNG files under ``out_dir``; returns their paths. A table of several readings or
     rates gets one set per (reading, rate), named ``<fig>__<reading>_<rate>Hz.png``."""
-    from tiangou.retarget.ablation import GROUP_KEYS
+    from tiangou.retarget.ablation import group_label, groups
 
     out = Path(out_dir)
-    keys = [k for k in GROUP_KEYS if k in table]
-    groups = [("", table)]
-    if keys:
-        groups = []
-        for idx, sub in table.groupby(keys, sort=False):
-            idx = idx if isinstance(idx, tuple) else (idx,)
-            tag = "_".join(f"{float(v):g}Hz" if k == "rate_hz" else str(v) for k, v in zip(keys, idx, strict=True))
-            groups.append((f"__{tag}", sub))
     paths = []
-    for suffix, sub in groups:
+    for values, sub in groups(table):
+        suffix = f"__{group_label(values, '_', 'Hz')}" if values else ""
         for stem, (column, label, scale) in FIGURES.items():
             peak = "joint_vel_l2_peak" if column == "joint_vel_l2" else None
             paths.append(bar_chart(sub, column, label, out / f"{stem}{suffix}.png", scale, peak))

@@ -96,13 +96,18 @@ class BulletIK:
         self.last = q.copy()
         return q
 
-    def _genloco(self, targets: np.ndarray, rest: np.ndarray, start: np.ndarray) -> np.ndarray:
-        """One calculateInverseKinematics2 call, GenLoco's (see module docstring)."""
+    def _start(self, rest: np.ndarray, start: np.ndarray) -> tuple[list[float], np.ndarray]:
+        """Put the body at ``start`` (12,); the rest pose of every DoF as PyBullet takes it, and the DoFs set."""
         dofs = np.zeros(len(self.movable))
         dofs[self.leg_dofs] = rest
         rest_list = dofs.tolist()
         dofs[self.leg_dofs] = start
         self._set(dofs)
+        return rest_list, dofs
+
+    def _genloco(self, targets: np.ndarray, rest: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """One calculateInverseKinematics2 call, GenLoco's (see module docstring)."""
+        rest_list, _ = self._start(rest, start)
         sol = pb.calculateInverseKinematics2(
             self.body, self.feet, [list(map(float, p)) for p in targets], jointDamping=self.genloco_damping,
             lowerLimits=self.lower.tolist(), upperLimits=self.upper.tolist(), restPoses=rest_list,
@@ -112,11 +117,7 @@ class BulletIK:
     def _exact(self, targets: np.ndarray, rest: np.ndarray, start: np.ndarray) -> np.ndarray:
         """Per-foot null-space IK from ``start`` towards ``rest``, then the all-feet polish."""
         c = self.cfg
-        dofs = np.zeros(len(self.movable))
-        dofs[self.leg_dofs] = rest
-        rest_list = dofs.tolist()
-        dofs[self.leg_dofs] = start
-        self._set(dofs)
+        rest_list, dofs = self._start(rest, start)
         lower, upper = self.lower.tolist(), self.upper.tolist()
         ranges = (self.upper - self.lower).tolist()
         for leg, foot in enumerate(self.feet):

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from tiangou.retarget.ablation import GROUP_KEYS
+from tiangou.retarget.ablation import group_label, groups
 
 #: "rough size": the measured change is within this factor of the paper's
 SIZE_FACTOR = 3.0
@@ -77,18 +77,6 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("ws_hz_joint_vel", "WS or HZ removed: joint velocity under 10 % (mean over gaits)", "car-ws|car-hz",
           "joint_vel_l2_vs_car_pct", 10.0, kind="under"),
 )
-
-
-def _groups(table: pd.DataFrame) -> list[tuple[str, pd.DataFrame]]:
-    keys = [k for k in GROUP_KEYS if k in table]
-    if not keys:
-        return [("all", table)]
-    out = []
-    for idx, sub in table.groupby(keys, sort=False):
-        idx = idx if isinstance(idx, tuple) else (idx,)
-        label = " @ ".join(f"{float(v):g} Hz" if k == "rate_hz" else str(v) for k, v in zip(keys, idx, strict=True))
-        out.append((label, sub))
-    return out
 
 
 #: below these a reference metric is zero but for rounding (per gait): the exact IK's own foot error is ~5e-4 mm
@@ -170,12 +158,12 @@ def _grouped(labels: list[str]) -> str:
 def reproduction_table(table: pd.DataFrame) -> pd.DataFrame:
     """One row per claim: the paper's figure, per (reading, rate) group the measured one and its verdict, and
     the claim's status (see module docstring)."""
-    groups = _groups(table)
+    labelled = [(group_label(values) or "all", sub) for values, sub in groups(table)]
     rows: list[dict[str, Any]] = []
     for claim in CLAIMS:
         row: dict[str, Any] = {"claim": claim.name, "paper": claim.text, "column": claim.column}
         held, signed = [], []
-        for label, sub in groups:
+        for label, sub in labelled:
             value, verdict = _value(claim, sub)
             row[f"{label} [%]"] = value
             row[f"{label} verdict"] = verdict
@@ -183,7 +171,7 @@ def reproduction_table(table: pd.DataFrame) -> pd.DataFrame:
                 held.append(label)
             if verdict.startswith(("holds", "sign only")):
                 signed.append(label)
-        measured = [label for label, _ in groups if not str(row[f"{label} verdict"]).startswith("n/a")]
+        measured = [label for label, _ in labelled if not str(row[f"{label} verdict"]).startswith("n/a")]
         if not measured:
             status = "n/a"
         elif held and len(held) == len(measured):
@@ -199,16 +187,17 @@ def reproduction_table(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def cell_text(value: float, verdict: str) -> str:
+    """One group's cell: ``+91.5 % (holds)``, or the verdict alone when nothing was measured (n/a)."""
+    return verdict if (value != value or verdict.startswith("n/a")) else f"{value:+.1f} % ({verdict})"
+
+
 def reproduction_markdown(repro: pd.DataFrame) -> str:
     """The table as Markdown: one row per claim, one column per group ("value % (verdict)"), the status."""
     labels = [c[:-4] for c in repro.columns if c.endswith(" [%]")]
     head = "| claim | " + " | ".join(labels) + " | status |"
     lines = [head, "|" + "---|" * (len(labels) + 2)]
     for _, r in repro.iterrows():
-        cells = []
-        for lab in labels:
-            v = r[f"{lab} [%]"]
-            verdict = r[f"{lab} verdict"]
-            cells.append(verdict if (v != v or verdict.startswith("n/a")) else f"{v:+.1f} % ({verdict})")
+        cells = [cell_text(r[f"{lab} [%]"], r[f"{lab} verdict"]) for lab in labels]
         lines.append(f"| {r['paper']} | " + " | ".join(cells) + f" | {r['status']} |")
     return "\n".join(lines) + "\n"
