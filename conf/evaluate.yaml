@@ -28,6 +28,18 @@ robustness:              # survival of a forward walk, one disturbance at a time
   push_duration_s: 0.2
   friction: [0.5, 0.75, 1.0, 1.25]
   mass_scale: [0.9, 1.1]
+video:                   # videos of the walks (WebM/VP9 + PNG poster): in MLflow (videos/) and in report.html
+  enabled: true
+  walks: [sequence, load_mid_walk, push, cross_check]   # push: the strongest of robustness.push_newtons
+  fps: 15.0
+  width: 320             # one panel [px]; the sequence is Tiangou and Go1 side by side (two panels)
+  height: 180
+  camera: iso            # side, front, back, iso (fixed views: the floor grid streams past) or chase
+  distance_m: 2.6
+  pitch_deg: -20.0
+  fov_deg: 45.0
+  renderer: auto         # auto: the simulator of the walk; or pybullet, mujoco
+  gif: false
 paper:
   forward_mps: 1.1
   backward_mps: -0.8

@@ -102,8 +102,9 @@ def run_bundle_evaluation(bundle: bytes, config: dict, label: str, name: str, ve
                         "transport": cfg.evaluate.transport})
         with tempfile.TemporaryDirectory(prefix="tiangou-eval-") as tmp:
             files = write_outputs(ev, cfg.evaluate, tmp, title=f"Evaluation of {name} v{version} ({label})")
-            for path in files.values():
-                sub = "figures" if path.suffix == ".png" else "tables" if path.suffix == ".parquet" else None
+            for key, path in files.items():
+                sub = ("videos" if key.startswith("video:") else "figures" if path.suffix == ".png"
+                       else "tables" if path.suffix == ".parquet" else None)
                 run.log_artifact(path, sub)
         run.log_metrics({f"evaluate.{k}": v for k, v in ev.key.items()})
         summary = ev.tables["summary"]
@@ -111,7 +112,10 @@ def run_bundle_evaluation(bundle: bytes, config: dict, label: str, name: str, ve
             summary.to_dict("records"), ["measure", "unit", "measured", "paper", "goal", "verdict"], digits=3))
         return {"key": ev.key, "summary": summary.to_dict("records"), "mlflow_run_id": run.run_id,
                 "version": str(version), "bundle_sha256": sha, "figures": sorted(k for k, p in files.items()
-                                                                              if p.suffix == ".png")}
+                                                                              if p.suffix == ".png" and not k.startswith("video:")),
+                "videos": sorted(f"videos/{p.name}" for k, p in files.items() if k.startswith("video:")
+                                 and p.suffix in (".webm", ".mp4")),
+                "video_wall_s": ev.meta.get("video_wall_s", 0.0)}
 
 
 def _config_of(config: dict) -> Any:

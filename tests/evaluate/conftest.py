@@ -18,6 +18,7 @@ TINY_EVALUATE = [
     "evaluate.mobility.seconds=1.5", "evaluate.mobility.load_at_s=0.7", "evaluate.mobility.turn_seconds=1.0",
     "evaluate.robustness.seconds=1.0", "evaluate.robustness.push_at_s=0.3", "evaluate.robustness.push_newtons=[200]",
     "evaluate.robustness.friction=[0.5]", "evaluate.robustness.mass_scale=[1.1]",
+    "evaluate.video.fps=5", "evaluate.video.width=160", "evaluate.video.height=96",
 ]
 
 

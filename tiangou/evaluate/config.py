@@ -6,6 +6,7 @@
   load put on mid-walk (height dip and recovery) and a long turn (yaw over time).
 - ``robustness``: survival of a walk under lateral pushes, ground friction and trunk mass changes.
 - ``paper``: the paper's figures each measured number is set beside, with ``tolerance``.
+- ``video``: which walks are filmed, at what frame rate and size (:class:`EvaluationVideos`).
 - ``backend`` / ``cross_check``: the simulator of the walks, and the others the joystick sequence is walked
   again in (sim-to-sim: the ``sim_to_sim`` table and summary rows).
 
@@ -19,6 +20,10 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from tiangou.config import Section
+from tiangou.render.settings import VideoSettings
+
+#: the walks the evaluation can film (``evaluate.video.walks``)
+FILMED_WALKS = ("sequence", "load_mid_walk", "push", "cross_check")
 
 
 class CommandSegment(Section):
@@ -80,6 +85,15 @@ class RobustnessConfig(Section):
     mass_scale: list[float] = Field(default_factory=lambda: [0.9, 1.1], description="Trunk mass multipliers (±10 %).")
 
 
+class EvaluationVideos(VideoSettings):
+    """Videos of the evaluation's walks (:mod:`tiangou.render`): ``sequence`` (Tiangou beside Go1 under the
+    MPC), ``load_mid_walk`` (the load put on), ``push`` (the strongest push of ``robustness``),
+    ``cross_check`` (the sequence again, filmed in each cross-check simulator)."""
+
+    walks: list[Literal["sequence", "load_mid_walk", "push", "cross_check"]] = Field(
+        default_factory=lambda: list(FILMED_WALKS), description="Which walks are filmed ([]: none).")
+
+
 class PaperFigures(Section):
     """The paper's numbers (§IV-C) the report sets beside each measurement."""
 
@@ -121,6 +135,7 @@ class EvaluateConfig(Section):
     mobility: MobilityConfig = Field(default_factory=MobilityConfig)
     robustness: RobustnessConfig = Field(default_factory=RobustnessConfig)
     paper: PaperFigures = Field(default_factory=PaperFigures)
+    video: EvaluationVideos = Field(default_factory=EvaluationVideos)
     learning_runs: dict[str, str] = Field(
         default_factory=dict, description="Figs. 9-10: label -> MLflow run id of a training run whose reward and loss curves "
                                           "the report draws (e.g. {baseline: RUN, BO: RUN}); empty: the candidate's own "

@@ -21,7 +21,7 @@ h1{font-size:1.5em} h2{font-size:1.2em;margin-top:2em;border-bottom:1px solid #d
 table{border-collapse:collapse;font-size:.85em;margin:.5em 0} td,th{border:1px solid #ddd;padding:3px 8px;text-align:right}
 th{background:#f4f4f4} td:first-child,th:first-child{text-align:left}
 .pass{background:#e8f6ec;color:#1e8449;font-weight:600}.fail{background:#fdecea;color:#c0392b;font-weight:600}
-.na{color:#888} figure{margin:1em 0} img{max-width:100%;border:1px solid #eee} .meta{color:#555;font-size:.9em}
+.na{color:#888} figure{margin:1em 0} img,video{max-width:100%;border:1px solid #eee} .meta{color:#555;font-size:.9em}
 """
 
 
@@ -55,9 +55,25 @@ def _img(path: Path, alt: str) -> str:
     return f'<figure><img alt="{html.escape(alt)}" src="data:image/png;base64,{data}"><figcaption>{html.escape(alt)}</figcaption></figure>'
 
 
+def _video(name: str, title: str, film: Any) -> str:
+    """A ``<video>`` with the file and its poster embedded (data URIs), so the report stays one file."""
+    info = film.video
+    mime = "video/webm" if info.path.suffix == ".webm" else "video/mp4"
+    data = base64.b64encode(Path(info.path).read_bytes()).decode()
+    poster = ""
+    if film.poster is not None:
+        poster = f' poster="data:image/png;base64,{base64.b64encode(Path(film.poster).read_bytes()).decode()}"'
+    return (f'<figure class="video"><video controls muted loop playsinline preload="auto" data-walk="{html.escape(name)}" '
+            f'data-seconds="{info.duration_s:.3f}" width="{info.width}" height="{info.height}"{poster}>'
+            f'<source src="data:{mime};base64,{data}" type="{mime}"></video>'
+            f"<figcaption>{html.escape(title)} ({info.duration_s:.1f} s, {info.frames} frames at {info.fps:g} fps)"
+            "</figcaption></figure>")
+
+
 def write_report(ev: Any, cfg: Any, figures: dict[str, Path], out: Path, title: str,
-                 comparison: dict[str, Any] | None = None) -> Path:
-    """Write the report to ``out`` (atomically) and return its path."""
+                 comparison: dict[str, Any] | None = None, videos: dict[str, tuple[str, Any]] | None = None) -> Path:
+    """Write the report to ``out`` (atomically) and return its path. ``videos``: name → (title,
+    :class:`tiangou.render.film.Film`), shown after the summary."""
     from tiangou.paths import atomic_write
 
     summary = ev.tables["summary"]
@@ -72,6 +88,10 @@ def write_report(ev: Any, cfg: Any, figures: dict[str, Path], out: Path, title: 
     if comparison:
         parts.append("<h2>Champion comparison</h2>" + table_html(pd.DataFrame([comparison])))
     parts.append("<h2>Summary beside the paper</h2>" + table_html(summary))
+    if videos:
+        parts.append("<h2>Videos</h2><p class='meta'>Green discs: feet in contact; white rings: feet in swing; "
+                     "orange: the command (one second of it); the pale robot beside it: the agent's reference (where its clip would put the robot).</p>")
+        parts.extend(_video(name, t, film) for name, (t, film) in videos.items())
     order = [("fig12_forward_tracking", "Fig. 12: forward and backward command tracking"),
              ("fig13_turn_tracking", "Fig. 13: turning command tracking"),
              ("fig14_fr_hip", "Fig. 14: FR-hip torque, angle and velocity"),

@@ -116,8 +116,11 @@ def _joint_index(spec: Any, name: str) -> int:
 
 def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], conditions: Conditions | None = None,
                 start_s: float = 3.0, joint: str = "FR_extension_joint", transport: str = "lockstep",
-                spec: Any = None, backend: str = "pybullet") -> pd.DataFrame:
+                spec: Any = None, backend: str = "pybullet", poses: Any = None) -> pd.DataFrame:
     """Push ``bundle`` to the agent and walk the simulated Tiangou through ``segments`` (module docstring).
+
+    ``poses``: a :class:`tiangou.render.track.PoseRecorder` that samples the robot (and the agent's
+    reference, as its ghost) for a video; it only reads the state each step already read.
 
     A fall ends the walk (the trace stops there, its last row ``fallen``). ``df.attrs``: ``fell_at`` (None
     if it did not fall), ``wall_s``, ``transport``, ``conditions``, ``backend`` (the simulator the robot
@@ -172,6 +175,9 @@ def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], 
                 force = rot @ np.array([0.0, c.push_newtons, 0.0])
                 w.push_base(0, force, w.pos[0])
             link.step()  # the robot publishes its state every step: the worlds' state is this step's
+            if poses is not None:
+                poses.maybe_record(t, w, (seg.vx, seg.yaw_rate) if seg else (0.0, 0.0),
+                                   _caption(seg, payload_now, c, t), ghost=lambda: _reference_pose(link.agent))
             if n % every == 0:
                 agent = link.agent
                 clip = agent.player.current.name if agent.player is not None else ""
@@ -184,6 +190,27 @@ def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], 
     df.attrs.update({"fell_at": fell_at, "wall_s": time.perf_counter() - wall0, "transport": transport,
                      "conditions": c.__dict__, "robot": spec.name, "joint": joint, "backend": backend})
     return df
+
+
+def _caption(seg: CommandSegment | None, payload: float, c: Conditions, t: float) -> str:
+    text = seg.name if seg else "standing start"
+    if payload:
+        text += f", {payload:g} kg on"
+    if c.push_newtons and c.push_at_s <= t < c.push_at_s + c.push_duration_s:
+        text += f", push {c.push_newtons:g} N"
+    return text
+
+
+def _reference_pose(agent: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The agent's reference now (base position [m], quaternion (x, y, z, w), joint angles [rad]): where its
+    player has anchored the clip, at the clip's height, heading only; None before the policy runs."""
+    player = getattr(agent, "player", None)
+    if player is None or getattr(player, "world", None) is None or agent.mode != "policy":
+        return None
+    (xy, yaw), clip = player.world, player.current
+    z = float(clip.root_pos[player.frame % len(clip.root_pos), 2])
+    return (np.array([xy[0], xy[1], z]), np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]),
+            np.asarray(player.q_target(), dtype=float))
 
 
 class _Link:
@@ -268,8 +295,10 @@ def _go1_gait(seg: CommandSegment, gaits: Any) -> Any:
     return spec.model_copy(update={"vx": seg.vx, "yaw_rate": seg.yaw_rate, "seconds": seg.seconds})
 
 
-def run_go1(segments: list[CommandSegment], gaits_cfg: Any, joint: str = "FR_hip_joint") -> pd.DataFrame:
+def run_go1(segments: list[CommandSegment], gaits_cfg: Any, joint: str = "FR_hip_joint",
+            poses: list | None = None) -> pd.DataFrame:
     """Go1 under the MPC through ``segments`` (module docstring); the same trace columns as :func:`run_tiangou`.
+    ``poses``: a list the walk's :class:`tiangou.render.track.Track` is appended to (for a video).
 
     A fall ends the trace (``fallen`` on its last row, ``attrs["fell_at"]``).
     """
@@ -294,6 +323,13 @@ def run_go1(segments: list[CommandSegment], gaits_cfg: Any, joint: str = "FR_hip
         fell_at = float(df["t"].iloc[-1])
     starts = {name: (start, end) for name, start, end in df.attrs.get("segments", [])}
     t0 = starts[names[0]][0] if names[0] in starts else cfg.start_stand_s
+    if poses is not None:
+        from tiangou.render.track import go1_log_track
+
+        track = go1_log_track(df, t0)
+        by_name = {n: s.name for n, s in zip(names, segments, strict=True)}
+        track.caption = [f"Go1 (MPC) {by_name.get(g, 'standing start')}" for g in df["gait"]]
+        poses.append(track)
     every = max(1, int(round(cfg.physics.log_hz / RECORD_HZ)))
     df = df.iloc[::every].reset_index(drop=True)
     quat = df[["imu_qx", "imu_qy", "imu_qz", "imu_qw"]].to_numpy()

@@ -42,6 +42,7 @@ class Evaluation:
     key: dict[str, float]
     learning: dict[str, pd.DataFrame] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
+    shots: list[Any] = field(default_factory=list)  #: :class:`tiangou.render.film.Shot` to film (evaluate.video)
 
 
 def _verdict(ok: bool | None) -> str:
@@ -135,6 +136,44 @@ def sim_to_sim_table(walks: dict[str, pd.DataFrame], ecfg: EvaluateConfig) -> pd
     return pd.DataFrame(rows)
 
 
+def _shots(ecfg: EvaluateConfig, tracks: dict[str, Any], traces: dict[str, pd.DataFrame], others: list[str]) -> list[Any]:
+    """The videos of the filmed walks (``evaluate.video``): each spans its walk, from the standing start to
+    the walk's end or the fall."""
+    from tiangou.render.film import Shot
+    from tiangou.render.track import Panel
+
+    vc, out = ecfg.video, []
+
+    def span(name: str, seconds: float) -> float:
+        fell = traces[name].attrs.get("fell_at")
+        return (float(fell) + ecfg.start_s + 1.0 / vc.fps) if fell is not None else ecfg.start_s + seconds
+
+    def sim(backend: str) -> str:
+        return backend if vc.renderer == "auto" else vc.renderer
+
+    if "sequence" in tracks:
+        panels = [Panel([tracks["sequence"]], "Tiangou")]
+        if "go1_sequence" in tracks:
+            panels.append(Panel([tracks["go1_sequence"]], ""))
+        out.append(Shot("sequence", f"The joystick sequence in {ecfg.backend}: Tiangou under the policy"
+                        + (", Go1 under the MPC" if len(panels) > 1 else ""), panels, sim(ecfg.backend),
+                        -ecfg.start_s, span("sequence", ecfg.sequence_seconds)))
+    for name in [n for n in tracks if n.startswith("robustness: push") or n == "load_mid_walk"]:
+        seconds = ecfg.mobility.seconds if name == "load_mid_walk" else ecfg.robustness.seconds
+        title = (f"{ecfg.mobility.payload_kg:g} kg put on {ecfg.mobility.load_at_s:g} s into a forward walk"
+                 if name == "load_mid_walk" else f"Forward walk, {name.removeprefix('robustness: ')} sideways")
+        stem = "load_mid_walk" if name == "load_mid_walk" else "push"
+        out.append(Shot(stem, title, [Panel([tracks[name]], "Tiangou")], sim(ecfg.backend), -ecfg.start_s,
+                        span(name, seconds)))
+    for b in others:
+        name = f"sequence [{b}]"
+        if name in tracks:
+            out.append(Shot(f"sequence_{b}", f"Sim-to-sim: the joystick sequence in {b}",
+                            [Panel([tracks[name]], f"Tiangou in {b}")], sim(b), -ecfg.start_s,
+                            span(name, ecfg.sequence_seconds)))
+    return out
+
+
 def evaluate_bundle(bundle: bytes, cfg: Any, progress: Progress | None = None,
                     learning: dict[str, pd.DataFrame] | None = None) -> Evaluation:
     """Run the evaluation (module docstring) of ``bundle`` under the full config ``cfg`` (its
@@ -146,21 +185,35 @@ def evaluate_bundle(bundle: bytes, cfg: Any, progress: Progress | None = None,
     j_t = ecfg.joints.get("tiangou", "FR_extension_joint")
     seq = list(ecfg.sequence)
     traces: dict[str, pd.DataFrame] = {}
+    vc = ecfg.video
+    filmed = set(vc.walks) if vc.enabled else set()
+    tracks: dict[str, Any] = {}
 
     def walk(name: str, segments: list[CommandSegment], cond: Conditions | None = None,
-             backend: str | None = None) -> pd.DataFrame:
+             backend: str | None = None, film: bool = False) -> pd.DataFrame:
         say(f"Tiangou: {name}")
-        df = run_tiangou(bundle, dep, segments, cond, ecfg.start_s, j_t, ecfg.transport, backend=backend or ecfg.backend)
+        poses = None
+        if film:
+            from tiangou.render.track import PoseRecorder
+
+            poses = PoseRecorder(vc.fps, dep.agent.robot)
+        df = run_tiangou(bundle, dep, segments, cond, ecfg.start_s, j_t, ecfg.transport, backend=backend or ecfg.backend,
+                         poses=poses)
         traces[name] = df
+        if poses is not None:
+            tracks[name] = poses.track()
         return df
 
-    walk("sequence", seq)
+    walk("sequence", seq, film="sequence" in filmed)
     others = [b for b in dict.fromkeys(ecfg.cross_check) if b != ecfg.backend]
     for b in others:
-        walk(f"sequence [{b}]", seq, backend=b)
+        walk(f"sequence [{b}]", seq, backend=b, film="cross_check" in filmed)
     if ecfg.go1:
         say("Go1 (MPC): sequence")
-        traces["go1_sequence"] = run_go1(seq, cfg.gaits, ecfg.joints.get("go1", "FR_hip_joint"))
+        go1_poses: list | None = [] if "sequence" in filmed else None
+        traces["go1_sequence"] = run_go1(seq, cfg.gaits, ecfg.joints.get("go1", "FR_hip_joint"), poses=go1_poses)
+        if go1_poses:
+            tracks["go1_sequence"] = go1_poses[0]
     tracking = []
     for robot, name in (("tiangou", "sequence"), ("go1", "go1_sequence")):
         if name in traces:
@@ -191,7 +244,8 @@ def evaluate_bundle(bundle: bytes, cfg: Any, progress: Progress | None = None,
             tr = walk(f"mobility_{walk_name}", fwd, cond)
             mob.append({"walk": walk_name, "payload_kg": cond.payload_kg, "survival": M.survival(tr, mc.seconds),
                         **M.speed_figures(tr, ecfg.settle_s, mc.speed_window_s)})
-        tr = walk("load_mid_walk", fwd, Conditions(payload_kg=mc.payload_kg, payload_at_s=mc.load_at_s))
+        tr = walk("load_mid_walk", fwd, Conditions(payload_kg=mc.payload_kg, payload_at_s=mc.load_at_s),
+                  film="load_mid_walk" in filmed)
         mob.append({"walk": "load_mid_walk", "payload_kg": mc.payload_kg, "survival": M.survival(tr, mc.seconds),
                     **M.speed_figures(tr, ecfg.settle_s, mc.speed_window_s), **M.load_figures(tr, mc.load_at_s)})
         turn = [CommandSegment(name="turn", seconds=mc.turn_seconds, yaw_rate=dep.agent.joystick.max_yaw_rate)]
@@ -210,8 +264,9 @@ def evaluate_bundle(bundle: bytes, cfg: Any, progress: Progress | None = None,
         conds += [(f"friction {mu:g}", "friction", mu, Conditions(friction=mu)) for mu in rc.friction]
         conds += [(f"trunk mass x{s:g}", "mass_scale", s, Conditions(mass_scale=s)) for s in rc.mass_scale]
         rows = []
+        strongest = f"push {max(rc.push_newtons):g} N" if rc.push_newtons else None
         for label, factor, value, cond in conds:
-            tr = walk(f"robustness: {label}", fwd, cond)
+            tr = walk(f"robustness: {label}", fwd, cond, film="push" in filmed and label == strongest)
             moved = tr[tr["t"] >= 0]
             rows.append({"condition": label, "factor": factor, "value": value, "survival": M.survival(tr, rc.seconds),
                          "distance_m": float(moved["x"].iloc[-1] - moved["x"].iloc[0]) if len(moved) > 1 else 0.0})
@@ -229,14 +284,16 @@ def evaluate_bundle(bundle: bytes, cfg: Any, progress: Progress | None = None,
         key["sim_to_sim_survival"] = float(tables["sim_to_sim"]["survival"].iloc[1:].min())
     ev = Evaluation(traces, tables, key, learning or {}, {"sequence_seconds": ecfg.sequence_seconds,
                                                           "simulator": ecfg.backend})
+    ev.shots = _shots(ecfg, tracks, traces, others)
     tables["summary"] = _summary(ecfg, ev)
     return ev
 
 
 def write_outputs(ev: Evaluation, cfg: EvaluateConfig, out_dir: str | Path, title: str = "Tiangou policy evaluation",
                   comparison: dict[str, Any] | None = None) -> dict[str, Path]:
-    """Write ``<table>.parquet`` for every table and trace, the figures (PNG) and ``report.html`` into
-    ``out_dir``; returns name → path. Each file is written whole or not at all."""
+    """Write ``<table>.parquet`` for every table and trace, the figures (PNG), the videos of ``ev.shots``
+    (``videos/<name>.webm`` and a ``.png`` poster; keys ``video:<name>``, ``video:<name>:poster``) and
+    ``report.html`` into ``out_dir``; returns name → path. Each file is written whole or not at all."""
     from tiangou.evaluate.figures import write_figures
     from tiangou.evaluate.report import write_report
     from tiangou.paths import atomic_write
@@ -256,5 +313,20 @@ def write_outputs(ev: Evaluation, cfg: EvaluateConfig, out_dir: str | Path, titl
     files["traces"] = p
     figures = write_figures(ev, cfg, out)
     files.update(figures)
-    files["report"] = write_report(ev, cfg, figures, out / "report.html", title, comparison)
+    videos: dict[str, Any] = {}
+    if ev.shots:
+        import time
+
+        from tiangou.render.film import render_shots
+
+        wall0 = time.perf_counter()
+        videos = render_shots(ev.shots, cfg.video, out / "videos")
+        ev.meta["video_wall_s"] = round(time.perf_counter() - wall0, 2)
+        for name, film in videos.items():
+            files[f"video:{name}"] = film.video.path
+            files[f"video:{name}:poster"] = film.poster
+            if film.gif is not None:
+                files[f"video:{name}:gif"] = film.gif
+    files["report"] = write_report(ev, cfg, figures, out / "report.html", title, comparison,
+                                   videos={s.name: (s.title, videos[s.name]) for s in ev.shots})
     return files

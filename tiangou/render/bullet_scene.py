@@ -3,7 +3,7 @@
 The robots are loaded into a DIRECT client of their own (never the simulation's) and posed by
 teleporting their base and joints, so filming cannot change a simulation. The floor is
 ``pybullet_data``'s plane, whose checker texture is the grid that makes speed visible. A ghost is a
-second copy of the robot, tinted pale (TinyRenderer draws no transparency). Shadows are off: they
+second copy of the robot, tinted pale orange (TinyRenderer draws no transparency). Shadows are off: they
 double the cost of a frame.
 """
 
@@ -17,7 +17,7 @@ import pybullet_data
 
 from tiangou.render.camera import View
 
-GHOST_RGBA = (0.65, 0.85, 1.0, 1.0)
+GHOST_RGBA = (1.0, 0.85, 0.55, 1.0)
 
 
 class BulletScene:

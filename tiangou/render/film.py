@@ -4,8 +4,9 @@
 robots of each panel in that panel's scene (:class:`~tiangou.render.bullet_scene.BulletScene` or
 :class:`~tiangou.render.mujoco_scene.MujocoScene`), films them with a
 :class:`~tiangou.render.camera.TrackingCamera` that follows the panel's first track, draws the
-overlays (:mod:`tiangou.render.overlay`) and sets the panels side by side, left to right. Frames
-are encoded as they come (one frame in memory at a time, plus the GIF's fifth).
+overlays (:mod:`tiangou.render.overlay`) and sets the panels side by side, left to right. A
+track's ghost (the reference) walks beside it, to its left. Frames are encoded as they come (one
+frame in memory at a time, plus the GIF's fifth).
 """
 
 from __future__ import annotations
@@ -26,6 +27,11 @@ from tiangou.render.track import Panel, frame_times
 from tiangou.render.video import VideoInfo, write_gif, write_poster, write_video
 
 SIMULATORS = ("pybullet", "mujoco")
+#: a robot whose base stands this high [m] is filmed from ``distance_m``; others from a distance in proportion
+#: (Go1 beside Tiangou fills its panel as Tiangou fills its own)
+REFERENCE_HEIGHT_M = 0.5
+#: the reference's ghost walks this far [m] (in proportion, as the camera) to the robot's left, beside it
+GHOST_SIDE = 0.8
 
 
 @dataclass(frozen=True)
@@ -69,12 +75,14 @@ def frames(panels: list[Panel], settings: VideoSettings, simulator: str, times: 
     w, h = settings.width, settings.height
     scenes = [make_scene(simulator, w, h) for _ in panels]
     sampled = [[tr.at(times) for tr in p.tracks] for p in panels]
-    views = []
+    views, scales = [], []
     for p, tracks in zip(panels, sampled, strict=True):
         lead = tracks[0]
         off = np.asarray(p.offsets[0] if p.offsets else (0.0, 0.0))
-        cam = TrackingCamera(settings.camera, settings.distance_m, settings.pitch_deg, settings.fov_deg, w, h,
-                             target_z=float(np.median(lead.pos[:, 2])) * 0.8)
+        height = float(np.median(lead.pos[:, 2]))
+        scales.append(float(np.clip(height / REFERENCE_HEIGHT_M, 0.3, 3.0)))
+        cam = TrackingCamera(settings.camera, settings.distance_m * scales[-1], settings.pitch_deg, settings.fov_deg,
+                             w, h, target_z=0.8 * height)
         views.append(cam.views(times, lead.pos[:, :2] + off, lead.heading))
     try:
         for k, t in enumerate(times):
@@ -86,8 +94,9 @@ def frames(panels: list[Panel], settings: VideoSettings, simulator: str, times: 
                     off = np.array([*(p.offsets[slot] if slot < len(p.offsets) else (0.0, 0.0)), 0.0])
                     spec = specs[tr.robot]
                     if tr.ghost is not None:
-                        g = tr.ghost
-                        scene.pose(specs[g.robot], 100 + slot, g.pos[k] + off, g.quat[k], g.q[k], ghost=True)
+                        g, yaw = tr.ghost, float(tr.heading[k])
+                        side = GHOST_SIDE * scales[pi] * np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+                        scene.pose(specs[g.robot], 100 + slot, g.pos[k] + off + side, g.quat[k], g.q[k], ghost=True)
                     feet_all.append(scene.pose(spec, slot, tr.pos[k] + off, tr.quat[k], tr.q[k]))
                     cont_all.append(tr.contacts[k])
                     if tr.markers is not None:
@@ -144,3 +153,27 @@ def render_video(panels: list[Panel], settings: VideoSettings, out: str | Path, 
     poster_path = write_poster(keep["poster"], poster) if poster is not None and "poster" in keep else None
     gif_path = write_gif(keep["gif"], gif, settings.fps / 5) if gif is not None else None
     return Film(info, poster_path, gif_path, timing.get("render_s", 0.0), total - timing.get("render_s", 0.0))
+
+
+@dataclass
+class Shot:
+    """A video to make: ``name`` (its file stem), a ``title``, the ``panels``, the ``simulator`` that films
+    it, and its time span: ``duration`` [s] from ``start`` [s] (the walk's own time)."""
+
+    name: str
+    title: str
+    panels: list[Panel]
+    simulator: str
+    start: float
+    duration: float
+
+
+def render_shots(shots: list[Shot], settings: VideoSettings, out_dir: str | Path, fmt: str = "webm") -> dict[str, Film]:
+    """Film every shot into ``out_dir/<name>.<fmt>`` with a poster ``<name>.png`` (and ``<name>.gif`` when
+    ``settings.gif``); name → :class:`Film`."""
+    out = Path(out_dir)
+    films = {}
+    for s in shots:
+        films[s.name] = render_video(s.panels, settings, out / f"{s.name}.{fmt}", s.simulator, s.duration, s.start,
+                                     poster=out / f"{s.name}.png", gif=out / f"{s.name}.gif" if settings.gif else None)
+    return films

@@ -15,6 +15,7 @@ without one (tested).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -97,6 +98,20 @@ def clip_track(clip: Any, label: str = "") -> Track:
                  markers=clip.foot_pos)
 
 
+def go1_log_track(df: Any, t0: float = 0.0) -> Track:
+    """A Go1 log (:mod:`tiangou.motion.go1_log`, with its ground truth) as a track, time ``t - t0`` [s]."""
+    from tiangou.motion import go1_log as S
+
+    missing = [c for c in (*S.BASE_POS, *S.IMU_QUAT, *S.Q, *S.CONTACT) if c not in df.columns]
+    if missing:
+        raise ConfigError(f"Go1 log: no {', '.join(missing)} column(s) to film (a log with ground truth is needed)")
+    quat = df[["imu_qx", "imu_qy", "imu_qz", "imu_qw"]].to_numpy()
+    cmd = df[["cmd_vx", "cmd_yaw_rate"]].to_numpy() if "cmd_vx" in df.columns else None
+    cap = [str(g) for g in df["gait"]] if "gait" in df.columns else None
+    return Track("go1", df["t"].to_numpy() - t0, df[S.BASE_POS].to_numpy(), quat, df[S.Q].to_numpy(),
+                 df[S.CONTACT].to_numpy().astype(bool), cmd=cmd, caption=cap)
+
+
 class PoseRecorder:
     """Samples worlds ``i`` of a running simulation every ``1/fps`` seconds of simulated time (module docstring)."""
 
@@ -105,20 +120,29 @@ class PoseRecorder:
             raise ConfigError(f"video fps must be > 0, got {fps}")
         self.period, self.robot, self.i = 1.0 / float(fps), robot, world
         self._next: float | None = None
+        self._ghosts = False
         self.rows: list[tuple] = []
 
-    def maybe_record(self, t: float, worlds: Any, cmd: tuple[float, float] = (0.0, 0.0), caption: str = "") -> None:
-        """Record the worlds' current state if a frame is due at simulated time ``t`` [s]."""
+    def maybe_record(self, t: float, worlds: Any, cmd: tuple[float, float] = (0.0, 0.0), caption: str = "",
+                     ghost: Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray] | None] | None = None) -> None:
+        """Record the worlds' current state if a frame is due at simulated time ``t`` [s]; ``ghost``: called
+        then for the reference's (base position, quaternion, joint angles), or None where there is none."""
         if self._next is not None and t < self._next - 1e-9:
             return
         self._next = (t if self._next is None else self._next) + self.period
         i = self.i
-        self.rows.append((t, worlds.pos[i].copy(), worlds.quat[i].copy(), worlds.q[i].copy(),
-                          worlds.foot_contact[i].copy(), cmd, caption))
+        pose = (worlds.pos[i].copy(), worlds.quat[i].copy(), worlds.q[i].copy())
+        ref = ghost() if ghost is not None else None
+        self.rows.append((t, *pose, worlds.foot_contact[i].copy(), cmd, caption, ref if ref is not None else pose))
+        self._ghosts = self._ghosts or ref is not None
 
     def track(self) -> Track:
         if not self.rows:
             raise ConfigError("no poses were recorded (the walk ended before its first frame)")
-        t, pos, quat, q, c, cmd, cap = zip(*self.rows, strict=True)
+        t, pos, quat, q, c, cmd, cap, ref = zip(*self.rows, strict=True)
+        ghost = None
+        if self._ghosts:
+            gp, gq, gj = (np.array(x) for x in zip(*ref, strict=True))
+            ghost = Track(self.robot, np.array(t), gp, gq, gj, np.zeros((len(t), 4), bool))
         return Track(self.robot, np.array(t), np.array(pos), np.array(quat), np.array(q), np.array(c),
-                     cmd=np.array(cmd), caption=list(cap))
+                     cmd=np.array(cmd), caption=list(cap), ghost=ghost)
