@@ -88,3 +88,42 @@ def assert_png_artifacts_load(driver: Any, base_url: str, experiment_id: str, ru
             raise AssertionError(f"the preview of {path} (run {run_id}) never loaded: {images_loaded(driver)}") from exc
         wait_images_loaded(driver, 1, timeout)
     return widths
+
+
+def video_state(driver: Any, video: Any) -> dict[str, Any]:
+    """readyState, duration [s], currentTime [s], paused, error code (None) and size of a ``<video>`` element."""
+    return driver.execute_script(
+        "const v = arguments[0]; return {ready: v.readyState, duration: v.duration, time: v.currentTime,"
+        " paused: v.paused, error: v.error ? v.error.code : null, width: v.videoWidth, height: v.videoHeight};", video)
+
+
+def assert_video_plays(driver: Any, video: Any, seconds: float, tolerance: float = 0.1,
+                       timeout: float = DEFAULT_TIMEOUT) -> dict[str, Any]:
+    """The ``<video>`` element loads (its metadata, no decode error), lasts ``seconds`` (± ``tolerance``; a video
+    holds whole frames: half a frame's period) and plays: muted, its ``currentTime`` advances past 0.3 s.
+    Its last state."""
+    def loaded(d: Any) -> dict[str, Any] | None:
+        st = video_state(d, video)
+        if st["error"] is not None:
+            raise AssertionError(f"the video failed to load (MediaError {st['error']}) at {d.current_url}")
+        return st if st["ready"] >= 1 and st["duration"] == st["duration"] else None  # NaN until the metadata
+
+    try:
+        st = wait_for(driver, loaded, timeout)
+    except Exception as exc:
+        raise AssertionError(f"the video never loaded its metadata: {video_state(driver, video)}") from exc
+    assert abs(st["duration"] - seconds) <= tolerance, f"the video lasts {st['duration']} s, the walk {seconds} s"
+    driver.execute_script("const v = arguments[0]; v.muted = true; window.__play_error = null;"
+                          "v.play().catch(e => { window.__play_error = String(e); });", video)
+
+    def advanced(d: Any) -> dict[str, Any] | None:
+        err = d.execute_script("return window.__play_error")
+        if err:
+            raise AssertionError(f"play() was refused: {err}")
+        s = video_state(d, video)
+        return s if s["time"] > 0.3 and s["error"] is None else None
+
+    try:
+        return wait_for(driver, advanced, timeout)
+    except Exception as exc:
+        raise AssertionError(f"the video does not play (currentTime stays): {video_state(driver, video)}") from exc

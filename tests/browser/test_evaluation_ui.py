@@ -10,13 +10,22 @@ from __future__ import annotations
 import pytest
 
 from tests.browser.helpers import (
+    artifact_page,
     assert_png_artifacts_load,
+    assert_video_plays,
     body_text,
     wait_for,
     wait_for_text,
     wait_images_loaded,
 )
 from tests.evaluate.conftest import BUNDLE, TINY_EVALUATE, register_bundle
+
+
+def walk_seconds(e) -> dict[str, float]:
+    """Each filmed walk's length [s] (standing start included) under the ``evaluate`` section ``e``."""
+    return {"sequence": e.start_s + e.sequence_seconds, "load_mid_walk": e.start_s + e.mobility.seconds,
+            "push": e.start_s + e.robustness.seconds, "sequence_mujoco": e.start_s + e.sequence_seconds}
+
 
 FIGURES = ["fig12_forward_tracking", "fig13_turn_tracking", "fig14_fr_hip", "fig15_body", "fig16_mobility",
            "fig17_load_and_turn", "fig_robustness"]
@@ -35,6 +44,16 @@ def test_report_opens_and_every_figure_loads(browser, tmp_path):
     assert len(images) == len(FIGURES) and all(src.startswith("data:image/png;base64,") for src, _ in images)
     assert all(w == 720 for _, w in images), images  # 8 in × 90 dpi: every PNG decoded whole
     assert "1.233" in text and ("pass" in text or "fail" in text)
+    # every video of the report loads, lasts its walk and plays
+    from selenium.webdriver.common.by import By
+
+    videos = browser.find_elements(By.CSS_SELECTOR, "video[data-walk]")
+    seconds = walk_seconds(cfg.evaluate)
+    assert sorted(v.get_attribute("data-walk") for v in videos) == sorted(seconds)
+    for v in videos:
+        st = assert_video_plays(browser, v, seconds[v.get_attribute("data-walk")], 0.5 / cfg.evaluate.video.fps + 0.02)
+        panels = 2 if v.get_attribute("data-walk") == "sequence" else 1
+        assert (st["width"], st["height"]) == (panels * cfg.evaluate.video.width, cfg.evaluate.video.height)
 
 
 @pytest.mark.server
@@ -46,6 +65,11 @@ def test_mlflow_ui_shows_the_evaluation_under_the_flow(browser, mlflow_ui, monke
     monkeypatch.setenv("MLFLOW_TRACKING_URI", mlflow_ui)
     version = register_bundle(BUNDLE.read_bytes(), tmp_path / "policy", experiment="tiangou-ui-evaluate")["version"]
     out = evaluate_flow(None, [*TINY_EVALUATE, "evaluate.robustness.enabled=false"], version=int(version))
+    from tiangou.config import load_config
+
+    seconds = walk_seconds(load_config(overrides=TINY_EVALUATE).evaluate)
+    assert sorted(out["candidate"]["videos"]) == sorted(f"videos/{n}.webm" for n in ("sequence", "load_mid_walk",
+                                                                                       "sequence_mujoco"))
     parent, child = out["parent_run_id"], out["candidate"]["mlflow_run_id"]
     exp = client().get_run(parent).info.experiment_id
 
@@ -61,3 +85,18 @@ def test_mlflow_ui_shows_the_evaluation_under_the_flow(browser, mlflow_ui, monke
         browser.get("about:blank")  # a fresh load per figure: a hash change alone keeps the previous preview
         widths = assert_png_artifacts_load(browser, mlflow_ui, exp, child, [f"figures/{name}.png"])
         assert widths[f"figures/{name}.png"] == 720
+
+    # the videos in the MLflow UI's artifact view: listed, previewed in its player, lasting the walk, playing
+    from selenium.webdriver.common.by import By
+
+    for path in out["candidate"]["videos"]:
+        browser.get("about:blank")
+        browser.get(artifact_page(mlflow_ui, exp, child, path))
+        name = path.rsplit("/", 1)[-1]
+        wait_for(browser, lambda d, n=name: d.find_elements(
+            By.CSS_SELECTOR, f'[data-testid="artifact-tree-node"][artifact-name="{n}"]'),
+            message=f"{path} not listed among the artifacts")
+        player = wait_for(browser, lambda d: d.find_elements(By.CSS_SELECTOR, 'video[aria-label="video"]'),
+                          message=f"no video player for {path}")[0]
+        fps = load_config(overrides=TINY_EVALUATE).evaluate.video.fps
+        assert_video_plays(browser, player, seconds[name.removesuffix(".webm")], 0.5 / fps + 0.02)

@@ -105,6 +105,20 @@ def test_outputs_tables_figures_and_report(evaluations, tiny_cfg, tmp_path):
     assert "1.233" in html and "promoted" in html
     assert "Sim-to-sim" in html and "cross-check" in html
     assert not list(tmp_path.glob("*.tmp*"))  # nothing half-written left behind
+    # the default videos: the sequence (Tiangou beside Go1), the load put on, the push, the cross-check
+    from tiangou.render.video import probe_video
+
+    e, v = tiny_cfg.evaluate, tiny_cfg.evaluate.video
+    walk_s = {"sequence": e.start_s + e.sequence_seconds, "load_mid_walk": e.start_s + e.mobility.seconds,
+              "push": e.start_s + e.robustness.seconds, "sequence_mujoco": e.start_s + e.sequence_seconds}
+    for name, seconds in walk_s.items():
+        got = probe_video(files[f"video:{name}"])
+        panels = 2 if name == "sequence" else 1
+        assert (got.frames, got.width, got.height) == (round(seconds * v.fps), panels * v.width, v.height), name
+        assert abs(got.duration_s - seconds) <= 0.5 / v.fps + 1e-6, (name, got.duration_s)  # whole frames
+        assert files[f"video:{name}:poster"].read_bytes()[:4] == b"\x89PNG"
+    assert html.count("<video ") == 4 and html.count("data:video/webm;base64,") == 4
+    assert f'data-seconds="{walk_s["sequence"]:.3f}"' in html
 
 
 def test_bad_settings_are_clear_errors(trained_bundle):

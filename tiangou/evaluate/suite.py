@@ -137,16 +137,19 @@ def sim_to_sim_table(walks: dict[str, pd.DataFrame], ecfg: EvaluateConfig) -> pd
 
 
 def _shots(ecfg: EvaluateConfig, tracks: dict[str, Any], traces: dict[str, pd.DataFrame], others: list[str]) -> list[Any]:
-    """The videos of the filmed walks (``evaluate.video``): each spans its walk, from the standing start to
-    the walk's end or the fall."""
+    """The videos of the filmed walks (``evaluate.video``): each spans its walk's planned length, from the
+    standing start; after a fall the robot lies where it fell (the title says when)."""
     from tiangou.render.film import Shot
     from tiangou.render.track import Panel
 
     vc, out = ecfg.video, []
 
     def span(name: str, seconds: float) -> float:
-        fell = traces[name].attrs.get("fell_at")
-        return (float(fell) + ecfg.start_s + 1.0 / vc.fps) if fell is not None else ecfg.start_s + seconds
+        return ecfg.start_s + seconds
+
+    def fell(name: str) -> str:
+        at = traces[name].attrs.get("fell_at")
+        return "" if at is None else f" (fell at {at:.1f} s)"
 
     def sim(backend: str) -> str:
         return backend if vc.renderer == "auto" else vc.renderer
@@ -156,19 +159,19 @@ def _shots(ecfg: EvaluateConfig, tracks: dict[str, Any], traces: dict[str, pd.Da
         if "go1_sequence" in tracks:
             panels.append(Panel([tracks["go1_sequence"]], ""))
         out.append(Shot("sequence", f"The joystick sequence in {ecfg.backend}: Tiangou under the policy"
-                        + (", Go1 under the MPC" if len(panels) > 1 else ""), panels, sim(ecfg.backend),
+                        + (", Go1 under the MPC" if len(panels) > 1 else "") + fell("sequence"), panels, sim(ecfg.backend),
                         -ecfg.start_s, span("sequence", ecfg.sequence_seconds)))
     for name in [n for n in tracks if n.startswith("robustness: push") or n == "load_mid_walk"]:
         seconds = ecfg.mobility.seconds if name == "load_mid_walk" else ecfg.robustness.seconds
         title = (f"{ecfg.mobility.payload_kg:g} kg put on {ecfg.mobility.load_at_s:g} s into a forward walk"
                  if name == "load_mid_walk" else f"Forward walk, {name.removeprefix('robustness: ')} sideways")
         stem = "load_mid_walk" if name == "load_mid_walk" else "push"
-        out.append(Shot(stem, title, [Panel([tracks[name]], "Tiangou")], sim(ecfg.backend), -ecfg.start_s,
+        out.append(Shot(stem, title + fell(name), [Panel([tracks[name]], "Tiangou")], sim(ecfg.backend), -ecfg.start_s,
                         span(name, seconds)))
     for b in others:
         name = f"sequence [{b}]"
         if name in tracks:
-            out.append(Shot(f"sequence_{b}", f"Sim-to-sim: the joystick sequence in {b}",
+            out.append(Shot(f"sequence_{b}", f"Sim-to-sim: the joystick sequence in {b}" + fell(name),
                             [Panel([tracks[name]], f"Tiangou in {b}")], sim(b), -ecfg.start_s,
                             span(name, ecfg.sequence_seconds)))
     return out
