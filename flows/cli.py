@@ -58,7 +58,7 @@ _USER_ERRORS = (TiangouError, *TiangouError.__subclasses__(), *(c for sub in Tia
 
 #: commands that run flows (and so touch the embedded stores)
 _FLOW_COMMANDS = {"run", "stage", "robots", "go1", "ingest", "retarget", "ablation", "sweep", "train", "bo", "deploy",
-                  "evaluate", "compare"}
+                  "evaluate", "compare", "render"}
 
 
 def _quiet_prefect() -> None:
