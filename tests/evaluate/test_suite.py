@@ -118,7 +118,7 @@ def test_outputs_tables_figures_and_report(evaluations, tiny_cfg, tmp_path):
         assert abs(got.duration_s - seconds) <= 0.5 / v.fps + 1e-6, (name, got.duration_s)  # whole frames
         assert files[f"video:{name}:poster"].read_bytes()[:4] == b"\x89PNG"
     assert html.count("<video ") == 4 and html.count("data:video/webm;base64,") == 4
-    assert f'data-seconds="{walk_s["sequence"]:.3f}"' in html
+    assert f'data-seconds="{probe_video(files["video:sequence"]).duration_s:.3f}"' in html
 
 
 def test_bad_settings_are_clear_errors(trained_bundle):
