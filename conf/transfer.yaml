@@ -8,3 +8,14 @@ optimise: false        # Bayesian optimisation of PPO (bo section) before the fi
 register_policy: true         # export (TorchScript + ONNX) and register the policy as train.register_name@alias
 evaluate_policy: true  # the registered policy through the robot agent on the paper's tests (section evaluate); 'champion' moves to it when better
 deploy: false          # push the registered policy to the robot agent at deploy.lcm_url (one must be running)
+retarget_video:        # per training gait, Go1 (source) beside Tiangou (retargeted), feet contacts drawn: the cell's videos/
+  enabled: true
+  fps: 15.0
+  width: 320           # one panel [px]; the video is two panels wide
+  height: 180
+  camera: iso
+  distance_m: 2.6
+  pitch_deg: -20.0
+  fov_deg: 45.0
+  renderer: pybullet   # pybullet or mujoco (auto: pybullet, where the retargeting's kinematics run)
+  gif: false

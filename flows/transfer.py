@@ -67,14 +67,16 @@ def _source(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOut
 
 
 def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, pairs: list[tuple[str, str]],
-           parent_run_id: str) -> list[StageOutcome]:
-    """One cached retarget cell per (gait, variant), each a run under the stage's run ``parent_run_id``."""
+           parent_run_id: str, video: dict[str, Any] | None = None) -> list[StageOutcome]:
+    """One cached retarget cell per (gait, variant), each a run under the stage's run ``parent_run_id``;
+    ``video``: settings of the source-beside-retargeted video each cell also films (None: none)."""
     from tasks.retarget import retarget_cell, robot_files
 
     rc = cfg.retarget.model_dump(mode="json")
     robots = robot_files(rc) or None
+    extra = {"video": video} if video is not None else {}
     return [run_stage(stage, retarget_cell, source_clip=ctx["source"]["clip"], gait=g, variant=v, retarget_config=rc,
-                      _experiment=ctx["experiment"], _parent_run_id=parent_run_id, robots=robots, **mode)
+                      _experiment=ctx["experiment"], _parent_run_id=parent_run_id, robots=robots, **extra, **mode)
             for g, v in pairs]
 
 
@@ -94,7 +96,8 @@ def _close_stage(stage: Any, out: StageOutcome, description: str | None = None, 
 def _retarget(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
     tr = cfg.transfer
     with stage_run(ctx["experiment"], "retarget", ctx["parent_run_id"]) as stage:
-        outs = _cells(cfg, ctx, mode, "retarget", [(g, tr.variant) for g in tr.train_gaits], stage.run_id)
+        video = tr.retarget_video.model_dump(mode="json") if tr.retarget_video.enabled else None
+        outs = _cells(cfg, ctx, mode, "retarget", [(g, tr.variant) for g in tr.train_gaits], stage.run_id, video)
         rows = [o.result for o in outs]
         failed = [r["gait"] for r in rows if not r["checks"]["passed"]]
         if failed:

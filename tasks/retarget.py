@@ -46,12 +46,15 @@ def robot_files(retarget_config: dict[str, Any]) -> list[Path]:
 @stage_task("retarget-cell")
 def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: dict[str, Any], _experiment: str,
                   _parent_run_id: str | None = None, rate_hz: float | None = None,
-                  reading: str | None = None, robots: list[Path] | None = None) -> dict[str, Any]:
+                  reading: str | None = None, robots: list[Path] | None = None,
+                  video: dict[str, Any] | None = None) -> dict[str, Any]:
     """Retarget the ``gait`` frames of ``source_clip`` with ``variant``; its table row, checks and clip path.
 
     rate_hz: resample the source to this rate first (None: its own); reading: the name of the reading whose
     options ``retarget_config`` already holds (recorded in the row, with the rate, when given); robots:
-    :func:`robot_files` of the configuration (their contents join the cache key; not read here)."""
+    :func:`robot_files` of the configuration (their contents join the cache key; not read here); video: the
+    settings (:class:`tiangou.render.settings.VideoSettings`) of a video of the source beside the retargeted
+    clip, logged under the cell's ``videos/`` (None: none)."""
     from tiangou.motion.resample import resample
 
     cfg = RetargetConfig.model_validate(retarget_config)
@@ -75,7 +78,18 @@ def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: d
         run.log_metrics({**res.metrics, "checks_passed": float(res.checks["passed"])})
         run.log_dict(res.checks, "checks.json")
         run.log_artifact(path, "clips")
-        return {**cell_row(gait, res, **keys), "checks": res.checks, "clip": str(path), "mlflow_run_id": run.run_id}
+        row = {**cell_row(gait, res, **keys), "checks": res.checks, "clip": str(path), "mlflow_run_id": run.run_id}
+        if video is not None:
+            from tiangou.render.settings import VideoSettings
+            from tiangou.render.walks import film_retarget
+
+            stem = folder / "videos" / f"{gait.replace(' ', '_')}_{variant}"
+            film = film_retarget(clip, res.clip, VideoSettings.model_validate(video), stem.with_suffix(".webm"),
+                                 poster=stem.with_suffix(".png"))
+            run.log_artifact(film.video.path, "videos")
+            run.log_artifact(film.poster, "videos")
+            row["video"] = str(film.video.path)
+        return row
 
 
 @task(name="ablation-report")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import Field
 
 from tiangou.config import Section
+from tiangou.render.settings import VideoSettings
 
 
 class TransferConfig(Section):
@@ -20,3 +21,7 @@ class TransferConfig(Section):
                                                     "tests (section evaluate) and move 'champion' to it when it is better.")
     deploy: bool = Field(False, description="Push the registered policy to the robot agent at deploy.lcm_url "
                                             "(`tiangou robot-agent` must be running there) and alias it 'deployed'.")
+    retarget_video: VideoSettings = Field(
+        default_factory=VideoSettings,
+        description="Videos of the retarget stage: per training gait, Go1 (source) beside Tiangou (retargeted) with "
+                    "feet contacts (MLflow: the cell's videos/); enabled: false for none.")

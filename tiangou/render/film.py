@@ -122,7 +122,7 @@ def render_video(panels: list[Panel], settings: VideoSettings, out: str | Path, 
                  duration: float | None = None, start: float | None = None, poster: str | Path | None = None,
                  gif: str | Path | None = None) -> Film:
     """Film ``panels`` into ``out`` (``.webm`` or ``.mp4``): ``duration`` [s] from ``start`` (default: the
-    first track's span); ``poster``: also a PNG of the middle frame; ``gif``: also an animated GIF of every
+    first track's length, T samples at dt lasting T·dt); ``poster``: also a PNG of the middle frame; ``gif``: also an animated GIF of every
     fifth frame at half size. Rendering reads the tracks only."""
     if simulator not in SIMULATORS:
         raise ConfigError(f"video renderer: expected one of {', '.join(SIMULATORS)}, got {simulator!r}")
@@ -131,7 +131,8 @@ def render_video(panels: list[Panel], settings: VideoSettings, out: str | Path, 
         raise ConfigError("a video needs at least one panel with at least one track")
     start = float(lead.t[0]) if start is None else float(start)
     if duration is None:
-        duration = float(lead.t[-1] - lead.t[0]) + 1.0 / settings.fps
+        step = float(np.median(np.diff(lead.t))) if len(lead.t) > 1 else 1.0 / settings.fps
+        duration = float(lead.t[-1] - lead.t[0]) + step  # T samples at dt last T·dt
     if not duration > 0:
         raise ConfigError(f"{out}: video duration must be > 0 s, got {duration}")
     times = frame_times(duration, settings.fps, start)

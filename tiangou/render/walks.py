@@ -1,11 +1,12 @@
-"""What ``tiangou render`` films: a motion clip file as it is, or a policy bundle walking a joystick script.
+"""What is filmed besides the evaluation: a clip file, a policy bundle on a joystick script, a retargeted clip.
 
 :func:`film_clip` reads any motion source :func:`tiangou.motion.read_any.read_any` reads (a clip
 parquet, a Go1 log, motion_imitation JSON) and films its robot with the clip's own foot positions as
 markers and its contact flags. :func:`film_policy` walks the bundle through the robot agent and the
 simulated Tiangou (:func:`tiangou.evaluate.simulate.run_tiangou`, lockstep) on a joystick script
 (:mod:`tiangou.deploy.joystick` syntax, e.g. ``"3:forward,2:left,2:stand"``) after a standing start,
-and films the walk with the agent's reference as its ghost.
+and films the walk with the agent's reference as its ghost. :func:`film_retarget` sets a retargeted
+clip beside its source (the retarget stage's videos).
 """
 
 from __future__ import annotations
@@ -73,3 +74,16 @@ def film_policy(bundle: bytes, deploy_cfg: Any, script: str, settings: VideoSett
     film = render_video([Panel([poses.track()], "Tiangou")], settings, out, sim, duration=seconds, start=-start_s,
                         poster=poster, gif=gif)
     return film, trace
+
+
+def film_retarget(source: Any, target: Any, settings: VideoSettings, out: str | Path, simulator: str = "pybullet",
+                  poster: str | Path | None = None) -> Film:
+    """A retargeted clip beside its source (paper Fig. 2 in motion): the source robot (Go1) left, the target
+    (Tiangou) right, on the same time base, each with its clip's foot positions as markers and its contact
+    flags on the feet, so slip and penetration show."""
+    if abs(source.duration - target.duration) > 0.1 + 2 * max(source.dt, target.dt):
+        raise ConfigError(f"the retargeted clip ({target.duration:.2f} s) and its source ({source.duration:.2f} s) "
+                          "do not share a time base")
+    panels = [Panel([clip_track(source, "source: ")], source.robot), Panel([clip_track(target, "retargeted: ")], target.robot)]
+    sim = simulator if settings.renderer == "auto" else settings.renderer
+    return render_video(panels, settings, out, sim, poster=poster)
