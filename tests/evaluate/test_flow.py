@@ -50,7 +50,9 @@ def test_champion_moves_only_to_a_better_policy(versions, tmp_path, monkeypatch)
     assert "| measure |" in run.data.tags["mlflow.note.content"]  # the summary table is the run's description
     arts = _artifacts(run.info.run_id)
     assert {"report.html", "comparison.json", "figures/fig12_forward_tracking.png", "figures/fig14_fr_hip.png",
-            "tables/summary.parquet", "tables/traces.parquet"} <= arts, arts
+            "tables/summary.parquet", "tables/traces.parquet", "videos/sequence.webm", "videos/sequence.png"} <= arts, arts
+    assert first["candidate"]["videos"] and all(v in arts for v in first["candidate"]["videos"])
+    assert (tmp_path / "r.html").read_text().count("data:video/webm;base64,") == len(first["candidate"]["videos"])
     assert (tmp_path / "r.html").read_text().count("data:image/png;base64,") >= 4
 
     second = evaluate_flow(None, FLOW_EVALUATE, version=int(versions["untrained"]))

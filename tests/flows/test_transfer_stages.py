@@ -103,3 +103,29 @@ def test_sweep_rejects_unknown_parameter():
 
     with pytest.raises(ConfigError, match="sweep.grids: .*kp: not a sweepable"):
         load_config(None, ["sweep.grids.kp=[1]"]).section("sweep")
+
+
+def test_retarget_stage_films_each_training_gait_once():
+    """The retarget stage's cell logs Go1 beside Tiangou (videos/); a rerun is cached, a new frame rate films again."""
+    from flows.transfer import transfer_flow
+    from tasks.tracking import client
+    from tiangou.render.video import probe_video
+
+    over = [*SMALL, "transfer.retarget_video.fps=5", "transfer.retarget_video.width=96",
+            "transfer.retarget_video.height=64"]
+    first = transfer_flow("quick", over, until="retarget")
+    c = client()
+    exp = c.get_run(first["parent_run_id"]).info.experiment_id
+    cells = [r for r in c.search_runs([exp], "tags.stage = 'retarget' and tags.gait = 'Trot'")
+             if r.data.tags.get("variant")]
+    assert cells, "no retarget cell run"
+    arts = {a.path for a in c.list_artifacts(cells[0].info.run_id, "videos")}
+    variant = cells[0].data.tags["variant"]
+    assert {f"videos/Trot_{variant}.webm", f"videos/Trot_{variant}.png"} <= arts, arts
+    local = c.download_artifacts(cells[0].info.run_id, f"videos/Trot_{variant}.webm")
+    got = probe_video(local)
+    assert (got.width, got.height) == (2 * 96, 64) and got.frames >= 5  # Go1 and Tiangou side by side
+    again = _stages(transfer_flow("quick", over, until="retarget"))
+    assert again["retarget"]["cached"]
+    faster = _stages(transfer_flow("quick", [*over, "transfer.retarget_video.fps=4"], until="retarget"))
+    assert not faster["retarget"]["cached"] and faster["source"]["cached"]
