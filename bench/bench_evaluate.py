@@ -5,6 +5,7 @@ beside it; writes the tables, figures and report to ``--out``.
 
     .venv/bin/python bench/bench_evaluate.py                                   # the committed policy, ~1-2 min
     .venv/bin/python bench/bench_evaluate.py --bundle other.zip --out /tmp/eval --set evaluate.go1=false
+    .venv/bin/python bench/bench_evaluate.py --out /tmp/eval     # also the outputs, and what the videos added
 """
 
 from __future__ import annotations
@@ -47,7 +48,11 @@ def main() -> None:
     for (msg, start), (_, stop) in zip(marks, [*marks[1:], ("end", end)], strict=True):
         print(f"  {msg:<40} {stop - start:6.1f} s")
     if args.out:
+        t1 = time.perf_counter()
         files = write_outputs(ev, cfg.evaluate, args.out)
+        print(f"outputs {time.perf_counter() - t1:.1f} s, of which the videos (evaluate.video) "
+              f"{ev.meta.get('video_wall_s', 0.0):.1f} s: "
+              + ", ".join(p.name for k, p in files.items() if k.startswith("video:") and p.suffix == ".webm"))
         print("report:", files["report"])
 
 
