@@ -1,10 +1,11 @@
 """Frames from PyBullet's TinyRenderer: a CPU rasteriser, headless, no GL (``ER_TINY_RENDERER``).
 
 The robots are loaded into a DIRECT client of their own (never the simulation's) and posed by
-teleporting their base and joints, so filming cannot change a simulation. The floor is
-``pybullet_data``'s plane, whose checker texture is the grid that makes speed visible. A ghost is a
-second copy of the robot, tinted pale orange (TinyRenderer draws no transparency). Shadows are off: they
-double the cost of a frame.
+teleporting their base and joints, so filming cannot change a simulation. TinyRenderer draws the
+robots only; the floor and its grid are :func:`tiangou.render.floor.floor_image`, put where the
+segmentation mask shows no robot (a textured ground plane in TinyRenderer costs three times the
+robots). A ghost is a second copy of the robot, tinted pale orange (TinyRenderer draws no
+transparency). Shadows are off: they double the cost of a frame.
 """
 
 from __future__ import annotations
@@ -13,9 +14,9 @@ from typing import Any
 
 import numpy as np
 import pybullet as pb
-import pybullet_data
 
 from tiangou.render.camera import View
+from tiangou.render.floor import floor_image
 
 GHOST_RGBA = (1.0, 0.85, 0.55, 1.0)
 
@@ -28,8 +29,6 @@ class BulletScene:
     def __init__(self, width: int, height: int):
         self.width, self.height = int(width), int(height)
         self.client = pb.connect(pb.DIRECT)
-        pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.client)
-        pb.loadURDF("plane.urdf", physicsClientId=self.client)
         self._robots: dict[tuple[str, int], Any] = {}
 
     def _robot(self, spec: Any, slot: int, ghost: bool) -> Any:
@@ -55,9 +54,11 @@ class BulletScene:
         """The frame (height, width, 3) uint8 seen from ``view``."""
         vm = pb.computeViewMatrix(view.eye.tolist(), np.asarray(view.target, dtype=float).tolist(), [0, 0, 1])
         pm = pb.computeProjectionMatrixFOV(view.fov, self.width / self.height, 0.05, 60.0)
-        _, _, rgba, _, _ = pb.getCameraImage(self.width, self.height, vm, pm, shadow=0, renderer=pb.ER_TINY_RENDERER,
-                                             flags=pb.ER_NO_SEGMENTATION_MASK, physicsClientId=self.client)
-        return np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)[:, :, :3].copy()
+        _, _, rgba, _, seg = pb.getCameraImage(self.width, self.height, vm, pm, shadow=0, renderer=pb.ER_TINY_RENDERER,
+                                               physicsClientId=self.client)
+        rgb = np.asarray(rgba, dtype=np.uint8).reshape(self.height, self.width, 4)[:, :, :3]
+        robot = (np.asarray(seg).reshape(self.height, self.width) >= 0)[..., None]
+        return np.where(robot, rgb, floor_image(view))
 
     def close(self) -> None:
         if self.client is not None:

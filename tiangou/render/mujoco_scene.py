@@ -4,11 +4,13 @@ The context is made through ``mujoco.egl`` directly, whatever ``MUJOCO_GL`` the 
 with (``mujoco.Renderer`` picks its backend once, when ``mujoco`` is first imported); without Debian's
 ``libegl1 libegl-mesa0 libgl1-mesa-dri`` it is a :class:`RenderUnavailable` error saying so.
 
-A stage model holds the floor (a checker with grid lines every 0.5 m), the light and the field of
+A stage model holds the floor (a checker of :data:`~tiangou.render.floor.TILE_M` squares with grid
+lines, as PyBullet's frames have it), the light and the field of
 view; each robot is its own model compiled from its URDF (collision geometry, as the simulator has
 it) with a free base, posed by setting ``qpos`` and running forward kinematics only, then added to
 the stage's scene (``mjv_addGeoms``). A ghost's geoms are drawn translucent. Shadows, reflections and
-the skybox are off: on a software rasteriser they cost more than the robots.
+the skybox are off, and so is multisampling (``OFFSAMPLES``), and the offscreen buffer is the frame's size:
+on a software rasteriser each costs more than the robots.
 """
 
 from __future__ import annotations
@@ -20,18 +22,21 @@ import numpy as np
 
 from tiangou.errors import TiangouError
 from tiangou.render.camera import View
+from tiangou.render.floor import TILE_M
 
 ROBOT_RGBA = {"go1": (0.25, 0.25, 0.28, 1.0)}
 DEFAULT_RGBA = (0.55, 0.62, 0.75, 1.0)
 GHOST_ALPHA = 0.3
+#: multisampling of the offscreen buffer: MuJoCo's default (4) costs a software rasteriser more than the scene
+OFFSAMPLES = 0
 
 _STAGE = """
 <mujoco>
-  <visual><global offwidth="{w}" offheight="{h}" fovy="45"/><headlight ambient="0.45 0.45 0.45" diffuse="0.5 0.5 0.5"/></visual>
+  <visual><global offwidth="{w}" offheight="{h}" fovy="45"/><quality offsamples="{samples}"/><headlight ambient="0.45 0.45 0.45" diffuse="0.5 0.5 0.5"/></visual>
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.82 0.84 0.86" rgb2="0.70 0.73 0.76" mark="edge"
              markrgb="0.35 0.38 0.42" width="256" height="256"/>
-    <material name="grid" texture="grid" texrepeat="1 1" texuniform="true"/>
+    <material name="grid" texture="grid" texrepeat="{repeat} {repeat}" texuniform="true"/>
   </asset>
   <worldbody>
     <light directional="true" pos="0 0 5" dir="-0.3 0.2 -1" castshadow="false"/>
@@ -79,11 +84,12 @@ class MujocoScene:
         except Exception as exc:  # ImportError, or PyOpenGL finding no libEGL
             raise RenderUnavailable(f"MuJoCo cannot render headless here: EGL is missing ({exc}); install Debian's "
                                     "libegl1 libegl-mesa0 libgl1-mesa-dri") from None
-        self.stage = mujoco.MjModel.from_xml_string(_STAGE.format(w=max(width, 640), h=max(height, 480)))
+        self.stage = mujoco.MjModel.from_xml_string(_STAGE.format(w=width, h=height, samples=OFFSAMPLES,
+                                                                    repeat=1.0 / (2 * TILE_M)))
         self.stage_data = mujoco.MjData(self.stage)
         mujoco.mj_forward(self.stage, self.stage_data)
         try:
-            self._gl = GLContext(max(width, 640), max(height, 480))
+            self._gl = GLContext(width, height)
             self._gl.make_current()
         except Exception as exc:
             raise RenderUnavailable(f"MuJoCo cannot make an EGL context ({exc}); install Debian's "
