@@ -2,8 +2,8 @@
 
 Each pixel's ray from the camera (:class:`~tiangou.render.camera.View`: d = f + x·r + y·u, x and y
 its offsets from the image centre over the focal length) meets the ground z = 0 at
-e + (−e_z / d_z)·d; the square it falls in gives the colour, a band of ``LINE_M`` along the
-squares' edges the grid line, and rays that never reach the ground (d_z ≥ 0) the sky. The grid
+e + (−e_z / d_z)·d; the square it falls in gives the colour, the distance to the squares' edges
+the grid line (blended over a pixel's footprint, at least ``LINE_M``), and rays that never reach the ground (d_z ≥ 0) the sky. The grid
 moves under a walking robot while the tracking camera keeps the robot still, which is what makes
 speed visible. The rays of a camera at fixed angles are the same every frame (only the eye moves), so
 they are computed once. This is what PyBullet's frames show behind the robots (TinyRenderer spends most of a
@@ -42,7 +42,7 @@ def _rays(yaw: float, pitch: float, fov: float, width: int, height: int, eye_z: 
     hit = d[..., 2] < -1e-6
     t = np.where(hit, -eye_z / np.where(hit, d[..., 2], -1.0), 0.0)
     length = t * np.linalg.norm(d, axis=-1)
-    width_m = np.maximum(LINE_M, 0.6 * length / focal)
+    width_m = np.maximum(LINE_M, length / focal)  # a pixel's footprint on the ground, at least a line's width
     fade = np.clip(length / FADE_M, 0.0, 1.0)[..., None].astype(np.float32)
     return hit, (t * d[..., 0]).astype(np.float32), (t * d[..., 1]).astype(np.float32), width_m.astype(np.float32), fade
 
@@ -56,6 +56,7 @@ def floor_image(view: View) -> np.ndarray:
     checker = ((np.floor(gx) + np.floor(gy)) % 2)[..., None]
     colour = DARK + (LIGHT - DARK) * checker
     edge = np.minimum(np.abs(gx - np.round(gx)), np.abs(gy - np.round(gy))) * TILE_M
-    colour = np.where((edge < width_m / 2)[..., None], LINE, colour)  # a line about a pixel wide at any distance
+    # a line about a pixel wide at any distance, its edge blended over a pixel (no flicker, fewer bits to encode)
+    colour += (LINE - colour) * np.clip(1.0 - edge / width_m, 0.0, 1.0)[..., None]
     colour += (SKY - colour) * fade
     return np.where(hit[..., None], colour, SKY).astype(np.uint8)
