@@ -18,6 +18,7 @@ action_mode: offset    # target = reference pose + action_scale * a (+ gravity o
 action_scale: 0.25
 action_clip: 4.0
 gravity_offset: true   # target += τ_static / Kp so an 80 kg Tiangou does not sag 14 cm under PD
+gravity_offset_share: equal  # equal (m g/4 per foot) | com (the lever rule of the true centre of mass: rear legs ~56 %)
 ref_horizon: [1, 2]    # future reference frames in the observation [control steps]
 episode_seconds: 10.0
 rsi: true

@@ -41,3 +41,22 @@ jl: {weight: new}                   # Eq. 10: eta weights the new IK solution (a
 cc: {reference: previous_target}    # Eq. 7: lock to last frame's target | previous_fk (Algorithm 1's prev_toe_fk)
 hz: {mode: touchdown_height}        # Eq. 8: hold the touchdown height | hip_increment (+ change of z_src - z_src,hip)
 metrics: {slip_contact: source_height}  # paper's Eq. 6 contact set: source_height (z < eps) | target_height | source_flags
+root_anchor: root_point   # the target point on the source root: root_point (Eq. 2, ½(centre+head)) | centre (turns pivot about the body)
+# Dynamic checks (tiangou/retarget/dynamics.py, docs/feasibility.md): quasi-static torques by a stance QP, and the
+# zero-action hold in the env; listed by name beside the kinematic checks
+dynamics:
+  enabled: true
+  stance: target_height   # which feet carry: target_height (foot sphere within contact_eps) | source_flags
+  contact_eps: 0.03       # [m]
+  mu: 0.8                 # friction pyramid of the stance QP
+  accel_window_s: 0.05    # [s] centre-of-mass acceleration averaged over
+  transmission: null      # gear ratio per joint kind for these figures (null: the robot YAML's)
+  max_torque_ratio_p95: 1.0
+  gate: warn              # a failed dynamic check in the transfer flow: warn | fail
+  closed_loop: {enabled: true, starts: 8, seconds: 3.0, min_ratio: 0.5, max_drift: 0.15, min_survival_s: 1.0}
+# Feasibility-aware retargeting (beyond the paper; all off: CAR as printed; the preset `feasible` turns them on)
+feasibility:
+  pivot: {enabled: false, min_yaw_rate: 0.3, window_s: 1.0}   # turns pivot about the body centre
+  timing: {enabled: false, duty: 0.7}       # stretch each foot's stance to this share of its cycle
+  posture: {enabled: false, raise_m: auto, max_ratio: 0.85, max_raise_m: 0.10}   # raise the body [m] | auto
+  speed: {mode: none, factor: 1.0, max_speed: 0.9, max_froude: 0.15}   # none | scale | cap | froude

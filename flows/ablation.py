@@ -60,7 +60,8 @@ def ablation_flow(preset: str | None = None, overrides: list[str] | None = None,
     with tracked_run(experiment, "ablation", config=cfg.to_dict(["run", "retarget"]), tags=tags) as parent:
         source = source_stage(cfg, gaits, experiment, parent.run_id)
         with stage_run(experiment, "retarget", parent.run_id, tags={"cells": len(cells)}) as stage:
-            run = {"source_clip": source, "_experiment": experiment, "_parent_run_id": stage.run_id}
+            run = {"source_clip": source, "_experiment": experiment, "_parent_run_id": stage.run_id,
+                   "env_config": cfg.env.model_dump(mode="json")}
             if parallel:  # one task per cell on the flow's task runner (Dask workers, see run_ablation)
                 futures = [retarget_cell.submit(**run, **c) for c in cells]
                 rows = [f.result() for f in futures]
@@ -97,7 +98,10 @@ def cells_markdown(rows: list[dict[str, Any]]) -> str:
     from tiangou.retarget.ablation import METRICS
 
     keys = [k for k in ("reading", "rate_hz") if any(k in r for r in rows)]
-    columns = [*keys, "gait", "variant", *[m for m in METRICS if any(m in r for r in rows)], "checks_passed"]
+    from tiangou.retarget.ablation import DYNAMIC_COLUMNS
+
+    columns = [*keys, "gait", "variant", *[m for m in (*METRICS, *DYNAMIC_COLUMNS) if any(m in r for r in rows)],
+               "checks_passed", *(["dynamic_checks_passed"] if any("dynamic_checks_passed" in r for r in rows) else [])]
     return f"### Cells ({len(rows)})\n\n" + markdown_table(rows, columns)
 
 

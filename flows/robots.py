@@ -19,7 +19,8 @@ def _robots_flow(preset: str | None = None, overrides: list[str] | None = None, 
     experiment = flow_experiment("robots", cfg.run.experiment_prefix)
     task = robot_card.with_options(refresh_cache=True) if refresh else robot_card
     with tracked_run(experiment, "robots", config=cfg.to_dict(["run", "robots"])) as parent:
-        futures = [task.submit(str(robot_yaml(name)), experiment, parent.run_id) for name in cfg.robots.cards]
+        futures = [task.submit(str(robot_yaml(name)), experiment, parent.run_id, cfg.robots.load_margin,
+                               cfg.robots.payload_kg) for name in cfg.robots.cards]
         cards = [f.result() for f in futures]
         parent.log_dict(cards, "model_cards.json")
         for card in cards:

@@ -38,7 +38,8 @@ def _combine(name: str, outcomes: list[StageOutcome], result: Any) -> StageOutco
 
 def _robots(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
     outs = [run_stage("robots", robot_card, robot_yaml=str(robot_yaml(n)), _experiment=ctx["experiment"],
-                      _parent_run_id=ctx["parent_run_id"], **mode) for n in cfg.robots.cards]
+                      _parent_run_id=ctx["parent_run_id"], load_margin=cfg.robots.load_margin,
+                      payload_kg=cfg.robots.payload_kg, **mode) for n in cfg.robots.cards]
     out = _combine("robots", outs, [o.result for o in outs])
     out.metrics = {c["name"]: f"{c['mass_kg']:.1f} kg, ratio {c['body_leg_ratio']:.2f}" for c in out.result}
     return out
@@ -73,8 +74,10 @@ def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, 
 
     rc = cfg.retarget.model_dump(mode="json")
     robots = robot_files(rc) or None
+    env = cfg.env.model_dump(mode="json")
     return [run_stage(stage, retarget_cell, source_clip=ctx["source"]["clip"], gait=g, variant=v, retarget_config=rc,
-                      _experiment=ctx["experiment"], _parent_run_id=parent_run_id, robots=robots, **mode)
+                      _experiment=ctx["experiment"], _parent_run_id=parent_run_id, robots=robots, env_config=env,
+                      **mode)
             for g, v in pairs]
 
 
@@ -99,10 +102,31 @@ def _retarget(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
         failed = [r["gait"] for r in rows if not r["checks"]["passed"]]
         if failed:
             raise ConfigError(f"retargeted clip(s) of {', '.join(failed)} fail the physical checks; see their MLflow runs")
+        from tiangou.retarget.checks import DYNAMIC_CHECKS, failed_checks
+
+        dynamic = {r["gait"]: [c for c in failed_checks(r["checks"]) if c in DYNAMIC_CHECKS] for r in rows}
+        if cfg.retarget.dynamics.gate == "fail" and any(dynamic.values()):
+            raise ConfigError("retargeted clip(s) fail the dynamic checks (retarget.dynamics.gate=fail): " + "; ".join(
+                f"{g}: {', '.join(c)}" for g, c in dynamic.items() if c) + "; see their MLflow runs and docs/feasibility.md")
         out = _combine("retarget", outs, {"clips": [r["clip"] for r in rows], "rows": rows})
         out.metrics = {r["gait"]: f"{tr.variant}, EE vs Eq. 3 {r['ee_pos_l2_raw']:.3f} m, slip {r['foot_slip']:.2f} m, "
-                                  f"joint vel {r['joint_vel_l2']:.1f} rad/s" for r in rows}
+                                  f"joint vel {r['joint_vel_l2']:.1f} rad/s" + _dynamic_text(r, dynamic[r["gait"]])
+                       for r in rows}
         return _close_stage(stage, out)
+
+
+def _dynamic_text(row: dict[str, Any], failed: list[str]) -> str:
+    """The retarget stage's dynamic figures of one clip, and the dynamic checks it fails (a warning)."""
+    c = row["checks"]
+    text = ""
+    if "torque_ratio_p95" in c:
+        text += (f", torque/limit p95 calf {c['torque_ratio_p95_calf']:.2f} thigh {c['torque_ratio_p95_thigh']:.2f}, "
+                 f"{100 * c['frames_over_limit']:.0f}% frames over")
+    if "zero_action_survival_s" in c:
+        ratio = c["zero_action_speed_ratio"] if c["zero_action_speed_ratio"] == c["zero_action_speed_ratio"] \
+            else c["zero_action_yaw_ratio"]
+        text += f", zero-action ratio {ratio:.2f}, survives {c['zero_action_survival_s']:.1f} s"
+    return text + (f" — WARNING fails {', '.join(failed)}" if failed else "")
 
 
 def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
@@ -117,8 +141,9 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
     ab = cfg.retarget.ablation
     cells = cell_params(cfg.retarget, ab.readings, ab.rates, ab.gaits, ab.variants)
     with stage_run(ctx["experiment"], "ablation", ctx["parent_run_id"]) as stage:
+        env = cfg.env.model_dump(mode="json")
         outs = [run_stage("ablation", retarget_cell, source_clip=ctx["source"]["clip"], _experiment=ctx["experiment"],
-                          _parent_run_id=stage.run_id, **c, **mode) for c in cells]
+                          _parent_run_id=stage.run_id, env_config=env, **c, **mode) for c in cells]
         report = ablation_report([o.result for o in outs], str(state_dir() / "ablation" / stage.run_id),
                                  ctx["experiment"], stage.run_id)
         out = _combine("ablation", outs, report)

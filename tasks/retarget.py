@@ -46,8 +46,12 @@ def robot_files(retarget_config: dict[str, Any]) -> list[Path]:
 @stage_task("retarget-cell")
 def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: dict[str, Any], _experiment: str,
                   _parent_run_id: str | None = None, rate_hz: float | None = None,
-                  reading: str | None = None, robots: list[Path] | None = None) -> dict[str, Any]:
+                  reading: str | None = None, robots: list[Path] | None = None,
+                  env_config: dict[str, Any] | None = None) -> dict[str, Any]:
     """Retarget the ``gait`` frames of ``source_clip`` with ``variant``; its table row, checks and clip path.
+
+    env_config: the env section, for the closed-loop check (zero-action hold) when
+    ``retarget.dynamics.closed_loop.enabled`` (None: not run).
 
     rate_hz: resample the source to this rate first (None: its own); reading: the name of the reading whose
     options ``retarget_config`` already holds (recorded in the row, with the rate, when given); robots:
@@ -67,12 +71,19 @@ def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: d
                      tags={"stage": "retarget", "gait": gait, "variant": variant,
                            **{k: str(v) for k, v in keys.items()}}) as run:
         res = retarget(clip, source, target, cfg, variant)
+        if env_config is not None and cfg.dynamics.enabled and cfg.dynamics.closed_loop.enabled:
+            from tiangou.retarget.dynamics import closed_loop_check
+
+            res.checks.update(closed_loop_check(res.clip, env_config, cfg.dynamics))
         folder = state_dir() / "retarget" / stable_hash([file_hash(source_clip), retarget_config, rate_hz])
         path = res.clip.save(folder / f"{gait.replace(' ', '_')}_{variant}.parquet")
         run.log_params({"gait": gait, "variant": variant, **keys, **res.components.model_dump(),
                         "ik.backend": cfg.ik.backend, "rs.weight": cfg.rs.weight, "jl.weight": cfg.jl.weight,
                         "cc.reference": cfg.cc.reference, "hz.mode": cfg.hz.mode})
-        run.log_metrics({**res.metrics, "checks_passed": float(res.checks["passed"])})
+        run.log_metrics({**res.metrics, "checks_passed": float(res.checks["passed"]),
+                         **{k: float(v) for k, v in res.checks.items()
+                            if isinstance(v, int | float) and not isinstance(v, bool) and v == v},
+                         **{k: float(v) for k, v in res.feasibility.items() if isinstance(v, int | float)}})
         run.log_dict(res.checks, "checks.json")
         run.log_artifact(path, "clips")
         return {**cell_row(gait, res, **keys), "checks": res.checks, "clip": str(path), "mlflow_run_id": run.run_id}

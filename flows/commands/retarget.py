@@ -26,6 +26,26 @@ def print_rows(rows: list[dict]) -> None:
     console.print(table)
 
 
+def print_dynamics(checks: dict) -> None:
+    """The dynamic checks of one clip: torque / limit per joint kind, frames over, the zero-action hold."""
+    if "torque_ratio_p95" not in checks:
+        return
+    table = Table("joint", "p50", "p95", "max", "gear ratio for p95 at the limit",
+                  title=f"Quasi-static torque / limit ({checks['actuator_reading']})")
+    for kind in ("abduction", "thigh", "calf"):
+        table.add_row(kind, *[f"{checks[f'torque_ratio_{p}_{kind}']:.2f}" for p in ("p50", "p95", "max")],
+                      f"{checks[f'transmission_needed_{kind}']:.2f}")
+    console.print(table)
+    console.print(f"frames over the limit {100 * checks['frames_over_limit']:.1f} %, on two feet or fewer "
+                  f"{100 * checks['two_feet_or_fewer']:.1f} %, in flight {100 * checks['flight']:.1f} %")
+    if "zero_action_survival_s" in checks:
+        c = checks
+        console.print(f"zero-action hold: vx {c['zero_action_achieved_vx']:.3f} of {c['zero_action_reference_vx']:.3f} m/s "
+                      f"(ratio {c['zero_action_speed_ratio']:.2f}), yaw rate {c['zero_action_achieved_yaw_rate']:.3f} of "
+                      f"{c['zero_action_reference_yaw_rate']:.3f} rad/s (ratio {c['zero_action_yaw_ratio']:.2f}), "
+                      f"survives {c['zero_action_survival_s']:.2f} s")
+
+
 def print_reproduction(path: str) -> None:
     """The reproduction table (reproduction.csv) as a rich table: one row per claim of §IV-A."""
     import pandas as pd
@@ -61,18 +81,28 @@ def register(app: typer.Typer) -> None:
         from tiangou.retarget.sources import load_source
         from tiangou.robots import load_robot
 
-        cfg = load_config(preset, overrides_of(set_)).retarget
+        full = load_config(preset, overrides_of(set_))
+        cfg = full.retarget
         cfg.components_of(variant)
         src, tgt = load_robot(cfg.source), load_robot(cfg.target)
         clip = load_source(source, src)
         if gait:
             clip = clip.select_gait(gait)
         res = retarget(clip, src, tgt, cfg, variant)
+        if cfg.dynamics.enabled and cfg.dynamics.closed_loop.enabled:
+            from tiangou.retarget.dynamics import closed_loop_check
+
+            res.checks.update(closed_loop_check(res.clip, full.env, cfg.dynamics))
         res.clip.save(out)
         print_rows([cell_row(gait or ",".join(clip.gaits), res)])
+        print_dynamics(res.checks)
+        if res.clip.meta.get("feasibility"):
+            f = res.clip.meta["feasibility"]
+            console.print(f"feasibility: speed x{f['speed_factor']:.3f}, body raised {f['raise_m']:.3f} m (stance height "
+                          f"{f['stance_height_m']:.3f} m), stance duty {f['duty']}, root anchor {f['root_anchor']}")
         failed = failed_checks(res.checks)
         console.print(f"{len(res.clip)} frames of {tgt.name} written to {out}"
-                      + (f" — [red]failed checks: {', '.join(failed)}[/]" if failed else " — all physical checks pass"))
+                      + (f" — [red]failed checks: {', '.join(failed)}[/]" if failed else " — all checks pass"))
 
     @app.command("ablation")
     def ablation_cmd(

@@ -36,6 +36,33 @@ def print_card(card: dict) -> None:
     console.print(joints)
 
 
+def print_load(cards: list[dict]) -> None:
+    """The load capacity of the robots side by side: centre of mass, leg shares, and per stance the peak torques,
+    the largest ratio to the limit, the weight it carries, the payload with margin and the gear ratio needed."""
+    cards = [c for c in cards if "load" in c]
+    if not cards:
+        return
+    head = Table("figure", *[c["name"] for c in cards], title="Load capacity (static, default pose; "
+                 + "; ".join(f"{c['name']}: {c['load']['actuator_reading']}" for c in cards) + ")")
+    head.add_row("mass [kg]", *[f"{c['load']['mass_kg']:.2f}" for c in cards])
+    head.add_row("centre of mass, body frame [m]", *[", ".join(f"{v:+.3f}" for v in c["load"]["com_body_m"]) for c in cards])
+    head.add_row("weight on the rear legs", *[f"{100 * c['load']['rear_share']:.1f} %" for c in cards])
+    console.print(head)
+    for c in cards:
+        ld = c["load"]
+        table = Table("stance", "balanced", "peak abd/thigh/calf [N·m]", "max |τ|/limit", "carries [kg]",
+                      "payload [kg]", f"payload, {100 * ld['margin']:.0f} % margin [kg]", "gear ratio needed",
+                      f"… with {ld['payload_test_kg']:g} kg", title=f"{c['name']}: stances")
+        for st in ld["stances"]:
+            need = "/".join(f"{v:.2f}" for v in st["transmission_needed"].values())
+            need_p = "/".join(f"{v:.2f}" for v in st["transmission_needed_with_payload"].values())
+            table.add_row(st["stance"], "yes" if st["balanced"] else f"no ({st['tipping_moment_nm']:.0f} N·m)",
+                          f"{st['peak_abduction_nm']:.1f}/{st['peak_thigh_nm']:.1f}/{st['peak_calf_nm']:.1f}",
+                          f"{st['max_torque_ratio']:.2f}", f"{st['max_weight_kg']:.1f}", f"{st['payload_kg']:.1f}",
+                          f"{st['payload_with_margin_kg']:.1f}", need, need_p)
+        console.print(table)
+
+
 def register(app: typer.Typer) -> None:
     @app.command("robots")
     def robots(
@@ -57,9 +84,10 @@ def register(app: typer.Typer) -> None:
             from tiangou.robots.model_card import model_card
 
             cfg = load_config(preset, overrides_of(set_))
-            cards = [model_card(load_robot(n)) for n in cfg.robots.cards]
+            cards = [model_card(load_robot(n), cfg.robots.load_margin, cfg.robots.payload_kg) for n in cfg.robots.cards]
         for card in cards:
             print_card(card)
+        print_load(cards)
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
             for card in cards:

@@ -88,7 +88,8 @@ def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg:
     npz = io.BytesIO()
     np.savez(npz, **arrays)
     info = {"layout": layout, "clips": meta, "mass_kg": float(parse_urdf(spec.urdf_path).total_mass),
-            "unit_offset": (static_stand_torque(spec, 1.0) / layout["kp"]).tolist()}
+            "unit_offset": (static_stand_torque(spec, 1.0, getattr(env_cfg, "gravity_offset_share", "equal"))
+                            / layout["kp"]).tolist()}
     members = {"deploy.json": canonical_json(info).encode(), "reference.npz": npz.getvalue(),
                "policy.pt": Path(torchscript).read_bytes()}
     if onnx is not None:

@@ -22,14 +22,29 @@ METRICS: tuple[str, ...] = ("ee_pos_l2", "ee_pos_l2_raw", "joint_vel_l2", "joint
                             "paper_foot_slip_mm", "paper_foot_slip_cum_mm")
 
 
+#: the dynamic figures a row carries when they were measured (:mod:`tiangou.retarget.dynamics`): CAR and IK are
+#: compared on feasibility too
+DYNAMIC_COLUMNS: tuple[str, ...] = (
+    "torque_ratio_p95_abduction", "torque_ratio_p95_thigh", "torque_ratio_p95_calf", "torque_ratio_max_abduction",
+    "torque_ratio_max_thigh", "torque_ratio_max_calf", "frames_over_limit", "two_feet_or_fewer",
+    "zero_action_speed_ratio", "zero_action_yaw_ratio", "zero_action_survival_s")
+
+
 #: the columns that, with ``gait``, identify a group of cells compared with each other (when present)
 GROUP_KEYS: tuple[str, ...] = ("reading", "rate_hz")
 
 
 def cell_row(gait: str, result: RetargetResult, **keys: Any) -> dict[str, Any]:
     """The table row of one retargeted gait; ``keys``: e.g. ``reading`` and ``rate_hz`` of the cell."""
-    return {**keys, "gait": gait, "variant": result.variant, **result.metrics,
-            "checks_passed": bool(result.checks["passed"])}
+    from tiangou.retarget.checks import dynamic_passed
+
+    row = {**keys, "gait": gait, "variant": result.variant, **result.metrics,
+           "checks_passed": bool(result.checks["passed"])}
+    row.update({c: float(result.checks[c]) for c in DYNAMIC_COLUMNS if c in result.checks})
+    dyn = dynamic_passed(result.checks)
+    if dyn is not None:
+        row["dynamic_checks_passed"] = dyn
+    return row
 
 
 def _relative(values: pd.Series, reference: pd.Series) -> pd.Series:

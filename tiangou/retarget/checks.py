@@ -16,11 +16,20 @@ from tiangou.robots.spec import RobotSpec
 
 #: the checks, in order (each a bool in :func:`physical_checks`'s result)
 CHECKS = ("feet_above_ground", "stance_feet_on_ground", "joint_limits", "root_height_plausible")
+#: the dynamic checks (:mod:`tiangou.retarget.dynamics`: quasi-static torques; :mod:`tiangou.sim.hold_check`: the
+#: zero-action hold), present when they ran; ``passed`` stays the kinematic verdict, ``dynamic_passed`` theirs
+DYNAMIC_CHECKS = ("torque_within_limits", "zero_action_tracks")
 
 
 def failed_checks(checks: dict[str, Any]) -> list[str]:
-    """The names of the checks that failed (never the aggregate ``passed`` nor a measurement)."""
-    return [name for name in CHECKS if checks.get(name) is False]
+    """The names of the checks that failed, kinematic then dynamic (never an aggregate nor a measurement)."""
+    return [name for name in (*CHECKS, *DYNAMIC_CHECKS) if checks.get(name) is False]
+
+
+def dynamic_passed(checks: dict[str, Any]) -> bool | None:
+    """Whether every dynamic check that ran passed (None when none ran)."""
+    ran = [checks[name] for name in DYNAMIC_CHECKS if name in checks]
+    return all(bool(v) for v in ran) if ran else None
 
 
 def stance_gap(spec: RobotSpec, foot_pos: np.ndarray, contacts: np.ndarray | None) -> float:

@@ -110,6 +110,83 @@ class ChecksConfig(Section):
     root_height_range: tuple[float, float] = Field((0.6, 1.3), description="Root height / standing height bounds.")
 
 
+class ClosedLoopConfig(Section):
+    """The closed-loop check: hold the clip under PD with zero action in the env (:mod:`tiangou.sim.hold_check`)."""
+
+    enabled: bool = Field(True, description="Run it in the retarget stage (the env section's PD, limits, gravity offset).")
+    starts: int = Field(8, ge=1, description="RSI starts (episodes run side by side).")
+    seconds: float = Field(3.0, gt=0, description="Episode length [s].")
+    min_ratio: float = Field(0.5, ge=0, description="Check: achieved / reference forward speed and yaw rate at least this.")
+    max_drift: float = Field(0.15, ge=0, description="Check, for a clip that neither moves nor turns: drift below this [m/s].")
+    min_survival_s: float = Field(1.0, ge=0, description="Check: episodes live this long on average [s] (or to their end).")
+
+
+class DynamicsConfig(Section):
+    """The dynamic checks of a retargeted clip: quasi-static joint torques (:mod:`tiangou.retarget.dynamics`)
+    and the zero-action hold in the simulator."""
+
+    enabled: bool = Field(True, description="Compute the torque check (and, with closed_loop.enabled, the hold).")
+    stance: Literal["target_height", "source_flags"] = Field("target_height", description=(
+        "Which feet carry the load: the target's foot sphere within contact_eps of the ground, or the source's flags."))
+    contact_eps: float = Field(0.03, gt=0, description="target_height: a foot carries load within this of the ground [m].")
+    mu: float = Field(0.8, gt=0, description="Friction coefficient of the stance QP's pyramid.")
+    accel_window_s: float = Field(0.05, ge=0, description="Centre-of-mass acceleration averaged over this [s].")
+    transmission: tuple[float, float, float] | None = Field(None, description=(
+        "Servo-to-joint gear ratio per joint kind for these figures (null: the robot YAML's `transmission`)."))
+    max_torque_ratio_p95: float = Field(1.0, gt=0, description="Check: every joint kind's p95 |torque| / limit within this.")
+    gate: Literal["warn", "fail"] = Field("warn", description=(
+        "What a failed dynamic check does in the transfer flow: warn (reported, training goes on) or fail (like the "
+        "kinematic checks, the stage refuses the clip)."))
+    closed_loop: ClosedLoopConfig = Field(default_factory=ClosedLoopConfig)
+
+
+class TimingConfig(Section):
+    """Feasibility: stretch each foot's stance within its gait cycle (:mod:`tiangou.retarget.feasibility`)."""
+
+    enabled: bool = Field(False, description="Stretch stances (off: the source's timing, CAR as the paper has it).")
+    duty: float = Field(0.7, gt=0, lt=1, description=(
+        "Stance fraction of each foot's cycle after the warp (never shortened: a foot whose stance is longer keeps it)."))
+
+
+class PostureConfig(Section):
+    """Feasibility: raise the body within the kinematic range, so the knees' levers shorten."""
+
+    enabled: bool = Field(False, description="Raise the body (off: the standing height of the default pose).")
+    raise_m: float | Literal["auto"] = Field("auto", description=(
+        "Height added to the target base [m], or auto: the smallest raise (steps of 0.01 m) that brings the "
+        "2-leg static knee and hip torque within max_ratio, capped by max_raise_m."))
+    max_ratio: float = Field(0.85, gt=0, description="auto: the 2-leg static torque ratio to reach.")
+    max_raise_m: float = Field(0.10, ge=0, description="auto: never raise more than this [m].")
+
+
+class SpeedConfig(Section):
+    """Feasibility: play the source motion slower where no timing or posture fits."""
+
+    mode: Literal["none", "scale", "cap", "froude"] = Field("none", description=(
+        "none: the source's speed; scale: times `factor`; cap: at most `max_speed` [m/s]; froude: at most the speed "
+        "at which the target's Froude number v²/(g L) (L: thigh + calf) reaches `max_froude`."))
+    factor: float = Field(1.0, gt=0, le=1, description="scale: the speed factor (the clip plays 1/factor as long).")
+    max_speed: float = Field(0.9, gt=0, description="cap: the largest mean speed [m/s].")
+    max_froude: float = Field(0.15, gt=0, description="froude: the largest Froude number.")
+
+
+class PivotConfig(Section):
+    """Feasibility: a turn in place pivots about the body centre (with ``root_anchor: centre``)."""
+
+    enabled: bool = Field(False, description="Remove a turn's mean heading-frame drift (off: the source's own).")
+    min_yaw_rate: float = Field(0.3, ge=0, description="Only clips turning at least this fast on average [rad/s].")
+    window_s: float = Field(1.0, gt=0, description="The drift removed is the centre's velocity averaged over this [s].")
+
+
+class FeasibilityConfig(Section):
+    """Feasibility-aware retargeting (beyond the paper; all off by default: CAR as printed). See docs/feasibility.md."""
+
+    pivot: PivotConfig = Field(default_factory=PivotConfig)
+    timing: TimingConfig = Field(default_factory=TimingConfig)
+    posture: PostureConfig = Field(default_factory=PostureConfig)
+    speed: SpeedConfig = Field(default_factory=SpeedConfig)
+
+
 class AblationConfig(Section):
     """The ablation study: which gaits, which variants, how much source motion per gait."""
 
@@ -138,6 +215,10 @@ class RetargetConfig(Section):
     eta: float = Field(0.12, gt=0, le=1, description="Joint EMA weight of the new IK solution (Eq. 10).")
     soft_clip_margin: float = Field(0.05, ge=0, description="Soft clipping starts this far inside a joint limit [rad].")
     leg_scale: float = Field(1.0, gt=0, description="Scale of the source leg vector in Eq. 3 (1: same step geometry).")
+    root_anchor: Literal["root_point", "centre"] = Field("root_point", description=(
+        "Which target point sits on the source's root: root_point (½(centre + head), Eq. 2 as printed: a turn in "
+        "place pivots about a point ahead of the target's centre) or centre (the body centres coincide: turns "
+        "pivot about the body)."))
     ik: IKConfig = Field(default_factory=IKConfig)
     rs: RSReading = Field(default_factory=RSReading)
     jl: JLReading = Field(default_factory=JLReading)
@@ -145,6 +226,8 @@ class RetargetConfig(Section):
     hz: HZReading = Field(default_factory=HZReading)
     metrics: MetricsConfig = Field(default_factory=MetricsConfig)
     checks: ChecksConfig = Field(default_factory=ChecksConfig)
+    dynamics: DynamicsConfig = Field(default_factory=DynamicsConfig)
+    feasibility: FeasibilityConfig = Field(default_factory=FeasibilityConfig)
     ablation: AblationConfig = Field(default_factory=AblationConfig)
 
     def components_of(self, variant: str) -> Components:

@@ -22,7 +22,7 @@ uses the source clip's own contact flags (see :mod:`tiangou.retarget.metrics`).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -35,7 +35,9 @@ from tiangou.retarget.foot_targets import LegMapping, foot_targets
 from tiangou.retarget.hybrid_z import HybridZ
 from tiangou.retarget.ik import BulletIK
 from tiangou.retarget.joint_filter import JointLowPass, soft_clip
-from tiangou.retarget.markers import clip_markers, hips, toes
+from tiangou.retarget.feasibility import (pivot_correction, posture_raise, speed_factor, stance_warp,
+                                          time_stretch)
+from tiangou.retarget.markers import CENTRE, clip_markers, hips, toes
 from tiangou.retarget.metrics import retarget_metrics, slip_contact_set
 from tiangou.retarget.root_pose import root_point, root_pose, target_base
 from tiangou.retarget.root_smoothing import RootSmoothing
@@ -55,7 +57,10 @@ class RetargetResult:
     clip: the target MotionClip (root pose, q (T, 12), foot_pos from target FK, source contacts);
     targets: the foot targets given to the IK (T, 4, 3) [m]; raw_targets: Eq. 3 targets (T, 4, 3);
     q_ik: IK solutions before filtering (T, 12) [rad]; metrics: see :mod:`tiangou.retarget.metrics`;
-    checks: see :func:`tiangou.retarget.checks.physical_checks`; trace: step names of frame 0 in order.
+    checks: see :func:`tiangou.retarget.checks.physical_checks` (with the torque check of
+    :mod:`tiangou.retarget.dynamics` when ``retarget.dynamics.enabled``); trace: step names of frame 0 in order;
+    feasibility: what ``retarget.feasibility`` and ``root_anchor`` changed (speed factor, body raise and stance
+    height [m], stance duty, root anchor).
     """
 
     clip: MotionClip
@@ -67,6 +72,7 @@ class RetargetResult:
     metrics: dict[str, float]
     checks: dict[str, Any]
     trace: list[str] = field(default_factory=list)
+    feasibility: dict[str, Any] = field(default_factory=dict)
 
 
 def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: RetargetConfig | None = None,
@@ -76,9 +82,19 @@ def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: Retarg
     comp = cfg.components_of(variant)
     if cfg.frame_stride > 1:
         clip = MotionClip(*_strided(clip, cfg.frame_stride))
+    fe = cfg.feasibility
+    factor = speed_factor(clip, target, fe.speed)
+    clip = time_stretch(clip, factor)
     src_kin, tar_kin = Kinematics(source), Kinematics(target)
     mapping = LegMapping.between(src_kin, tar_kin, cfg.leg_scale)
-    tar_point = root_point(target)
+    lift = posture_raise(target, fe.posture)
+    if lift:  # the body higher, the feet where they were: Eq. 3's offset drops by as much
+        mapping = replace(mapping, height_offset=mapping.height_offset + lift,
+                          offset=mapping.offset - np.array([0.0, 0.0, lift]))
+    centred = cfg.root_anchor == "centre"
+    tar_point = target.body_markers[0] if centred else root_point(target)
+    feasibility = {"speed_factor": factor, "raise_m": lift, "stance_height_m": tar_kin.standing_height() + lift,
+                   "duty": fe.timing.duty if fe.timing.enabled else None, "root_anchor": cfg.root_anchor}
     n = len(clip)
     trace: list[str] = []  # the steps of frame 0, in the order they ran
 
@@ -89,8 +105,19 @@ def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: Retarg
     start = time.perf_counter()
     markers = clip_markers(clip, src_kin)
     raw_pos, raw_quat = root_pose(markers)
+    if fe.pivot.enabled:  # the whole source shifted so that a turn's centre stays put on average
+        shift = pivot_correction(markers[:, CENTRE], raw_quat, clip.t, fe.pivot.min_yaw_rate, fe.pivot.window_s)
+        markers = markers + shift[:, None, :]
+        raw_pos = raw_pos + shift
+        feasibility["pivot_shift_m"] = float(np.linalg.norm(shift[-1]))
+    if centred:  # the source's centre marker is the point the target's centre sits on
+        raw_pos = markers[:, CENTRE].copy()
     src_toes, src_hips = toes(markers), hips(markers)
     stance_all = src_toes[..., 2] < cfg.contact_eps
+    contacts = clip.contacts.copy()
+    if fe.timing.enabled:
+        src_toes, stance_all = stance_warp(src_toes, stance_all, fe.timing.duty)
+        contacts = stance_all.copy()
     rs = RootSmoothing(cfg.alpha, cfg.beta, cfg.rs.weight)
     hz = HybridZ(mapping.source_ground, mapping.target_ground, cfg.hz.mode)
     cc = ContactConsistency(cfg.cc.reference)
@@ -137,15 +164,20 @@ def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: Retarg
                 prev_fk = ik.foot_positions(bpos, uquat, q)
     seconds = time.perf_counter() - start
     feet = tar_kin.foot_positions(q_out, base_pos, base_quat)
-    out = MotionClip(clip.t.copy(), base_pos, base_quat, q_out, feet, clip.contacts.copy(), clip.gait.copy(),
-                     target.name, {**clip.meta, "source_robot": source.name, "variant": variant,
-                                   "components": comp.model_dump()})
+    meta = {**clip.meta, "source_robot": source.name, "variant": variant, "components": comp.model_dump()}
+    if any(v not in (None, 0.0, 1.0, "root_point") for v in (factor, lift, feasibility["duty"], cfg.root_anchor)):
+        meta["feasibility"] = feasibility
+    out = MotionClip(clip.t.copy(), base_pos, base_quat, q_out, feet, contacts, clip.gait.copy(), target.name, meta)
     paper_contacts = slip_contact_set(cfg.metrics.slip_contact, stance_all, feet, target.foot_radius,
-                                      cfg.contact_eps, clip.contacts)
-    metrics = retarget_metrics(feet, targets, raw_targets, q_out, clip.contacts, clip.dt or 1.0, seconds,
+                                      cfg.contact_eps, contacts)
+    metrics = retarget_metrics(feet, targets, raw_targets, q_out, contacts, clip.dt or 1.0, seconds,
                                paper_contacts)
-    checks = physical_checks(target, feet, q_out, base_pos, tar_kin.standing_height(), cfg.checks, clip.contacts)
-    return RetargetResult(out, variant, comp, targets, raw_targets, q_ik, metrics, checks, trace)
+    checks = physical_checks(target, feet, q_out, base_pos, tar_kin.standing_height() + lift, cfg.checks, contacts)
+    if cfg.dynamics.enabled:
+        from tiangou.retarget.dynamics import torque_check
+
+        checks.update(torque_check(target, out, cfg.dynamics))
+    return RetargetResult(out, variant, comp, targets, raw_targets, q_ik, metrics, checks, trace, feasibility)
 
 
 def _strided(clip: MotionClip, k: int) -> tuple:

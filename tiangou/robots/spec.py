@@ -83,7 +83,11 @@ class RobotSpecFile(Section):
     legs: dict[str, LegSpec]
     default_pose: Triplet | tuple[float, ...] = Field(description="Per-leg triplet or all 12 angles [rad].")
     joint_limits: LimitsSpec
-    torque_limits: Triplet = Field(description="Peak torque per joint kind [N·m].")
+    torque_limits: Triplet = Field(description="Peak torque of the actuator (servo) per joint kind [N·m].")
+    transmission: Triplet = Field((1.0, 1.0, 1.0), description=(
+        "Gear ratio between servo and joint per joint kind (abduction, thigh, calf): the joint's peak torque is "
+        "torque_limits x transmission. 1.0 (direct drive) is the paper as printed: it gives one figure, 57.5 N·m, "
+        "and does not say whether a joint is geared. See docs/feasibility.md."))
     pd: PDSpec
     markers: BodyMarkers
     foot_radius: float = Field(gt=0, description="Foot sphere radius [m].")
@@ -93,6 +97,13 @@ class RobotSpecFile(Section):
                           "R = Rz(yaw) Ry(pitch) Rx(roll)) or a quaternion x, y, z, w (normalised); "
                           "default none (identity).")
     reference_figures: dict[str, float] = Field(default_factory=dict, description="Figures quoted in the paper.")
+
+    @field_validator("transmission")
+    @classmethod
+    def _positive_ratio(cls, ratio: Triplet) -> Triplet:
+        if any(not np.isfinite(r) or r <= 0 for r in ratio):
+            raise ValueError(f"expected 3 positive gear ratios (abduction, thigh, calf), got {list(ratio)}")
+        return ratio
 
     @field_validator("legs")
     @classmethod
@@ -176,9 +187,36 @@ class RobotSpec:
         return np.tile(np.asarray(self.model.joint_limits.upper, dtype=float), 4)
 
     @cached_property
-    def torque_limits(self) -> np.ndarray:
-        """Peak joint torques [N·m], shape (12,)."""
+    def servo_torque_limits(self) -> np.ndarray:
+        """Peak actuator (servo) torques [N·m], shape (12,), before any transmission."""
         return np.tile(np.asarray(self.model.torque_limits, dtype=float), 4)
+
+    @cached_property
+    def transmission(self) -> np.ndarray:
+        """Servo-to-joint gear ratio per joint, shape (12,) (1.0: direct drive)."""
+        return np.tile(np.asarray(self.model.transmission, dtype=float), 4)
+
+    @cached_property
+    def torque_limits(self) -> np.ndarray:
+        """Peak joint torques [N·m], shape (12,): servo peak × transmission."""
+        return self.servo_torque_limits * self.transmission
+
+    @property
+    def actuator_reading(self) -> str:
+        """The actuator reading every torque figure is measured under, e.g. ``direct drive (ratio 1.0)`` or
+        ``transmission 1.0/1.0/2.0 (abduction/thigh/calf)``."""
+        ratio = self.model.transmission
+        if all(r == 1.0 for r in ratio):
+            return "direct drive (ratio 1.0)"
+        return f"transmission {'/'.join(f'{r:g}' for r in ratio)} (abduction/thigh/calf)"
+
+    def with_transmission(self, ratio: Triplet | list[float]) -> RobotSpec:
+        """The same robot under another actuator reading (gear ratio per joint kind)."""
+        try:
+            model = RobotSpecFile.model_validate({**self.model.model_dump(), "transmission": tuple(ratio)})
+        except ValidationError as exc:
+            raise RobotSpecError(describe_validation_error(exc, "", str(self.source))) from None
+        return RobotSpec(model, self.source)
 
     @property
     def kp(self) -> float:

@@ -25,23 +25,37 @@ class StandResult:
         return float(np.max(np.abs(self.height - self.nominal_height)))
 
 
-def static_stand_torque(spec: RobotSpec, mass: float) -> np.ndarray:
-    """Joint torques [N·m] (12,) that hold ``mass`` [kg] evenly on four feet in the default pose.
+#: how the weight is shared among the four feet by :func:`static_stand_torque`
+SHARES = ("equal", "com")
 
-    τ = Jᵀ F per leg, with F = (0, 0, -m g / 4) the force each foot presses on the ground.
+
+def static_stand_torque(spec: RobotSpec, mass: float, share: str = "equal") -> np.ndarray:
+    """Joint torques [N·m] (12,) that hold ``mass`` [kg] on four feet in the default pose.
+
+    τ = Jᵀ F per leg, with F the force each foot presses on the ground: ``share="equal"``, (0, 0, -m g / 4)
+    on every foot (the platform's first reading); ``"com"``, the lever-rule share of the robot's true centre
+    of mass (:func:`tiangou.robots.load.leg_shares`: Tiangou's rear legs carry about 56 %). The centre of
+    mass is the robot's own at any ``mass`` (a payload is assumed to sit on it).
     """
     jac = Kinematics(spec).foot_jacobian(spec.default_q)[0]  # (4, 3, 3)
-    push = np.array([0.0, 0.0, -mass * 9.81 / 4])
-    return np.concatenate([jac[leg].T @ push for leg in range(4)])
+    if share == "equal":
+        weights = np.full(4, 0.25)
+    elif share == "com":
+        from tiangou.robots.load import leg_shares
+
+        weights = leg_shares(spec)
+    else:
+        raise ValueError(f"gravity offset share: expected one of {', '.join(SHARES)}, got {share!r}")
+    return np.concatenate([jac[leg].T @ np.array([0.0, 0.0, -mass * 9.81 * weights[leg]]) for leg in range(4)])
 
 
-def hold_targets(spec: RobotSpec, mass: float) -> np.ndarray:
+def hold_targets(spec: RobotSpec, mass: float, share: str = "equal") -> np.ndarray:
     """PD targets (12,) [rad] whose static error produces :func:`static_stand_torque`.
 
     A pure PD sags by τ/Kp under load (about 0.12 rad at Tiangou's knees, which then bend further
     and saturate at 57.5 N·m); offsetting the targets by τ/Kp holds the default pose instead.
     """
-    return spec.default_q + static_stand_torque(spec, mass) / spec.kp
+    return spec.default_q + static_stand_torque(spec, mass, share) / spec.kp
 
 
 def stand(spec: RobotSpec, seconds: float = 5.0, timestep: float = 0.002, offset_targets: bool = True,

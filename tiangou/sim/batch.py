@@ -76,7 +76,7 @@ class ImitationBatch:
         self._clip_last_row = t.offsets + t.lengths - 1
         self._ref_fixed, self._ref_future_root = reference_rows(
             t.phase_command, t.q, t.root_pos, self._clip_last_row[clip_of_row], self.horizon)
-        self._unit_offset = static_stand_torque(self.spec, 1.0) / self.kp  # per kg of total mass
+        self._unit_offset = static_stand_torque(self.spec, 1.0, cfg.gravity_offset_share) / self.kp  # per kg of total mass
         w = self.table.durations if cfg.clip_sampling == "duration" else np.ones(self.table.num_clips)
         self._clip_p = w / w.sum()
         self.clip = np.zeros(n, dtype=int)

@@ -132,6 +132,10 @@ class EnvConfig(Section):
     action_clip: float = Field(4.0, gt=0, description="Actions are clipped to ±this (the action space bound).")
     gravity_offset: bool = Field(
         True, description="Add τ_static/Kp to every target (τ_static = Jᵀ(0,0,-m g/4) at the default pose, m incl. payload).")
+    gravity_offset_share: Literal["equal", "com"] = Field(
+        "equal", description="How the gravity offset shares the weight among the feet: equal (m g/4 each, the "
+                             "first reading) or com (the lever rule of the robot's true centre of mass; "
+                             "tiangou.robots.load). The bundle carries the offset, so the robot agent applies the same.")
     ref_horizon: list[int] = Field(default_factory=lambda: [1, 2], description="Future reference frames observed [control steps].")
     episode_seconds: float = Field(10.0, gt=0, description="Time limit [s]; the clip's end also truncates.")
     rsi: bool = Field(True, description="Reference state initialisation: start at a random clip frame (in the first lap when looping).")
