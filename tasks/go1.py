@@ -29,6 +29,12 @@ def go1_source(gaits: list[str], seconds: float, gaits_config: dict[str, Any], _
         clip = log_to_clip(df)
         path = clip.save(state_dir() / "source" / f"{name}.parquet")
         summary = run_summary(df)
+        from tiangou.motion.source_check import source_stance_check
+        from tiangou.robots import load_robot
+
+        check = source_stance_check(clip, load_robot("go1"))
+        summary["source_check"] = check
+        summary["source_stance_foot_height_worst_m"] = check["worst_m"]
         run.log_metrics({"frames": len(clip), "seconds": clip.duration,
                          **{k: v for k, v in summary.items() if isinstance(v, int | float) and not isinstance(v, bool)}})
         run.log_dict(summary, "go1_summary.json")

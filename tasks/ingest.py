@@ -11,7 +11,9 @@ from tasks.tracking import tracked_run
 from tiangou.config import stable_hash
 from tiangou.motion import read_any
 from tiangou.motion.ingest_summary import clip_summary
+from tiangou.motion.source_check import source_stance_check
 from tiangou.paths import state_dir
+from tiangou.robots import load_robot
 
 
 @stage_task("ingest")
@@ -22,9 +24,11 @@ def ingest(path: Path, format: str | None, robot: str, fps: float | None, _exper
                      parent_run_id=_parent_run_id, tags={"stage": "ingest"}) as run:
         clip = read_any(path, format, robot=robot, fps=fps)
         summary = clip_summary(clip)
+        summary["source_check"] = source_stance_check(clip, load_robot(robot))
         out = state_dir() / "clips" / f"{stable_hash([file_hash(path), format, robot, fps], 32)}.parquet"
         clip.save(out)
-        run.log_metrics({"duration_s": summary["duration_s"], "fps": summary["fps"], "frames": summary["frames"]})
+        run.log_metrics({"duration_s": summary["duration_s"], "fps": summary["fps"], "frames": summary["frames"],
+                         "source_stance_foot_height_worst_m": summary["source_check"]["worst_m"]})
         run.log_dict(summary, "ingest_summary.json")
         run.log_artifact(out, "clip")
         return {"clip": str(out), "summary": summary}

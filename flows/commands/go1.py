@@ -19,6 +19,14 @@ def print_clip_summary(summary: dict) -> None:
         table.add_row(name, str(g["seconds"]), " ".join(f"{d:.2f}" for d in g["duty"]), str(g["period"]),
                       " ".join(f"{o:.2f}" for o in g["offsets"]) if g["offsets"] else "—")
     console.print(table)
+    check = summary.get("source_check")
+    if check:
+        heights = " ".join(f"{leg} {h * 1000:+.1f}" for leg, h in check["stance_foot_height_m"].items())
+        verdict = "on the ground" if check["source_feet_on_ground"] else f"[red]{check['state'].upper()}[/]"
+        console.print(f"source stance-foot height by {check['robot']}'s own FK [mm] ({check['stance_from']}): {heights}"
+                      f" — {verdict} (ε {check['eps_m'] * 1000:.0f} mm)", highlight=False)
+        for line in check.get("explain", []):
+            console.print(f"  could explain it: {line}", highlight=False)
 
 
 def register(app: typer.Typer) -> None:
@@ -84,8 +92,12 @@ def register(app: typer.Typer) -> None:
             result = ingest_flow()
             clip, summary = MotionClip.load(result["clip"]), result["summary"]
         else:
+            from tiangou.motion.source_check import source_stance_check
+            from tiangou.robots import load_robot
+
             clip = read_any(path, format, robot=robot, fps=fps)
             summary = clip_summary(clip)
+            summary["source_check"] = source_stance_check(clip, load_robot(robot))
         print_clip_summary(summary)
         if out is not None:
             clip.save(out)

@@ -100,9 +100,17 @@ def register(app: typer.Typer) -> None:
             f = res.clip.meta["feasibility"]
             console.print(f"feasibility: speed x{f['speed_factor']:.3f}, body raised {f['raise_m']:.3f} m (stance height "
                           f"{f['stance_height_m']:.3f} m), stance duty {f['duty']}, root anchor {f['root_anchor']}")
+        from tiangou.retarget.checks import CHECKS
+
         failed = failed_checks(res.checks)
+        kinematic, dynamic = [c for c in failed if c in CHECKS], [c for c in failed if c not in CHECKS]
         console.print(f"{len(res.clip)} frames of {tgt.name} written to {out}"
-                      + (f" — [red]failed checks: {', '.join(failed)}[/]" if failed else " — all checks pass"))
+                      + (f" — [red]failed checks: {', '.join(kinematic)}[/]" if kinematic else " — all physical checks pass"))
+        if dynamic:
+            console.print(f"[yellow]dynamic checks failed: {', '.join(dynamic)}[/] (what the actuators can carry: "
+                          "docs/feasibility.md; the preset 'feasible' adapts the motion)")
+        elif "torque_within_limits" in res.checks:
+            console.print("dynamic checks pass")
 
     @app.command("ablation")
     def ablation_cmd(

@@ -70,6 +70,7 @@ def read_motion_imitation(path: str | Path, robot: str = "go1", leg_order: str =
     elif leg_order != "FR":
         raise DataError(f"{src}: leg_order must be 'FR' or 'FL', got {leg_order!r}")
     spec = load_robot(robot)
+    q = spec.joints_from_log(q)  # the robot YAML's joint_directions / joint_offsets
     check_joints(q, spec.q_lower, spec.q_upper, FIELDS[7:], src)
     n = arr.shape[0]
     t = np.arange(n) * float(dt)

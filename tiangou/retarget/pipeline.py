@@ -31,12 +31,17 @@ from tiangou.motion.clip import MotionClip
 from tiangou.retarget.checks import physical_checks
 from tiangou.retarget.config import Components, RetargetConfig
 from tiangou.retarget.contact_consistency import ContactConsistency
+from tiangou.retarget.feasibility import (
+    pivot_correction,
+    posture_raise,
+    speed_factor,
+    stance_warp,
+    time_stretch,
+)
 from tiangou.retarget.foot_targets import LegMapping, foot_targets
 from tiangou.retarget.hybrid_z import HybridZ
 from tiangou.retarget.ik import BulletIK
 from tiangou.retarget.joint_filter import JointLowPass, soft_clip
-from tiangou.retarget.feasibility import (pivot_correction, posture_raise, speed_factor, stance_warp,
-                                          time_stretch)
 from tiangou.retarget.markers import CENTRE, clip_markers, hips, toes
 from tiangou.retarget.metrics import retarget_metrics, slip_contact_set
 from tiangou.retarget.root_pose import root_point, root_pose, target_base

@@ -25,9 +25,9 @@ import numpy as np
 import osqp
 from scipy import sparse
 
-#: default weights: forces [N]² against moments [N·m]² (a 1 N·m imbalance costs as much as 100 N of force)
+#: default weights: forces [N]² against moments [N·m]² (a 1 N·m imbalance costs as much as 1000 N of force)
 FORCE_WEIGHT = 1.0
-MOMENT_WEIGHT = 1e4
+MOMENT_WEIGHT = 1e6
 
 
 @dataclass
@@ -84,7 +84,7 @@ def _solve_constrained(h: np.ndarray, a_m: np.ndarray, moment: np.ndarray, c: np
             row[3 * i:3 * i + 3] = coeffs
             rows.append(row)
     cone = np.array(rows)
-    big = 1e6  # the required force as a penalty 100x stiffer than the moment: feasible whenever it can be met
+    big = 1e8  # the required force as a penalty 100x stiffer than the moment: feasible whenever it can be met
     p = 2 * (h + big * c.T @ c)
     q = -2 * (moment_weight * a_m.T @ moment + big * c.T @ force)
     solver = osqp.OSQP()

@@ -96,6 +96,12 @@ class RobotSpecFile(Section):
                           "(motion_imitation's INIT_ROT): roll, pitch, yaw [rad] (URDF rpy, "
                           "R = Rz(yaw) Ry(pitch) Rx(roll)) or a quaternion x, y, z, w (normalised); "
                           "default none (identity).")
+    joint_offsets: Triplet = Field((0.0, 0.0, 0.0), description=(
+        "Zero offset per joint kind [rad] added to a recorded motion's angles (after joint_directions) to get the "
+        "URDF's: q_urdf = direction · q_log + offset. Applied where another robot's motion is read "
+        "(motion_imitation JSON); a source whose stance feet float or sink may need it."))
+    joint_directions: Triplet = Field((1.0, 1.0, 1.0), description=(
+        "Sign per joint kind (+1 or -1) of a recorded motion's angles relative to the URDF's joint axes."))
     reference_figures: dict[str, float] = Field(default_factory=dict, description="Figures quoted in the paper.")
 
     @field_validator("transmission")
@@ -104,6 +110,13 @@ class RobotSpecFile(Section):
         if any(not np.isfinite(r) or r <= 0 for r in ratio):
             raise ValueError(f"expected 3 positive gear ratios (abduction, thigh, calf), got {list(ratio)}")
         return ratio
+
+    @field_validator("joint_directions")
+    @classmethod
+    def _signs(cls, signs: Triplet) -> Triplet:
+        if any(v not in (1.0, -1.0) for v in signs):
+            raise ValueError(f"expected +1 or -1 per joint kind (abduction, thigh, calf), got {list(signs)}")
+        return signs
 
     @field_validator("legs")
     @classmethod
@@ -217,6 +230,15 @@ class RobotSpec:
         except ValidationError as exc:
             raise RobotSpecError(describe_validation_error(exc, "", str(self.source))) from None
         return RobotSpec(model, self.source)
+
+    def joints_from_log(self, q: np.ndarray) -> np.ndarray:
+        """A recorded motion's joint angles (..., 12) in the URDF's convention (``joint_directions``,
+        ``joint_offsets``); unchanged (a float copy) when both are the identity."""
+        q = np.array(q, dtype=float)
+        m = self.model
+        if m.joint_offsets == (0.0, 0.0, 0.0) and m.joint_directions == (1.0, 1.0, 1.0):
+            return q
+        return q * np.tile(np.asarray(m.joint_directions), 4) + np.tile(np.asarray(m.joint_offsets), 4)
 
     @property
     def kp(self) -> float:
