@@ -7,8 +7,16 @@ import pytest
 
 from tiangou.retarget import RetargetConfig, retarget
 from tiangou.retarget.config import PostureConfig, SpeedConfig
-from tiangou.retarget.feasibility import (diagonal_ratio, mean_speed, posture_raise, raised_pose, speed_factor,
-                                          stance_warp, time_stretch, touchdowns)
+from tiangou.retarget.feasibility import (
+    diagonal_ratio,
+    mean_speed,
+    posture_raise,
+    raised_pose,
+    speed_factor,
+    stance_warp,
+    time_stretch,
+    touchdowns,
+)
 from tiangou.retarget.reference_gait import reference_gait
 from tiangou.sim.motion_table import resample
 

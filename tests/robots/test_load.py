@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tiangou.robots.contact_forces import stance_forces
-from tiangou.robots.load import G, STANCES, leg_shares, load_capacity, mass_model, max_payload, stance_torques
+from tiangou.robots.load import STANCES, G, leg_shares, load_capacity, mass_model, max_payload, stance_torques
 from tiangou.robots.stand import static_stand_torque
 from tiangou.robots.urdf_model import parse_urdf
 
