@@ -28,16 +28,14 @@ def print_rows(rows: list[dict]) -> None:
 
 def print_reproduction(path: str) -> None:
     """The reproduction table (reproduction.csv) as a rich table: one row per claim of §IV-A."""
-    import pandas as pd
+    from tiangou.retarget.reproduction import cell_text, read_reproduction, status_text
 
-    from tiangou.retarget.reproduction import cell_text
-
-    repro = pd.read_csv(path)
+    repro = read_reproduction(path)
     labels = [c[:-4] for c in repro.columns if c.endswith(" [%]")]
     table = Table("paper's claim", *labels, "status", title="Reproduction of §IV-A")
     for _, r in repro.iterrows():
         table.add_row(str(r["paper"]), *[cell_text(r[f"{lab} [%]"], r[f"{lab} verdict"]) for lab in labels],
-                      str(r["status"]))
+                      status_text(r["status"]))
     console.print(table)
 
 

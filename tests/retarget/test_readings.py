@@ -16,7 +16,7 @@ from tiangou.retarget.ik import BulletIK
 from tiangou.retarget.joint_filter import JointLowPass
 from tiangou.retarget.metrics import paper_foot_slip, retarget_metrics, slip_contact_set
 from tiangou.retarget.readings import apply_reading, known_readings, reading_options
-from tiangou.retarget.reproduction import CLAIMS, reproduction_markdown, reproduction_table
+from tiangou.retarget.reproduction import CLAIMS, NOT_IN_RUN, reproduction_markdown, reproduction_table
 from tiangou.retarget.root_smoothing import RootSmoothing
 from tiangou.robots import Kinematics
 
@@ -262,7 +262,8 @@ def test_reproduction_verdicts_and_status():
     assert repro.loc["cc_error", "a @ 100 Hz [%]"] == pytest.approx(140.0)
     assert repro.loc["jl_joint_vel", "a @ 100 Hz [%]"] == pytest.approx(120.0)  # 11 against 5 rad/s
     assert repro.loc["jl_joint_vel", "a @ 100 Hz verdict"] == "holds"  # within 3x of the paper's +131 %
-    assert repro.loc["rs_slip_turns", "status"] == "n/a"  # no turn gait was run: measurable nowhere
+    assert repro.loc["rs_slip_turns", "status"] == NOT_IN_RUN  # no turn gait was run: measurable nowhere
+    assert repro.loc["rs_slip_turns", "a @ 100 Hz verdict"] == NOT_IN_RUN
     assert repro.loc["ws_hz_joint_vel", "a @ 100 Hz [%]"] == pytest.approx(6.0)
     assert repro.loc["rs_error", "a @ 100 Hz verdict"] == "holds"  # 0 %: under the paper's 1 %
     assert repro.loc["cc_slip", "a @ 100 Hz verdict"] == "holds"  # +100 % against +101 %
@@ -279,7 +280,7 @@ def test_a_change_against_a_vanishing_reference_is_not_a_verdict():
                                                      "joint_vel_l2", "paper_foot_slip_cum_mm", "checks_passed"]]
                                             .to_dict("records")))
     row = repro.set_index("claim").loc["car_vs_ik_error"]
-    assert row["a @ 100 Hz verdict"] == "n/a (reference ≈ 0)" and row["status"] == "n/a"
+    assert row["a @ 100 Hz verdict"] == "n/a (reference ≈ 0)" and row["status"] == "n/a (reference ≈ 0)"
     # an absolute floor: 5e-4 mm of IK error against 2 mm of CAR's is still "zero", not +400,000 %
     table.loc[table.variant == "ik", "paper_ee_pos_l2_mm"] = 5e-4
     table.loc[table.variant == "car", "paper_ee_pos_l2_mm"] = 2.0

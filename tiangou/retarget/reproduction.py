@@ -9,14 +9,18 @@ group, and a verdict per group:
   "under x %" claim: the magnitude is under x; for "down in every gait": it is down in every gait run);
 - ``sign only``: the sign is the paper's, the size is not;
 - ``no``: the sign is not the paper's;
-- ``n/a``: the figure cannot be computed (no such cells), or ``n/a (reference ≈ 0)``: the change is taken
-  against a reference that is zero but for rounding (the exact IK backend's foot error against its own
-  targets), so the percentage measures nothing.
+- :data:`NOT_IN_RUN` (``n/a (not in this run)``): the figure cannot be computed from this run's cells (its
+  gaits, its variants or its reference variant were not run, e.g. the turn claim on ``--gaits Trot --gaits
+  Pace``), or ``n/a (reference ≈ 0)``: the change is taken against a reference that is zero but for rounding
+  (the exact IK backend's foot error against its own targets), so the percentage measures nothing.
 
 The claim's ``status`` sums its row up over the groups where it could be measured: ``reproduced`` (holds in
 every one), ``reproduced only under <groups>``, ``sign only`` (the sign holds somewhere, the size nowhere),
-``not reproduced``, or ``n/a`` (measurable nowhere: no such cells, or a vanishing reference everywhere). The figures are
-what this platform measures; nothing is tuned towards the paper's numbers.
+``not reproduced``, or, measurable nowhere, :data:`NOT_IN_RUN` (no such cells in any group) or
+``n/a (reference ≈ 0)``. The figures are what this platform measures; nothing is tuned towards the paper's numbers.
+
+Every n/a text is longer than "n/a", so a CSV read back with pandas' defaults keeps it as text;
+:func:`read_reproduction` reads the CSV back with every text column as written.
 """
 
 from __future__ import annotations
@@ -31,6 +35,10 @@ from tiangou.retarget.ablation import group_label, groups
 
 #: "rough size": the measured change is within this factor of the paper's
 SIZE_FACTOR = 3.0
+#: the verdict (and the status) of a claim this run's gaits, rates or variants cannot measure
+NOT_IN_RUN = "n/a (not in this run)"
+#: the verdict of a change against a reference that is zero but for rounding (:data:`FLOORS`)
+REFERENCE_ZERO = "n/a (reference ≈ 0)"
 
 
 @dataclass(frozen=True)
@@ -112,16 +120,15 @@ def _value(claim: Claim, sub: pd.DataFrame) -> tuple[float, str]:
         return rows
 
     if claim.column not in sub:
-        return float("nan"), "n/a"
+        return float("nan"), NOT_IN_RUN
     if claim.kind != "under" and _reference_vanishes(claim, cells):
         rows = cells(claim.variant)
-        return float(np.nanmean(rows[claim.column].to_numpy(float))) if len(rows) else float("nan"), \
-            "n/a (reference ≈ 0)"
+        return float(np.nanmean(rows[claim.column].to_numpy(float))) if len(rows) else float("nan"), REFERENCE_ZERO
     if claim.kind == "every_gait":
         rows = cells(claim.variant)
         vals = rows[claim.column].to_numpy(float)
         if not len(vals) or np.isnan(vals).all():
-            return float("nan"), "n/a"
+            return float("nan"), NOT_IN_RUN
         down = int((vals < 0).sum())
         mean = float(np.nanmean(vals))
         verdict = "holds" if down == len(vals) else ("sign only" if mean < 0 else "no")
@@ -134,11 +141,11 @@ def _value(claim: Claim, sub: pd.DataFrame) -> tuple[float, str]:
                 v = float(np.nanmean(vals))
                 worst = v if np.isnan(worst) or abs(v) > abs(worst) else worst
         if np.isnan(worst):
-            return worst, "n/a"
+            return worst, NOT_IN_RUN
         return worst, "holds" if abs(worst) < claim.paper else "no"
     vals = cells(claim.variant)[claim.column].to_numpy(float)
     if not len(vals) or np.isnan(vals).all():
-        return float("nan"), "n/a"
+        return float("nan"), NOT_IN_RUN
     v = float(np.nanmean(vals))
     if np.sign(v) != np.sign(claim.paper):
         return v, "no"
@@ -173,7 +180,8 @@ def reproduction_table(table: pd.DataFrame) -> pd.DataFrame:
                 signed.append(label)
         measured = [label for label, _ in labelled if not str(row[f"{label} verdict"]).startswith("n/a")]
         if not measured:
-            status = "n/a"
+            verdicts = {str(row[f"{label} verdict"]) for label, _ in labelled}
+            status = REFERENCE_ZERO if REFERENCE_ZERO in verdicts else NOT_IN_RUN
         elif held and len(held) == len(measured):
             status = "reproduced"
         elif held:
@@ -187,9 +195,33 @@ def reproduction_table(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def cell_text(value: float, verdict: str) -> str:
-    """One group's cell: ``+91.5 % (holds)``, or the verdict alone when nothing was measured (n/a)."""
-    return verdict if (value != value or verdict.startswith("n/a")) else f"{value:+.1f} % ({verdict})"
+def cell_text(value: Any, verdict: Any) -> str:
+    """One group's cell, always text: ``+91.5 % (holds)``, or the verdict alone when nothing was measured (n/a);
+    a missing verdict (an empty CSV cell) or one without a number reads :data:`NOT_IN_RUN`."""
+    if not isinstance(verdict, str) or not verdict.strip() or verdict.strip().lower() in ("n/a", "nan"):
+        return NOT_IN_RUN
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = float("nan")
+    return verdict if (number != number or verdict.startswith("n/a")) else f"{number:+.1f} % ({verdict})"
+
+
+def status_text(status: Any) -> str:
+    """A claim's status as text (an empty CSV cell reads :data:`NOT_IN_RUN`)."""
+    return status if isinstance(status, str) and status.strip() and status.strip().lower() != "nan" else NOT_IN_RUN
+
+
+def read_reproduction(path: Any) -> pd.DataFrame:
+    """``reproduction.csv`` read back as written: the ``[%]`` columns as numbers (empty: NaN), every other
+    column as text (pandas' defaults would turn a verdict such as "n/a" into a float NaN)."""
+    head = pd.read_csv(path, nrows=0)
+    numeric = [c for c in head.columns if c.endswith(" [%]")]
+    table = pd.read_csv(path, keep_default_na=False, dtype={c: str for c in head.columns if c not in numeric},
+                        na_values={c: [""] for c in numeric})
+    for c in numeric:
+        table[c] = pd.to_numeric(table[c], errors="coerce")
+    return table
 
 
 def reproduction_markdown(repro: pd.DataFrame) -> str:
@@ -199,5 +231,5 @@ def reproduction_markdown(repro: pd.DataFrame) -> str:
     lines = [head, "|" + "---|" * (len(labels) + 2)]
     for _, r in repro.iterrows():
         cells = [cell_text(r[f"{lab} [%]"], r[f"{lab} verdict"]) for lab in labels]
-        lines.append(f"| {r['paper']} | " + " | ".join(cells) + f" | {r['status']} |")
+        lines.append(f"| {r['paper']} | " + " | ".join(cells) + f" | {status_text(r['status'])} |")
     return "\n".join(lines) + "\n"
