@@ -70,13 +70,23 @@ def main() -> None:
     """Console-script entry point."""
     from rich.console import Console
 
+    from tasks import timings
+
+    timings.mark("main")
     _quiet_prefect()
     try:
         if len(sys.argv) > 1 and sys.argv[1] in _FLOW_COMMANDS and "--help" not in sys.argv:
+            from flows.local_server import use_local_server
             from tasks.settings import initialise_stores
 
-            initialise_stores()
-        app()
+            with timings.phase("prefect server"):
+                use_local_server()  # before Prefect is imported: it reads PREFECT_API_URL once
+            with timings.phase("stores"):
+                initialise_stores()
+        try:
+            app()
+        finally:
+            timings.mark("command end")
     except TiangouError as exc:
         Console(stderr=True).print(f"[bold red]error:[/] {exc}", highlight=False)
         sys.exit(2)

@@ -270,6 +270,11 @@ def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = No
 
     ``progress(stage, None)`` is called when a stage starts and ``progress(stage, row)`` when it ends.
     """
+    import time
+
+    from tasks import timings
+
+    body_start = time.perf_counter()
     refresh = list(refresh or [])
     overrides = list(overrides or [])
     for name in [*refresh, *[s for s in (only, until) if s]]:
@@ -301,5 +306,7 @@ def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = No
         parent.set_description(stage_summary_markdown(rows, title=run_name))
         parent.set_tags({"stages.cached": ",".join(r["stage"] for r in rows if r["cached"]) or "-",
                          "stages.skipped": ",".join(r["stage"] for r in rows if r["skipped"]) or "-"})
+    timings.add("stages", sum(r["seconds"] for r in rows))
+    timings.add("flow body", time.perf_counter() - body_start)
     return {"parent_run_id": parent.run_id, "experiment": experiment, "stages": rows,
             "registered": ctx.get("register")}

@@ -16,7 +16,7 @@ from prefect import task
 from prefect.cache_policies import NO_CACHE
 
 from tasks.tracking import client, registry_write, tracked_run, tracking_uri
-from tasks.train import BUNDLE_NAME
+from tiangou.deploy.bundle import BUNDLE_NAME
 from tiangou.errors import DeployError
 
 
@@ -79,8 +79,11 @@ def deploy_policy(deploy: dict, alias: str | None, version: int | None, run_id: 
     name = cfg.registry_name
     if alias is None and version is None and not run_id:
         alias = cfg.alias
+    from tasks import timings
+
     mv = resolve_version(name, alias, version, run_id)
-    data = fetch_bundle(name, mv.version)
+    with timings.phase("fetch bundle"):
+        data = fetch_bundle(name, mv.version)
     url = lcm_url or cfg.lcm_url
     layout = bundle_info(data, f"{name} version {mv.version}")["layout"]
     manifest = make_manifest(data, key, name, int(mv.version), alias or "", layout, cfg.chunk_size, rollback)
@@ -91,7 +94,8 @@ def deploy_policy(deploy: dict, alias: str | None, version: int | None, run_id: 
         link = lc if lc is not None else open_lcm(url)
         pusher = Pusher(link, cfg.chunks_per_ms, cfg.ack_timeout_s, cfg.retries, pump)
         try:
-            result = pusher.push(manifest, data)
+            with timings.phase("push"):
+                result = pusher.push(manifest, data)
         finally:
             pusher.close()
         record = {**result.to_dict(), "target": url, "sha256": manifest.sha256, "time": time.strftime(

@@ -7,10 +7,6 @@ from typing import Any
 from tasks.stage_store import stage_task
 from tasks.tracking import tracked_run
 from tiangou.config import stable_hash
-from tiangou.go1 import simulate_go1
-from tiangou.go1.config import GaitsConfig
-from tiangou.go1.log_file import run_summary, write_go1_log
-from tiangou.motion import log_to_clip
 from tiangou.paths import state_dir
 
 
@@ -21,6 +17,12 @@ def go1_source(gaits: list[str], seconds: float, gaits_config: dict[str, Any], _
 
     The raw Go1 log (the documented schema) is kept beside the clip and logged with it.
     """
+    # here, not at the top: a cache hit loads neither the simulator nor the MPC
+    from tiangou.go1 import simulate_go1
+    from tiangou.go1.config import GaitsConfig
+    from tiangou.go1.log_file import run_summary, write_go1_log
+    from tiangou.motion import log_to_clip
+
     with tracked_run(_experiment, "source:go1-mpc", config={"gaits": gaits_config}, parent_run_id=_parent_run_id,
                      tags={"stage": "source"}) as run:
         df = simulate_go1(list(gaits), seconds, GaitsConfig.model_validate(gaits_config))

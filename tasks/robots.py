@@ -9,14 +9,16 @@ from typing import Any
 
 from tasks.stage_store import stage_task
 from tasks.tracking import tracked_run
-from tiangou.robots import load_robot
-from tiangou.robots.model_card import model_card
-from tiangou.robots.stand import stand
 
 
 @stage_task("robot-card")
 def robot_card(robot_yaml: Path, _experiment: str, _parent_run_id: str | None = None) -> dict[str, Any]:
     """Model card of the robot described by ``robot_yaml`` (a path), with a 2 s stand check."""
+    # here, not at the top: a cache hit reads the stored card and loads no simulator
+    from tiangou.robots import load_robot
+    from tiangou.robots.model_card import model_card
+    from tiangou.robots.stand import stand
+
     spec = load_robot(robot_yaml)
     with tracked_run(_experiment, f"robot:{spec.name}", parent_run_id=_parent_run_id, tags={"stage": "robots"}) as run:
         card = model_card(spec)

@@ -50,29 +50,77 @@ def configure_environment() -> None:
     os.environ.setdefault("MLFLOW_LOGGING_LEVEL", "WARNING")
 
 
+def _stores_record() -> dict[str, str]:
+    """What the embedded stores were last initialised for: their locations and the versions whose schemas they
+    hold (a new MLflow or Prefect, another store, or a deleted database file calls for a new check)."""
+    from importlib.metadata import version
+
+    uri = os.environ.get("MLFLOW_TRACKING_URI", default_tracking_uri())
+    record = {"mlflow_uri": uri, "mlflow": version("mlflow")}
+    if not os.environ.get("PREFECT_API_URL"):
+        record.update({"prefect_home": os.environ.get("PREFECT_HOME", ""), "prefect": version("prefect"),
+                       "prefect_db": os.environ.get("PREFECT_API_DATABASE_CONNECTION_URL", "")})
+    return record
+
+
+def _store_files(record: dict[str, str]) -> list[Path]:
+    files = []
+    if record["mlflow_uri"].startswith("sqlite:///"):
+        files.append(Path(record["mlflow_uri"][len("sqlite:///"):]))
+    if "prefect" in record and not record["prefect_db"]:
+        files.append(Path(record["prefect_home"]) / "prefect.db")
+    return files
+
+
+def _initialised(stamp: Path, record: dict[str, str]) -> bool:
+    import json
+
+    try:
+        done = json.loads(stamp.read_text())
+    except (OSError, ValueError):
+        return False
+    return done == record and all(f.exists() for f in _store_files(record))
+
+
 def initialise_stores() -> None:
-    """Create or migrate the embedded stores once, under a file lock.
+    """Create or migrate the embedded stores once, under a file lock; later starts read one small record.
 
     Two flows started at once on a fresh state folder would otherwise both run MLflow's (and
     Prefect's) SQLite migrations concurrently and one would fail. A real server (``http…`` URIs,
-    ``PREFECT_API_URL``) migrates itself, so only the embedded stores are touched.
+    ``PREFECT_API_URL``, the CLI's local Prefect server of :mod:`flows.local_server`) migrates itself,
+    so only the embedded stores are touched. What was initialised is recorded in
+    ``<state>/.stores.json`` (store locations, MLflow and Prefect versions): while it matches and the
+    database files exist, nothing is imported or opened here (MLflow still checks its schema revision
+    when the first client opens the store).
     """
     import fcntl
+    import json
 
+    record = _stores_record()
+    uri = record["mlflow_uri"]
+    if not uri.startswith("sqlite:") and "prefect" not in record:
+        return
+    stamp = state_dir() / ".stores.json"
+    if _initialised(stamp, record):
+        return
     lock_path = state_dir() / ".stores.lock"
     with open(lock_path, "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         try:
-            uri = os.environ.get("MLFLOW_TRACKING_URI", default_tracking_uri())
+            if _initialised(stamp, record):  # another process did it while this one waited
+                return
             if uri.startswith("sqlite:"):
                 from mlflow import MlflowClient
 
                 MlflowClient(uri).search_experiments(max_results=1)
-            if not os.environ.get("PREFECT_API_URL"):
+            if "prefect" in record:
                 import asyncio
 
                 from prefect.server.database import provide_database_interface
 
                 asyncio.run(provide_database_interface().create_db())
+            part = stamp.with_name(f".stores.{os.getpid()}.part")
+            part.write_text(json.dumps(record, indent=1))
+            part.replace(stamp)
         finally:
             fcntl.flock(lock, fcntl.LOCK_UN)

@@ -55,7 +55,9 @@ def tracking_uri() -> str:
 
 
 def client() -> MlflowClient:
-    return MlflowClient(tracking_uri=tracking_uri())
+    from tasks.timings import timed_client
+
+    return timed_client(MlflowClient(tracking_uri=tracking_uri()))
 
 
 def registry_write(method: str, *args: Any, attempts: int = 4, c: MlflowClient | None = None) -> Any:

@@ -14,25 +14,17 @@ from typing import Any
 
 from prefect import task
 
-from tasks.mlflow_writer import MlflowLogWriter
 from tasks.stage_store import stage_task
 from tasks.tracking import TrackedRun, tracked_run
+from tiangou.deploy.bundle import BUNDLE_NAME
 from tiangou.errors import TrainingDiverged
-from tiangou.learn import (
-    EnvConfig,
-    PPOConfig,
-    TrainConfig,
-    evaluate_checkpoint,
-    reference_clips,
-    train_policy,
-)
+from tiangou.learn import PPOConfig, TrainConfig
 from tiangou.paths import state_dir
+from tiangou.sim.config import EnvConfig
 
-WRITER = f"{MlflowLogWriter.__module__}:{MlflowLogWriter.__name__}"
-
-
-#: the deploy bundle's file name, in the export folder and among the registered model's extra files
-BUNDLE_NAME = "deploy_bundle.zip"
+#: rsl-rl's logger class (:class:`tasks.mlflow_writer.MlflowLogWriter`), by name: rsl-rl imports it when it
+#: trains, so reading a cached training (or deploying) imports neither rsl-rl nor torch
+WRITER = "tasks.mlflow_writer:MlflowLogWriter"
 
 
 def _configs(ppo: dict, train: dict, env: dict) -> tuple[PPOConfig, TrainConfig, EnvConfig]:
@@ -41,6 +33,9 @@ def _configs(ppo: dict, train: dict, env: dict) -> tuple[PPOConfig, TrainConfig,
 
 def _run_training(run: TrackedRun, ppo: dict, train: dict, env: dict, clip_paths: list[str],
                   resume_from: str | None, progress: Callable | None) -> dict[str, Any]:
+    import tasks.mlflow_writer  # noqa: F401 - the writer rsl-rl loads by WRITER (and in this stage's cache key)
+    from tiangou.learn import reference_clips, train_policy
+
     p, t, e = _configs(ppo, train, env)
     log_dir = str(state_dir() / "train" / run.run_id)
     clips = reference_clips(clip_paths, e.robot)
@@ -69,6 +64,8 @@ def train_task(ppo: dict, train: dict, env: dict, clip_paths: list[Path], resume
 
 def _run_evaluation(run: TrackedRun, checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths: list[str],
                     prefix: str = "eval") -> dict[str, Any]:
+    from tiangou.learn import evaluate_checkpoint, reference_clips
+
     p, t, e = _configs(ppo, train, env)
     result = evaluate_checkpoint(checkpoint, p, t, e, reference_clips(clip_paths, e.robot))
     metrics = result.metrics()
@@ -93,7 +90,7 @@ def export_task(checkpoint: Path, ppo: dict, train: dict, env: dict, clip_paths:
     """TorchScript + ONNX (normaliser inside), checked in onnxruntime; MLflow model, registered with an alias."""
     from tasks.policy_registry import log_and_register
     from tiangou.deploy.bundle import build_bundle
-    from tiangou.learn import export_checkpoint
+    from tiangou.learn import export_checkpoint, reference_clips
     from tiangou.robots import load_robot
 
     p, t, e = _configs(ppo, train, env)

@@ -15,6 +15,16 @@ os.environ["PREFECT_HOME"] = str(_STATE / "prefect")
 os.environ["MLFLOW_TRACKING_URI"] = f"sqlite:///{_STATE / 'mlflow.db'}"
 os.environ.setdefault("PREFECT_LOGGING_LEVEL", "WARNING")
 os.environ.pop("PREFECT_API_URL", None)
+# CLI commands run in subprocesses share one local Prefect server (flows.local_server); it stops at the end
+# of the session (pytest_sessionfinish), or by itself after this long without a command
+os.environ.setdefault("TIANGOU_PREFECT_SERVER_IDLE_S", "60")
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Stop the session's local Prefect server, if a CLI test started one."""
+    from flows.local_server import stop_local_server
+
+    stop_local_server()
 
 
 @pytest.fixture(scope="session")

@@ -55,10 +55,14 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Push a registered policy to the robot agent over LCM, wait for its acknowledgement, record the
         deployment in MLflow and move the alias 'deployed' to it."""
-        from flows.deploy import deploy_flow
+        from tasks import timings
+
+        with timings.phase("imports"):
+            from flows.deploy import deploy_flow
 
         overrides = overrides_of(set_) + ([f"deploy.agent.key_file={key_file}"] if key_file else [])
-        out = deploy_flow(preset, overrides, alias, version, run, lcm_url, rollback)
+        with timings.phase("flow"):
+            out = deploy_flow(preset, overrides, alias, version, run, lcm_url, rollback)
         t = Table("policy", "target", "acknowledgement", "attempts", "resent", "bytes", "seconds")
         t.add_row(out["policy_id"], out["target"], out["status"], str(out["attempts"]), str(out["resent_chunks"]),
                   str(out["bytes"]), f"{out['seconds']:.2f}")

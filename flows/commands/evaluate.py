@@ -35,11 +35,15 @@ def register(app: typer.Typer) -> None:
         """Walk a registered policy through the paper's tests in simulation (joystick sequence beside Go1, FR-hip,
         body, speed with and without 40 kg, loading mid-walk, pushes, friction, mass) through the robot agent;
         log tables, figures and an HTML report to MLflow; move 'champion' to it when it beats the champion."""
-        from flows.evaluate import evaluate_flow
+        from tasks import timings
+
+        with timings.phase("imports"):
+            from flows.evaluate import evaluate_flow
 
         overrides = (overrides_of(set_) + (["evaluate.transport=lcm"] if lcm else [])
                      + ([f"evaluate.backend={backend}"] if backend else []))
-        out = evaluate_flow(preset, overrides, alias, version, run, str(report) if report else None)
+        with timings.phase("flow"):
+            out = evaluate_flow(preset, overrides, alias, version, run, str(report) if report else None)
         t = Table("measure", "unit", "measured", "paper", "goal", "verdict", title=f"{out['name']} {out['comparison']['candidate']}")
         for r in out["candidate"]["summary"]:
             style = {"pass": "green", "fail": "red"}.get(r["verdict"])

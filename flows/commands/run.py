@@ -64,12 +64,16 @@ def register(app: typer.Typer) -> None:
 
         if flow not in FLOWS:
             raise ConfigError(f"unknown flow {flow!r} (known: {', '.join(FLOWS)})")
-        from flows.transfer import STAGES, transfer_flow
+        from tasks import timings
+
+        with timings.phase("imports"):
+            from flows.transfer import STAGES, transfer_flow
 
         bar = StageProgress(STAGES)
-        with bar.progress:
+        with bar.progress, timings.phase("flow"):
             result = transfer_flow(preset, overrides_of(set_), refresh=list(refresh or []), progress=bar)
-        print_summary(result, f"flow {flow} (preset {preset})")
+        with timings.phase("summary"):
+            print_summary(result, f"flow {flow} (preset {preset})")
 
     @app.command("stage")
     def stage(
@@ -79,9 +83,13 @@ def register(app: typer.Typer) -> None:
         refresh: Annotated[bool, typer.Option("--refresh/--cached", help="Rerun the stage even if it is cached.")] = True,
     ) -> None:
         """Run one stage alone on the cached results of the stages upstream of it."""
-        from flows.transfer import STAGES, transfer_flow
+        from tasks import timings
+
+        with timings.phase("imports"):
+            from flows.transfer import STAGES, transfer_flow
 
         bar = StageProgress(STAGES[: STAGES.index(name) + 1] if name in STAGES else STAGES)
-        with bar.progress:
+        with bar.progress, timings.phase("flow"):
             result = transfer_flow(preset, overrides_of(set_), refresh=[name] if refresh else [], only=name, progress=bar)
-        print_summary(result, f"stage {name} (preset {preset})")
+        with timings.phase("summary"):
+            print_summary(result, f"stage {name} (preset {preset})")

@@ -32,6 +32,9 @@ from tiangou.deploy.reference import ReferenceClip, loop_frame
 from tiangou.errors import DeployError
 from tiangou.paths import atomic_write
 
+#: the deploy bundle's file name, in an export folder and among a registered model's extra files
+BUNDLE_NAME = "deploy_bundle.zip"
+
 MAX_MEMBER_BYTES = 512 * 2**20
 _FIXED_TIME = (2020, 1, 1, 0, 0, 0)
 
