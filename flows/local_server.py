@@ -121,6 +121,10 @@ def use_local_server() -> str | None:
             state = read_state()
             if not _usable(state):
                 if state and _alive(int(state.get("supervisor", 0) or 0)):
+                    if state.get("prefect") == _prefect_version() and state.get("python") == sys.executable:
+                        # it runs but does not answer here (another network namespace, or it is hung):
+                        # leave it be, and use Prefect's ephemeral mode in this process
+                        return None
                     stop_local_server()  # another Prefect or Python: replace it
                 state = _start()
     os.environ["PREFECT_API_URL"] = state["url"]
@@ -194,11 +198,7 @@ def _live_leases() -> int:
 def supervise(ready_fd: int | None) -> int:
     """Run ``prefect server start`` until it has been idle for the idle time (module docstring)."""
     lock = open(folder() / "supervisor.lock", "w")
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        print("a supervisor already runs for this PREFECT_HOME", flush=True)
-        return 1
+    fcntl.flock(lock, fcntl.LOCK_EX)  # a supervisor stopping for idleness holds it until its server is down
     idle_s = float(os.environ.get(IDLE_ENV, DEFAULT_IDLE_S))
     port = _free_port()
     url = f"http://127.0.0.1:{port}/api"

@@ -32,6 +32,9 @@ from __future__ import annotations
 import ast
 import hashlib
 import inspect
+import json
+import os
+import sys
 import types
 import typing
 from functools import cache
@@ -92,10 +95,66 @@ def _strip_docstrings(tree: ast.AST) -> ast.AST:
     return tree
 
 
+#: parsed sources on disk: file -> [SHA-256 of its bytes, digest, imports]; per Python (its ``ast.dump`` differs)
+_SOURCES_FILE = f"sources-py{sys.version_info[0]}{sys.version_info[1]}-v1.json"
+_sources: dict[str, list] | None = None
+_sources_dirty = False
+
+
+def _sources_path() -> Path:
+    from tiangou.paths import state_dir
+
+    return state_dir() / "cache" / _SOURCES_FILE
+
+
+def _known_sources() -> dict[str, list]:
+    global _sources
+    if _sources is None:
+        try:
+            _sources = json.loads(_sources_path().read_text())
+        except (OSError, ValueError):
+            _sources = {}
+    return _sources
+
+
+def _save_sources() -> None:
+    """Write the parsed-sources record back when this process parsed a file it did not hold (atomic; two
+    processes writing at once both write valid records, the last one stays)."""
+    global _sources_dirty
+    if not _sources_dirty:
+        return
+    path = _sources_path()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        part = path.with_name(f".{path.name}.{os.getpid()}.part")
+        part.write_text(json.dumps(_known_sources()))
+        part.replace(path)
+        _sources_dirty = False
+    except OSError:  # a read-only state folder: parse again next time
+        pass
+
+
 @cache
 def _parsed(path: Path) -> tuple[str, tuple[str, ...]]:
-    """(normalised source, platform modules imported) of one file."""
-    tree = ast.parse(path.read_text(), filename=str(path))
+    """(digest of the normalised source, platform modules imported) of one file.
+
+    Parsing a stage's closure (a hundred files) takes about a second per command on a loaded 2-core machine,
+    so the result is kept on disk per file (``<state>/cache/sources-*.json``) and reused while the file's
+    bytes are the same (their SHA-256: reading and hashing is cheap, parsing is not)."""
+    global _sources_dirty
+    raw = path.read_bytes()
+    sha = hashlib.sha256(raw).hexdigest()
+    known = _known_sources().get(str(path))
+    if known and known[0] == sha:
+        return known[1], tuple(known[2])
+    digest, imports = _parse(path, raw.decode())
+    _known_sources()[str(path)] = [sha, digest, list(imports)]
+    _sources_dirty = True
+    return digest, imports
+
+
+def _parse(path: Path, text: str) -> tuple[str, tuple[str, ...]]:
+    tree = ast.parse(text, filename=str(path))
     package = ".".join(path.relative_to(PROJECT_ROOT).with_suffix("").parts)
     if path.name == "__init__.py":
         package = package.rsplit(".", 1)[0] + ".__init__"
@@ -118,7 +177,7 @@ def _parsed(path: Path) -> tuple[str, tuple[str, ...]]:
             # importing a.b.c runs a/__init__, a/b/__init__ too
             platform.update(".".join(parts[: i + 1]) for i in range(len(parts)))
     normalised = ast.dump(_strip_docstrings(tree), annotate_fields=False, include_attributes=False)
-    return normalised, tuple(sorted(m for m in platform if _module_file(m) is not None))
+    return hashlib.sha256(normalised.encode()).hexdigest(), tuple(sorted(m for m in platform if _module_file(m) is not None))
 
 
 def code_closure(module: str) -> list[str]:
@@ -168,6 +227,7 @@ def code_hash(module: str) -> str:
         h.update(_parsed(_module_file(name))[0].encode())  # type: ignore[arg-type]
     if _ROBOT_LOADER in closure:
         h.update(_robot_descriptions_hash().encode())
+    _save_sources()
     return h.hexdigest()[:16]
 
 

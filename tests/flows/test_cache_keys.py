@@ -118,6 +118,36 @@ def test_a_stage_key_covers_the_code_it_imports_and_only_that(tmp_path, monkeypa
         caching.code_hash.cache_clear()
 
 
+def test_parsed_sources_are_kept_on_disk_and_follow_the_bytes(tmp_path, monkeypatch):
+    import tasks.caching as caching
+
+    _fake_platform(tmp_path)
+    monkeypatch.setattr(caching, "PROJECT_ROOT", tmp_path)
+    monkeypatch.setattr(caching, "_sources_path", lambda: tmp_path / "cache" / "sources.json")
+    parsed: list[str] = []
+    real = caching._parse
+    monkeypatch.setattr(caching, "_parse", lambda path, text: parsed.append(path.name) or real(path, text))
+
+    def new_process_hash() -> str:  # what another command would compute: nothing in memory
+        caching._sources = None
+        caching._parsed.cache_clear()
+        caching.code_hash.cache_clear()
+        return caching.code_hash("tasks.stage")
+
+    try:
+        h0 = new_process_hash()
+        assert "stage.py" in parsed and (tmp_path / "cache" / "sources.json").exists()
+        parsed.clear()
+        assert new_process_hash() == h0 and parsed == []  # read back, nothing parsed
+        lazy = tmp_path / "tiangou/lazy.py"
+        lazy.write_text(lazy.read_text().replace("2", "7"))  # same size, maybe the same mtime: other bytes
+        assert new_process_hash() != h0 and parsed == ["lazy.py"]
+    finally:
+        caching._sources = None
+        caching._parsed.cache_clear()
+        caching.code_hash.cache_clear()
+
+
 def test_real_stage_closures_are_separate():
     from tasks.caching import code_closure
 

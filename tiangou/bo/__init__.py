@@ -9,12 +9,31 @@ Flat API::
     study.best()
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 from tiangou.bo.config import BOConfig, GPConfig, HierarchicalConfig, SyntheticConfig
-from tiangou.bo.gp import GridGP
-from tiangou.bo.kernel import KernelParams, ProductRBF
-from tiangou.bo.space import Factor, SearchSpace
-from tiangou.bo.study import Study, Trial
-from tiangou.bo.synthetic import SyntheticObjective
+
+if TYPE_CHECKING:  # also what tasks.caching's static import scan follows into the lazy names' modules
+    from tiangou.bo.gp import GridGP
+    from tiangou.bo.kernel import KernelParams, ProductRBF
+    from tiangou.bo.space import Factor, SearchSpace
+    from tiangou.bo.study import Study, Trial
+    from tiangou.bo.synthetic import SyntheticObjective
+
+#: name -> module: imported on first use, so reading a config section imports no simulator or solver
+_LAZY = {"GridGP": "tiangou.bo.gp", "KernelParams": "tiangou.bo.kernel", "ProductRBF": "tiangou.bo.kernel", "Factor": "tiangou.bo.space", "SearchSpace": "tiangou.bo.space", "Study": "tiangou.bo.study", "Trial": "tiangou.bo.study", "SyntheticObjective": "tiangou.bo.synthetic"}
 
 __all__ = ["BOConfig", "Factor", "GPConfig", "GridGP", "HierarchicalConfig", "KernelParams", "ProductRBF",
            "SearchSpace", "Study", "SyntheticConfig", "SyntheticObjective", "Trial"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'tiangou.bo' has no attribute {name!r}")

@@ -20,11 +20,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import gymnasium as gym
 
-from tiangou.motion.clip import MotionClip
 from tiangou.sim.config import EnvConfig
+
+if TYPE_CHECKING:  # loaded when an env is made: reading the env section needs no pandas
+    from tiangou.motion.clip import MotionClip
 
 VARIANTS = {"tiangou/Imitation-v0": "single", "tiangou/ImitationMulti-v0": "multi",
             "tiangou/ImitationPayload-v0": "payload"}
@@ -57,6 +60,8 @@ def make_env(variant: str = "single", clips: Sequence[MotionClip] | None = None,
         EnvConfig.model_validate(cfg.model_dump())  # range check of payload_kg
     spec = load_robot(cfg.robot)
     if clips is None and clip_paths is not None:
+        from tiangou.motion.clip import MotionClip
+
         clips = [MotionClip.load(p) for p in clip_paths]
     clips = list(clips) if clips is not None else default_clips(spec, variant)
     if variant in ("single", "payload"):
