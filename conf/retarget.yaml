@@ -58,5 +58,5 @@ dynamics:
 feasibility:
   pivot: {enabled: false, min_yaw_rate: 0.3, window_s: 1.0}   # turns pivot about the body centre
   timing: {enabled: false, duty: 0.7}       # stretch each foot's stance to this share of its cycle
-  posture: {enabled: false, raise_m: auto, max_ratio: 0.85, max_raise_m: 0.10}   # raise the body [m] | auto
+  posture: {enabled: false, raise_m: auto, max_ratio: 0.85, max_raise_m: 0.10, inset_m: 0.0}   # raise the body [m] | auto; feet inset towards the midline [m]
   speed: {mode: none, factor: 1.0, max_speed: 0.9, max_froude: 0.15}   # none | scale | cap | froude

@@ -18,7 +18,7 @@ retarget:
   feasibility:
     timing: {enabled: true, duty: 0.7}
     pivot: {enabled: true}
-    posture: {enabled: true, raise_m: auto, max_ratio: 0.85, max_raise_m: 0.10}
+    posture: {enabled: true, raise_m: auto, max_ratio: 0.7, max_raise_m: 0.10, inset_m: 0.08}
     speed: {mode: none}
 env:
   episode_seconds: 10.0

@@ -97,3 +97,19 @@ def test_feasibility_options_are_recorded_and_keep_the_checks(go1, tiangou_spec,
     assert res.feasibility["raise_m"] == 0.05 and res.feasibility["stance_height_m"] == pytest.approx(0.55, abs=1e-3)
     assert res.clip.root_pos[:, 2].mean() > 0.53
     assert res.clip.contacts.mean() > trot.contacts.mean()
+
+
+def test_inset_puts_the_feet_under_the_abduction_axes(go1, tiangou_spec):
+    """Tiangou's feet stand 0.08 m outside its abduction axes: inset 0.08 brings them under, and the abduction
+    torques of standing vanish."""
+    from tiangou.retarget.dynamics import torque_check
+
+    src = reference_gait(go1, "Trot", seconds=0.6, rate=50.0, vx=0.0, duty=0.99, swing_height=0.0)
+    plain = retarget(src, go1, tiangou_spec, RetargetConfig(), "car-jl")
+    inset = retarget(src, go1, tiangou_spec, RetargetConfig(feasibility={"posture": {"enabled": True, "raise_m": 0.0,
+                                                                                     "inset_m": 0.08}}), "car-jl")
+    feet_y = np.abs(inset.clip.foot_pos[:, :, 1] - inset.clip.root_pos[:, None, 1])
+    np.testing.assert_allclose(feet_y.mean(axis=0), 0.25, atol=0.01)  # the abduction axes sit at y = ±0.25 m
+    assert torque_check(tiangou_spec, inset.clip)["torque_ratio_p95_abduction"] < 0.05
+    assert torque_check(tiangou_spec, plain.clip)["torque_ratio_p95_abduction"] > 0.25
+    assert inset.feasibility["inset_m"] == 0.08

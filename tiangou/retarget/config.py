@@ -157,6 +157,10 @@ class PostureConfig(Section):
         "2-leg static knee and hip torque within max_ratio, capped by max_raise_m."))
     max_ratio: float = Field(0.85, gt=0, description="auto: the 2-leg static torque ratio to reach.")
     max_raise_m: float = Field(0.10, ge=0, description="auto: never raise more than this [m].")
+    inset_m: float = Field(0.0, ge=0, description=(
+        "Feet this much closer to the body's midline [m] (Eq. 3's lateral offset reduced): Tiangou's feet stand "
+        "0.08 m outside the abduction axes, so every newton they carry pulls on the abduction joints; 0.08 puts "
+        "them under the axes."))
 
 
 class SpeedConfig(Section):

@@ -96,9 +96,15 @@ def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: Retarg
     if lift:  # the body higher, the feet where they were: Eq. 3's offset drops by as much
         mapping = replace(mapping, height_offset=mapping.height_offset + lift,
                           offset=mapping.offset - np.array([0.0, 0.0, lift]))
+    inset = fe.posture.inset_m if fe.posture.enabled else 0.0
+    if inset:  # the feet towards the midline: each leg's lateral offset shrinks by as much
+        shift = np.zeros_like(mapping.offset)
+        shift[:, 1] = -np.sign(mapping.target_hips[:, 1]) * inset
+        mapping = replace(mapping, offset=mapping.offset + shift)
     centred = cfg.root_anchor == "centre"
     tar_point = target.body_markers[0] if centred else root_point(target)
     feasibility = {"speed_factor": factor, "raise_m": lift, "stance_height_m": tar_kin.standing_height() + lift,
+                   "inset_m": fe.posture.inset_m if fe.posture.enabled else 0.0,
                    "duty": fe.timing.duty if fe.timing.enabled else None, "root_anchor": cfg.root_anchor}
     n = len(clip)
     trace: list[str] = []  # the steps of frame 0, in the order they ran
