@@ -106,7 +106,7 @@ def register(app: typer.Typer) -> None:
                       + (f" — [red]failed checks: {', '.join(kinematic)}[/]" if kinematic else " — all physical checks pass"))
         if dynamic:
             console.print(f"[yellow]dynamic checks failed: {', '.join(dynamic)}[/] (what the actuators can carry: "
-                          "docs/feasibility.md; the preset 'feasible' adapts the motion)")
+                          "docs/feasibility.md; retarget.feasibility and the preset 'feasible' adapt the motion)")
         elif "torque_within_limits" in res.checks:
             console.print("dynamic checks pass")
 

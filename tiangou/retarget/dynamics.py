@@ -34,7 +34,8 @@ from tiangou.robots.spec import JOINT_KINDS, RobotSpec
 from tiangou.transforms import quat_to_matrix
 
 
-def _smooth(x: np.ndarray, frames: int) -> np.ndarray:
+def moving_average(x: np.ndarray, frames: int) -> np.ndarray:
+    """Centred moving average of ``x`` (T, k) over ``frames`` frames, the ends padded with the edge values."""
     if frames <= 1:
         return x
     kernel = np.ones(frames) / frames
@@ -65,7 +66,7 @@ def torque_demand(spec: RobotSpec, clip: MotionClip, cfg: DynamicsConfig | None 
     com = clip.root_pos + np.einsum("tij,j->ti", rot, com_body)
     dt = clip.dt or 0.01
     acc = np.gradient(np.gradient(com, dt, axis=0), dt, axis=0) if n >= 3 else np.zeros_like(com)
-    acc = _smooth(acc, max(1, int(round(cfg.accel_window_s / dt))))
+    acc = moving_average(acc, max(1, int(round(cfg.accel_window_s / dt))))
     required = mass * (acc + np.array([0.0, 0.0, G]))
     stance = stance_mask(spec, clip, cfg)
     jac = Kinematics(spec).foot_jacobian(clip.q)  # (T, 4, 3, 3), body frame

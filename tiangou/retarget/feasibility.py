@@ -128,11 +128,9 @@ def pivot_correction(centre: np.ndarray, quat: np.ndarray, t: np.ndarray, min_ya
     vel = np.gradient(centre[:, :2], t, axis=0)
     c, s = np.cos(yaw), np.sin(yaw)
     heading = np.stack([c * vel[:, 0] + s * vel[:, 1], -s * vel[:, 0] + c * vel[:, 1]], axis=1)
-    frames = max(1, int(round(window_s / (duration / (n - 1)))))
-    kernel = np.ones(frames) / frames
-    pad = frames // 2
-    padded = np.pad(heading, ((pad, frames - 1 - pad), (0, 0)), mode="edge")
-    heading = np.stack([np.convolve(padded[:, k], kernel, mode="valid") for k in range(2)], axis=1)
+    from tiangou.retarget.dynamics import moving_average
+
+    heading = moving_average(heading, max(1, int(round(window_s / (duration / (n - 1))))))
     drift = np.stack([c * heading[:, 0] - s * heading[:, 1], s * heading[:, 0] + c * heading[:, 1]], axis=1)
     steps = 0.5 * (drift[1:] + drift[:-1]) * np.diff(t)[:, None]
     out = np.zeros((n, 3))
