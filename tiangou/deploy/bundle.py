@@ -32,6 +32,9 @@ from tiangou.deploy.reference import ReferenceClip, loop_frame
 from tiangou.errors import DeployError
 from tiangou.paths import atomic_write
 
+#: the deploy bundle's file name, in an export folder and among a registered model's extra files
+BUNDLE_NAME = "deploy_bundle.zip"
+
 MAX_MEMBER_BYTES = 512 * 2**20
 _FIXED_TIME = (2020, 1, 1, 0, 0, 0)
 
@@ -88,7 +91,8 @@ def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg:
     npz = io.BytesIO()
     np.savez(npz, **arrays)
     info = {"layout": layout, "clips": meta, "mass_kg": float(parse_urdf(spec.urdf_path).total_mass),
-            "unit_offset": (static_stand_torque(spec, 1.0) / layout["kp"]).tolist()}
+            "unit_offset": (static_stand_torque(spec, 1.0, getattr(env_cfg, "gravity_offset_share", "equal"))
+                            / layout["kp"]).tolist()}
     members = {"deploy.json": canonical_json(info).encode(), "reference.npz": npz.getvalue(),
                "policy.pt": Path(torchscript).read_bytes()}
     if onnx is not None:

@@ -83,7 +83,11 @@ class RobotSpecFile(Section):
     legs: dict[str, LegSpec]
     default_pose: Triplet | tuple[float, ...] = Field(description="Per-leg triplet or all 12 angles [rad].")
     joint_limits: LimitsSpec
-    torque_limits: Triplet = Field(description="Peak torque per joint kind [N·m].")
+    torque_limits: Triplet = Field(description="Peak torque of the actuator (servo) per joint kind [N·m].")
+    transmission: Triplet = Field((1.0, 1.0, 1.0), description=(
+        "Gear ratio between servo and joint per joint kind (abduction, thigh, calf): the joint's peak torque is "
+        "torque_limits x transmission. 1.0 (direct drive) is the paper as printed: it gives one figure, 57.5 N·m, "
+        "and does not say whether a joint is geared. See docs/feasibility.md."))
     pd: PDSpec
     markers: BodyMarkers
     foot_radius: float = Field(gt=0, description="Foot sphere radius [m].")
@@ -92,7 +96,27 @@ class RobotSpecFile(Section):
                           "(motion_imitation's INIT_ROT): roll, pitch, yaw [rad] (URDF rpy, "
                           "R = Rz(yaw) Ry(pitch) Rx(roll)) or a quaternion x, y, z, w (normalised); "
                           "default none (identity).")
+    joint_offsets: Triplet = Field((0.0, 0.0, 0.0), description=(
+        "Zero offset per joint kind [rad] added to a recorded motion's angles (after joint_directions) to get the "
+        "URDF's: q_urdf = direction · q_log + offset. Applied where another robot's motion is read "
+        "(motion_imitation JSON); a source whose stance feet float or sink may need it."))
+    joint_directions: Triplet = Field((1.0, 1.0, 1.0), description=(
+        "Sign per joint kind (+1 or -1) of a recorded motion's angles relative to the URDF's joint axes."))
     reference_figures: dict[str, float] = Field(default_factory=dict, description="Figures quoted in the paper.")
+
+    @field_validator("transmission")
+    @classmethod
+    def _positive_ratio(cls, ratio: Triplet) -> Triplet:
+        if any(not np.isfinite(r) or r <= 0 for r in ratio):
+            raise ValueError(f"expected 3 positive gear ratios (abduction, thigh, calf), got {list(ratio)}")
+        return ratio
+
+    @field_validator("joint_directions")
+    @classmethod
+    def _signs(cls, signs: Triplet) -> Triplet:
+        if any(v not in (1.0, -1.0) for v in signs):
+            raise ValueError(f"expected +1 or -1 per joint kind (abduction, thigh, calf), got {list(signs)}")
+        return signs
 
     @field_validator("legs")
     @classmethod
@@ -176,9 +200,45 @@ class RobotSpec:
         return np.tile(np.asarray(self.model.joint_limits.upper, dtype=float), 4)
 
     @cached_property
-    def torque_limits(self) -> np.ndarray:
-        """Peak joint torques [N·m], shape (12,)."""
+    def servo_torque_limits(self) -> np.ndarray:
+        """Peak actuator (servo) torques [N·m], shape (12,), before any transmission."""
         return np.tile(np.asarray(self.model.torque_limits, dtype=float), 4)
+
+    @cached_property
+    def transmission(self) -> np.ndarray:
+        """Servo-to-joint gear ratio per joint, shape (12,) (1.0: direct drive)."""
+        return np.tile(np.asarray(self.model.transmission, dtype=float), 4)
+
+    @cached_property
+    def torque_limits(self) -> np.ndarray:
+        """Peak joint torques [N·m], shape (12,): servo peak × transmission."""
+        return self.servo_torque_limits * self.transmission
+
+    @property
+    def actuator_reading(self) -> str:
+        """The actuator reading every torque figure is measured under, e.g. ``direct drive (ratio 1.0)`` or
+        ``transmission 1.0/1.0/2.0 (abduction/thigh/calf)``."""
+        ratio = self.model.transmission
+        if all(r == 1.0 for r in ratio):
+            return "direct drive (ratio 1.0)"
+        return f"transmission {'/'.join(f'{r:g}' for r in ratio)} (abduction/thigh/calf)"
+
+    def with_transmission(self, ratio: Triplet | list[float]) -> RobotSpec:
+        """The same robot under another actuator reading (gear ratio per joint kind)."""
+        try:
+            model = RobotSpecFile.model_validate({**self.model.model_dump(), "transmission": tuple(ratio)})
+        except ValidationError as exc:
+            raise RobotSpecError(describe_validation_error(exc, "", str(self.source))) from None
+        return RobotSpec(model, self.source)
+
+    def joints_from_log(self, q: np.ndarray) -> np.ndarray:
+        """A recorded motion's joint angles (..., 12) in the URDF's convention (``joint_directions``,
+        ``joint_offsets``); unchanged (a float copy) when both are the identity."""
+        q = np.array(q, dtype=float)
+        m = self.model
+        if m.joint_offsets == (0.0, 0.0, 0.0) and m.joint_directions == (1.0, 1.0, 1.0):
+            return q
+        return q * np.tile(np.asarray(m.joint_directions), 4) + np.tile(np.asarray(m.joint_offsets), 4)
 
     @property
     def kp(self) -> float:
