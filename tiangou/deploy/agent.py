@@ -11,7 +11,8 @@ Modes, in order of precedence:
 - ``damping``: the watchdog (no state for ``watchdog_s``), the stop switch, a non-finite state, or the
   safety layer; a non-finite policy output is a *fault* that latches damping until a new policy is
   pushed or the stop switch is pressed;
-- ``ramp``: from the measured pose to the default pose (+ gravity offset) over ``ramp_s``, after
+- ``ramp``: from the measured pose to the default pose (the bundle's ``stand_q`` when its clips were retargeted
+  to a raised posture) (+ gravity offset) over ``ramp_s``, after
   start-up and after every damping spell;
 - ``policy``: latest state → the training env's observation (:func:`tiangou.sim.observations.fill_observations`,
   the same function; for a policy with a history window, the last H of them, refilled with the
@@ -227,6 +228,13 @@ class RobotAgent:
         self._last_policy_tick = -2
         self.gravity_offset = self._offset()
 
+    def _stand_q(self) -> np.ndarray:
+        """The pose the ramp and the hold aim at: the bundle's ``stand_q`` (the raised posture its clips were
+        retargeted to, :func:`tiangou.retarget.feasibility.stand_pose`), else the robot's default pose."""
+        if self.bundle is not None and "stand_q" in self.bundle.info:
+            return np.asarray(self.bundle.info["stand_q"], dtype=float)
+        return self.spec.default_q
+
     def _offset(self) -> np.ndarray:
         """τ_static / Kp for the robot's mass plus the payload: the bundle's, or from the URDF before one."""
         if self.bundle is None:
@@ -290,7 +298,7 @@ class RobotAgent:
             s = min(1.0, (now - t0) / self.acfg.ramp_s)
             # the gravity offset from the first tick, as the env adds it to every target: a ramp that only
             # reached it at the end would let 80 kg sag into a crouch the 57.5 N·m joints cannot lift
-            cmd = self.safety.command(q0 + (self.spec.default_q - q0) * s + offset, st.q, st.dq)
+            cmd = self.safety.command(q0 + (self._stand_q() - q0) * s + offset, st.q, st.dq)
             if cmd.mode == "damping":
                 return self._damp(now, cmd.reason)
             if s >= 1.0:
@@ -298,7 +306,7 @@ class RobotAgent:
             return self._send(cmd, now)
         self.mode = after_ramp  # a policy pushed while holding takes over at once
         if self.mode == "hold":
-            cmd = self.safety.command(self.spec.default_q + offset, st.q, st.dq)
+            cmd = self.safety.command(self._stand_q() + offset, st.q, st.dq)
         else:
             cmd = self._policy_command(st)
             if cmd.mode == "damping" and cmd.reason == "non-finite target":

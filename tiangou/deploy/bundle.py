@@ -90,7 +90,11 @@ def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg:
                      "loop": int(table.loops[i]) if table.loop_mode == "wrap" else loop_frame(table.q[sl])})
     npz = io.BytesIO()
     np.savez(npz, **arrays)
+    from tiangou.retarget.feasibility import stand_pose
+
+    stand_q = stand_pose(spec, clips)
     info = {"layout": layout, "clips": meta, "mass_kg": float(parse_urdf(spec.urdf_path).total_mass),
+            **({"stand_q": stand_q.tolist()} if stand_q is not None else {}),
             "unit_offset": (static_stand_torque(spec, 1.0, getattr(env_cfg, "gravity_offset_share", "equal"))
                             / layout["kp"]).tolist()}
     members = {"deploy.json": canonical_json(info).encode(), "reference.npz": npz.getvalue(),

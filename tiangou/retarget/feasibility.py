@@ -61,22 +61,38 @@ def stance_warp(toes: np.ndarray, stance: np.ndarray, duty: float) -> tuple[np.n
     return out, flags
 
 
-def raised_pose(spec: RobotSpec, raise_m: float) -> np.ndarray:
+def raised_pose(spec: RobotSpec, raise_m: float, inset_m: float = 0.0) -> np.ndarray:
     """Joint angles (12,) with every foot ``raise_m`` further below the body than at the default pose (the body
-    that much higher over the same footholds; Newton on the thigh and calf, abduction kept)."""
+    that much higher over the same footholds) and ``inset_m`` closer to the midline (Newton per leg, on the thigh
+    and calf only when there is no inset)."""
     kin = Kinematics(spec)
     q = spec.default_q.copy()
-    goal = kin.foot_positions(q)[0] - np.array([0.0, 0.0, raise_m])
+    feet = kin.foot_positions(q)[0]
+    goal = feet - np.array([0.0, 0.0, raise_m])
+    goal[:, 1] -= np.sign(feet[:, 1]) * inset_m
+    rows, cols = ([0, 1, 2], [0, 1, 2]) if inset_m else ([0, 2], [1, 2])
     for _ in range(50):
         err = goal - kin.foot_positions(q)[0]
         if np.abs(err).max() < 1e-7:
             break
         jac = kin.foot_jacobian(q)[0]
         for leg in range(4):
-            j = jac[leg][[0, 2]][:, 1:]  # x, z rows; thigh, calf columns
-            q[3 * leg + 1:3 * leg + 3] += np.linalg.lstsq(j, err[leg, [0, 2]], rcond=None)[0]
+            j = jac[leg][rows][:, cols]
+            q[3 * leg + np.array(cols)] += np.linalg.lstsq(j, err[leg, rows], rcond=None)[0]
         q = np.clip(q, spec.q_lower, spec.q_upper)
     return q
+
+
+def stand_pose(spec: RobotSpec, clips: list[MotionClip]) -> np.ndarray | None:
+    """The pose (12,) to stand in before a policy trained on ``clips`` takes over: the raised and inset posture
+    their retargeting used (``meta["feasibility"]``, the largest of the clips), None for clips made without a
+    posture change (the default pose)."""
+    raises = [c.meta.get("feasibility", {}) for c in clips]
+    lift = max((float(f.get("raise_m") or 0.0) for f in raises), default=0.0)
+    inset = max((float(f.get("inset_m") or 0.0) for f in raises), default=0.0)
+    if not lift and not inset:
+        return None
+    return raised_pose(spec, lift, inset)
 
 
 def diagonal_ratio(spec: RobotSpec, q: np.ndarray, payload_kg: float = 0.0) -> float:
