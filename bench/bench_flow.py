@@ -4,6 +4,8 @@ In one run, each command ``--repeat`` times (median and each), in a state folder
 
 1. ``tiangou run transfer --preset quick``, fully cached (a first, cold run fills the cache when the
    folder does not hold it yet; its time is printed too);
+   then the same with Prefect's ephemeral server started per command (``TIANGOU_PREFECT_SERVER=ephemeral``),
+   which is what the local server saves;
 2. ``tiangou stage evaluate --cached``;
 3. ``tiangou deploy --version N`` of a paper-size policy ([1024, 1024] actor, TorchScript + ONNX + clips,
    registered in the folder's MLflow store) to a ``tiangou robot-agent`` process over UDP multicast, in a
@@ -187,6 +189,11 @@ def inner(args: argparse.Namespace) -> int:
         ensure_cached(project, env, "quick flow")
         runs = [cli(project, ["run", "transfer", *QUICK], env, timings)[:2] for _ in range(args.repeat)]
         report("cached quick flow (embedded default)", runs, 5.0)
+        if (project / "flows" / "local_server.py").exists():  # what Prefect's ephemeral server costs per command
+            eph = {**env, "TIANGOU_PREFECT_SERVER": "ephemeral"}
+            runs = [cli(project, ["run", "transfer", *QUICK], eph, timings)[:2] for _ in range(args.repeat)]
+            report("cached quick flow, Prefect's ephemeral server started per command (TIANGOU_PREFECT_SERVER="
+                   "ephemeral)", runs)
         runs = [cli(project, ["stage", "evaluate", "--cached", *QUICK], env, timings)[:2] for _ in range(args.repeat)]
         report("tiangou stage evaluate --cached", runs, 3.0)
         if not args.skip_deploy:
