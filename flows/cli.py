@@ -66,6 +66,26 @@ def _quiet_prefect() -> None:
         logging.getLogger(name).addFilter(_QuietUserErrors())
 
 
+def _leave(code: int) -> None:
+    """End the process as the interpreter would, without its final teardown.
+
+    What a normal exit does first still runs, in its order: non-daemon threads are joined and the callbacks
+    registered for that moment run (Prefect drains its event and log workers there), then the ``atexit``
+    handlers (logging's flush, the local server's lease, the timings). What is skipped is freeing every
+    loaded module and object one by one — about 2 s after MLflow, Prefect and pandas are loaded, on a loaded
+    2-core machine — which writes nothing: every file the platform writes is closed when written.
+    """
+    import atexit
+    import os
+    import threading
+
+    threading._shutdown()  # type: ignore[attr-defined]  # what Py_FinalizeEx calls first
+    atexit._run_exitfuncs()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 def main() -> None:
     """Console-script entry point."""
     from rich.console import Console
@@ -74,6 +94,7 @@ def main() -> None:
 
     timings.mark("main")
     _quiet_prefect()
+    code = 0
     try:
         if len(sys.argv) > 1 and sys.argv[1] in _FLOW_COMMANDS and "--help" not in sys.argv:
             from flows.local_server import use_local_server
@@ -87,13 +108,17 @@ def main() -> None:
             app()
         finally:
             timings.mark("command end")
+    except SystemExit as exc:  # typer ends every command with one
+        if isinstance(exc.code, str):
+            print(exc.code, file=sys.stderr)
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
     except TiangouError as exc:
         Console(stderr=True).print(f"[bold red]error:[/] {exc}", highlight=False)
-        sys.exit(2)
+        code = 2
     except KeyboardInterrupt:
         Console(stderr=True).print("[yellow]interrupted[/]")
-        sys.exit(130)
-
+        code = 130
+    _leave(code)
 
 if __name__ == "__main__":
     main()

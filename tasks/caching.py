@@ -197,6 +197,7 @@ def code_closure(module: str) -> list[str]:
     return sorted(seen)
 
 
+@cache
 def _robot_descriptions_hash() -> str:
     """The shipped robot YAMLs and the URDF files they name (a parametric robot's URDF is built from its
     YAML by code already in the closure)."""
@@ -208,7 +209,8 @@ def _robot_descriptions_hash() -> str:
     for yaml_path in sorted((PROJECT_ROOT / "conf" / "robots").glob("*.yaml")):
         h.update(yaml_path.name.encode() + yaml_path.read_bytes())
         try:
-            urdf = (yaml.safe_load(yaml_path.read_text()) or {}).get("urdf")
+            loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's when built with it: 10x faster
+            urdf = (yaml.load(yaml_path.read_text(), Loader=loader) or {}).get("urdf")
             path = resolve_urdf(urdf, yaml_path) if isinstance(urdf, str) else None
         except Exception:  # a broken description fails in the stage itself, with its own message
             path = None
