@@ -6,7 +6,8 @@ In one run, each command ``--repeat`` times (median and each), in a state folder
    folder does not hold it yet; its time is printed too);
    then the same with Prefect's ephemeral server started per command (``TIANGOU_PREFECT_SERVER=ephemeral``),
    which is what the local server saves;
-2. ``tiangou stage evaluate --cached``;
+2. ``tiangou stage evaluate --cached``, and ``tiangou evaluate --alias candidate`` on the version the flow
+   evaluated already;
 3. ``tiangou deploy --version N`` of a paper-size policy ([1024, 1024] actor, TorchScript + ONNX + clips,
    registered in the folder's MLflow store) to a ``tiangou robot-agent`` process over UDP multicast, in a
    network namespace this script makes (root only; skipped otherwise);
@@ -196,6 +197,8 @@ def inner(args: argparse.Namespace) -> int:
                    "ephemeral)", runs)
         runs = [cli(project, ["stage", "evaluate", "--cached", *QUICK], env, timings)[:2] for _ in range(args.repeat)]
         report("tiangou stage evaluate --cached", runs, 3.0)
+        runs = [cli(project, ["evaluate", "--alias", "candidate", *QUICK], env, timings)[:2] for _ in range(args.repeat)]
+        report("tiangou evaluate --alias candidate (evaluated already: cached)", runs)
         if not args.skip_deploy:
             if args.in_netns:
                 deploy_part(project, env, state, args.repeat, timings)
