@@ -20,7 +20,7 @@ run around the flow body, and the body's own work outside its stages: config, ru
 (their wall time as the flow's summary reports it), tracking (MLflow calls, inside and outside the
 stages) and exit. Goals on this machine: cached quick flow ≤ 5 s, cached stage ≤ 3 s, deploy ≤ 3 s.
 
-    .venv/bin/python bench/bench_flow.py [--repeat 3] [--state DIR] [--stack] [--project DIR] [--skip-deploy]
+    .venv/bin/python bench/bench_flow.py [--repeat 3] [--state DIR] [--stack | --stack-only] [--project DIR] [--skip-deploy]
 
 ``--project DIR`` runs another checkout's CLI (e.g. the code before a change) with this venv; a checkout
 without :mod:`tasks.timings` gives wall times only. The local Prefect server the CLI starts is stopped at
@@ -217,19 +217,26 @@ def main() -> int:
     ap.add_argument("--project", default=str(ROOT), help="the checkout whose CLI runs")
     ap.add_argument("--skip-deploy", action="store_true")
     ap.add_argument("--stack", action="store_true", help="also the cached flow on a service stack of its own")
+    ap.add_argument("--stack-only", action="store_true", help="only the service-stack part")
     ap.add_argument("--postgres", default="postgresql://postgres@127.0.0.1:5432")
     ap.add_argument("--in-netns", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.in_netns:
         return inner(args)
     args.state = args.state or tempfile.mkdtemp(prefix="tiangou-bench-flow-")
+    args.stack = args.stack or args.stack_only
     ns = None
-    if not args.skip_deploy and os.geteuid() == 0 and shutil.which("ip") is not None:
+    if args.stack_only:
+        pass
+    elif not args.skip_deploy and os.geteuid() == 0 and shutil.which("ip") is not None:
         ns = f"tiangou-bench-{uuid.uuid4().hex[:8]}"
         if subprocess.run(["ip", "netns", "add", ns], capture_output=True).returncode != 0:
             ns = None
+    code = 0
     try:
-        if ns is None:
+        if args.stack_only:
+            pass
+        elif ns is None:
             code = inner(args)
         else:  # UDP multicast for the deploy, on the namespace's own loopback
             for cmd in (["ip", "link", "set", "lo", "up"], ["ip", "link", "set", "lo", "multicast", "on"],
@@ -246,6 +253,7 @@ def main() -> int:
         env["TIANGOU_HOME"] = args.state
         stack_part(project, env, args.repeat, Path(args.state) / "bench-timings.json", args.postgres)
     return code
+
 
 if __name__ == "__main__":
     sys.exit(main())
