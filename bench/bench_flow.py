@@ -4,7 +4,10 @@ In one run, each command ``--repeat`` times (median and each), in a state folder
 
 1. ``tiangou run transfer --preset quick``, fully cached (a first, cold run fills the cache when the
    folder does not hold it yet; its time is printed too);
-2. ``tiangou stage evaluate --cached``;
+   then the same with Prefect's ephemeral server started per command (``TIANGOU_PREFECT_SERVER=ephemeral``),
+   which is what the local server saves;
+2. ``tiangou stage evaluate --cached``, and ``tiangou evaluate --alias candidate`` on the version the flow
+   evaluated already;
 3. ``tiangou deploy --version N`` of a paper-size policy ([1024, 1024] actor, TorchScript + ONNX + clips,
    registered in the folder's MLflow store) to a ``tiangou robot-agent`` process over UDP multicast, in a
    network namespace this script makes (root only; skipped otherwise);
@@ -17,7 +20,7 @@ run around the flow body, and the body's own work outside its stages: config, ru
 (their wall time as the flow's summary reports it), tracking (MLflow calls, inside and outside the
 stages) and exit. Goals on this machine: cached quick flow ≤ 5 s, cached stage ≤ 3 s, deploy ≤ 3 s.
 
-    .venv/bin/python bench/bench_flow.py [--repeat 3] [--state DIR] [--stack] [--project DIR] [--skip-deploy]
+    .venv/bin/python bench/bench_flow.py [--repeat 3] [--state DIR] [--stack | --stack-only] [--project DIR] [--skip-deploy]
 
 ``--project DIR`` runs another checkout's CLI (e.g. the code before a change) with this venv; a checkout
 without :mod:`tasks.timings` gives wall times only. The local Prefect server the CLI starts is stopped at
@@ -187,8 +190,15 @@ def inner(args: argparse.Namespace) -> int:
         ensure_cached(project, env, "quick flow")
         runs = [cli(project, ["run", "transfer", *QUICK], env, timings)[:2] for _ in range(args.repeat)]
         report("cached quick flow (embedded default)", runs, 5.0)
+        if (project / "flows" / "local_server.py").exists():  # what Prefect's ephemeral server costs per command
+            eph = {**env, "TIANGOU_PREFECT_SERVER": "ephemeral"}
+            runs = [cli(project, ["run", "transfer", *QUICK], eph, timings)[:2] for _ in range(args.repeat)]
+            report("cached quick flow, Prefect's ephemeral server started per command (TIANGOU_PREFECT_SERVER="
+                   "ephemeral)", runs)
         runs = [cli(project, ["stage", "evaluate", "--cached", *QUICK], env, timings)[:2] for _ in range(args.repeat)]
         report("tiangou stage evaluate --cached", runs, 3.0)
+        runs = [cli(project, ["evaluate", "--alias", "candidate", *QUICK], env, timings)[:2] for _ in range(args.repeat)]
+        report("tiangou evaluate --alias candidate (evaluated already: cached)", runs)
         if not args.skip_deploy:
             if args.in_netns:
                 deploy_part(project, env, state, args.repeat, timings)
@@ -207,19 +217,26 @@ def main() -> int:
     ap.add_argument("--project", default=str(ROOT), help="the checkout whose CLI runs")
     ap.add_argument("--skip-deploy", action="store_true")
     ap.add_argument("--stack", action="store_true", help="also the cached flow on a service stack of its own")
+    ap.add_argument("--stack-only", action="store_true", help="only the service-stack part")
     ap.add_argument("--postgres", default="postgresql://postgres@127.0.0.1:5432")
     ap.add_argument("--in-netns", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.in_netns:
         return inner(args)
     args.state = args.state or tempfile.mkdtemp(prefix="tiangou-bench-flow-")
+    args.stack = args.stack or args.stack_only
     ns = None
-    if not args.skip_deploy and os.geteuid() == 0 and shutil.which("ip") is not None:
+    if args.stack_only:
+        pass
+    elif not args.skip_deploy and os.geteuid() == 0 and shutil.which("ip") is not None:
         ns = f"tiangou-bench-{uuid.uuid4().hex[:8]}"
         if subprocess.run(["ip", "netns", "add", ns], capture_output=True).returncode != 0:
             ns = None
+    code = 0
     try:
-        if ns is None:
+        if args.stack_only:
+            pass
+        elif ns is None:
             code = inner(args)
         else:  # UDP multicast for the deploy, on the namespace's own loopback
             for cmd in (["ip", "link", "set", "lo", "up"], ["ip", "link", "set", "lo", "multicast", "on"],
@@ -236,6 +253,7 @@ def main() -> int:
         env["TIANGOU_HOME"] = args.state
         stack_part(project, env, args.repeat, Path(args.state) / "bench-timings.json", args.postgres)
     return code
+
 
 if __name__ == "__main__":
     sys.exit(main())
