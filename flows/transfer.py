@@ -141,8 +141,13 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
     from tasks.retarget import retarget_cell
     from tiangou.paths import state_dir
 
-    ab = cfg.retarget.ablation
+    ab, tr = cfg.retarget.ablation, cfg.transfer
     cells = cell_params(cfg.retarget, ab.readings, ab.rates, ab.gaits, ab.variants)
+    if tr.retarget_video.enabled:  # a cell the retarget stage filmed is the same cell here: one key, computed once
+        video = tr.retarget_video.model_dump(mode="json")
+        filmed = {(g, tr.variant) for g in tr.train_gaits}
+        cells = [{**c, "video": video} if "reading" not in c and (c["gait"], c["variant"]) in filmed else c
+                 for c in cells]
     with stage_run(ctx["experiment"], "ablation", ctx["parent_run_id"]) as stage:
         env = cfg.env.model_dump(mode="json")
         outs = [run_stage("ablation", retarget_cell, source_clip=ctx["source"]["clip"], _experiment=ctx["experiment"],

@@ -28,11 +28,16 @@ from tiangou.retarget.config import RetargetConfig
 PLATFORM = "platform"
 
 
+#: the ``retarget`` keys that say how a clip is measured, not how it is made: a preset setting only these is no reading
+NOT_READING = frozenset({"ablation", "dynamics"})
+
+
 def known_readings(conf: Path | None = None) -> list[str]:
-    """``platform`` and every preset whose ``retarget`` section sets more than its ``ablation`` block."""
+    """``platform`` and every preset whose ``retarget`` section sets more than its ``ablation`` and ``dynamics``
+    blocks (how the ablation and the dynamic checks run)."""
     folder = (conf or conf_dir()) / "presets"
     names = [p.stem for p in sorted(folder.glob("*.yaml"))
-             if isinstance(sec := read_yaml(p).get("retarget"), dict) and set(sec) - {"ablation"}]
+             if isinstance(sec := read_yaml(p).get("retarget"), dict) and set(sec) - NOT_READING]
     return [PLATFORM, *names]
 
 
@@ -45,10 +50,10 @@ def reading_options(name: str, conf: Path | None = None) -> dict[str, Any]:
         raise ConfigError(f"retarget.ablation.readings: unknown reading {name!r}: {path} does not exist "
                           f"(known: {', '.join(known_readings(conf))})")
     section = read_yaml(path).get("retarget")
-    if not isinstance(section, dict) or not set(section) - {"ablation"}:
+    if not isinstance(section, dict) or not set(section) - NOT_READING:
         raise ConfigError(f"retarget.ablation.readings: {path} sets no retarget option, so it is no reading "
                           f"(known: {', '.join(known_readings(conf))})")
-    return {k: v for k, v in section.items() if k != "ablation"}
+    return {k: v for k, v in section.items() if k not in NOT_READING}
 
 
 def apply_reading(cfg: RetargetConfig, name: str, conf: Path | None = None) -> RetargetConfig:
