@@ -33,6 +33,7 @@ import urllib.request
 from pathlib import Path
 from typing import Any
 
+from flows.services import alive as _alive
 from tiangou.errors import TiangouError
 
 IDLE_ENV = "TIANGOU_PREFECT_SERVER_IDLE_S"
@@ -57,23 +58,6 @@ def _prefect_version() -> str:
     from importlib.metadata import version
 
     return version("prefect")
-
-
-def _alive(pid: int) -> bool:
-    """Whether process ``pid`` runs (a zombie, exited but not yet reaped, does not)."""
-    if pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except (OSError, IndexError):
-        return True
 
 
 def healthy(url: str, timeout: float = 2.0) -> bool:

@@ -30,10 +30,6 @@ __all__ = ["BOConfig", "Factor", "GPConfig", "GridGP", "HierarchicalConfig", "Ke
 
 
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        import importlib
+    from tiangou.lazy import lazy_attribute
 
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'tiangou.bo' has no attribute {name!r}")
+    return lazy_attribute("tiangou.bo", _LAZY, globals(), name)

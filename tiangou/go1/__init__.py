@@ -14,10 +14,6 @@ __all__ = ["Fell", "simulate_go1"]
 
 
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        import importlib
+    from tiangou.lazy import lazy_attribute
 
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'tiangou.go1' has no attribute {name!r}")
+    return lazy_attribute("tiangou.go1", _LAZY, globals(), name)

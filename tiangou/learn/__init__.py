@@ -37,13 +37,9 @@ _LAZY = {
 
 
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        import importlib
+    from tiangou.lazy import lazy_attribute
 
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'tiangou.learn' has no attribute {name!r}")
+    return lazy_attribute("tiangou.learn", _LAZY, globals(), name)
 
 
 def evaluate_checkpoint(checkpoint: str, ppo: PPOConfig, train: TrainConfig, env_cfg: EnvConfig,

@@ -20,10 +20,6 @@ __all__ = ["GAITS", "STEPS", "VARIANTS", "Components", "RetargetConfig", "Retarg
 
 
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        import importlib
+    from tiangou.lazy import lazy_attribute
 
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'tiangou.retarget' has no attribute {name!r}")
+    return lazy_attribute("tiangou.retarget", _LAZY, globals(), name)
