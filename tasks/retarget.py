@@ -73,7 +73,7 @@ def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: d
                      tags={"stage": "retarget", "gait": gait, "variant": variant,
                            **{k: str(v) for k, v in keys.items()}}) as run:
         res = retarget(clip, source, target, cfg, variant)
-        if env_config is not None and cfg.dynamics.enabled and cfg.dynamics.closed_loop.enabled:
+        if env_config is not None:
             from tiangou.retarget.dynamics import closed_loop_check
 
             res.checks.update(closed_loop_check(res.clip, env_config, cfg.dynamics))

@@ -132,6 +132,13 @@ def yaw_of(q: np.ndarray) -> np.ndarray:
     return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
+def to_heading(xy: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """World-frame horizontal vectors ``xy`` (T, 2) in the heading frame of ``yaw`` (T,) [rad] (rotated by −yaw);
+    ``to_heading(v, -yaw)`` turns heading-frame vectors back into the world."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c * xy[:, 0] + s * xy[:, 1], -s * xy[:, 0] + c * xy[:, 1]], axis=1)
+
+
 def rpy_of(q: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw [rad] (..., 3) of (x, y, z, w) quaternions (..., 4)."""
     x, y, z, w = np.moveaxis(np.asarray(q, dtype=float), -1, 0)

@@ -87,10 +87,9 @@ def register(app: typer.Typer) -> None:
         if gait:
             clip = clip.select_gait(gait)
         res = retarget(clip, src, tgt, cfg, variant)
-        if cfg.dynamics.enabled and cfg.dynamics.closed_loop.enabled:
-            from tiangou.retarget.dynamics import closed_loop_check
+        from tiangou.retarget.dynamics import closed_loop_check
 
-            res.checks.update(closed_loop_check(res.clip, full.env, cfg.dynamics))
+        res.checks.update(closed_loop_check(res.clip, full.env, cfg.dynamics))
         res.clip.save(out)
         print_rows([cell_row(gait or ",".join(clip.gaits), res)])
         print_dynamics(res.checks)

@@ -124,11 +124,14 @@ HOLD_FIGURES = ("speed_ratio", "yaw_ratio", "drift_speed", "survival_s", "surviv
 
 def closed_loop_check(clip: MotionClip, env_cfg: Any, cfg: DynamicsConfig | None = None, seed: int = 0) -> dict[str, Any]:
     """The zero-action hold of ``clip`` in the env section ``env_cfg`` (:func:`tiangou.sim.hold_check.zero_action_hold`)
-    as ``zero_action_*`` figures and the check ``zero_action_tracks`` (:func:`tiangou.sim.hold_check.hold_verdict`)."""
+    as ``zero_action_*`` figures and the check ``zero_action_tracks`` (:func:`tiangou.sim.hold_check.hold_verdict`);
+    nothing (``{}``) when ``cfg.enabled`` or ``cfg.closed_loop.enabled`` is off."""
+    cfg = cfg or DynamicsConfig()
+    if not (cfg.enabled and cfg.closed_loop.enabled):
+        return {}
     from tiangou.sim.config import EnvConfig
     from tiangou.sim.hold_check import hold_verdict, zero_action_hold
 
-    cfg = cfg or DynamicsConfig()
     env = env_cfg if isinstance(env_cfg, EnvConfig) else EnvConfig.model_validate(env_cfg)
     cl = cfg.closed_loop
     hold = zero_action_hold(clip, env, cl.starts, cl.seconds, seed)

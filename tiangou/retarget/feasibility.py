@@ -132,7 +132,8 @@ def pivot_correction(centre: np.ndarray, quat: np.ndarray, t: np.ndarray, min_ya
     rate is below ``min_yaw_rate`` [rad/s] (it is not a turn) or that has fewer than 3 frames.
 
     centre (T, 3): the source's centre marker; quat (T, 4): its root orientation; t (T,) [s]."""
-    from tiangou.transforms import yaw_of
+    from tiangou.retarget.dynamics import moving_average
+    from tiangou.transforms import to_heading, yaw_of
 
     n = len(t)
     if n < 3:
@@ -141,13 +142,9 @@ def pivot_correction(centre: np.ndarray, quat: np.ndarray, t: np.ndarray, min_ya
     duration = t[-1] - t[0]
     if duration <= 0 or abs(yaw[-1] - yaw[0]) / duration < min_yaw_rate:
         return np.zeros((n, 3))
-    vel = np.gradient(centre[:, :2], t, axis=0)
-    c, s = np.cos(yaw), np.sin(yaw)
-    heading = np.stack([c * vel[:, 0] + s * vel[:, 1], -s * vel[:, 0] + c * vel[:, 1]], axis=1)
-    from tiangou.retarget.dynamics import moving_average
-
+    heading = to_heading(np.gradient(centre[:, :2], t, axis=0), yaw)
     heading = moving_average(heading, max(1, int(round(window_s / (duration / (n - 1))))))
-    drift = np.stack([c * heading[:, 0] - s * heading[:, 1], s * heading[:, 0] + c * heading[:, 1]], axis=1)
+    drift = to_heading(heading, -yaw)  # back in the world (T, 2)
     steps = 0.5 * (drift[1:] + drift[:-1]) * np.diff(t)[:, None]
     out = np.zeros((n, 3))
     out[1:, :2] = -np.cumsum(steps, axis=0)

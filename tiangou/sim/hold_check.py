@@ -23,7 +23,7 @@ from tiangou.motion.clip import MotionClip
 from tiangou.sim.batch import ImitationBatch
 from tiangou.sim.config import EnvConfig
 from tiangou.sim.termination import REASONS
-from tiangou.transforms import yaw_of
+from tiangou.transforms import to_heading, yaw_of
 
 #: below these the reference is taken as not moving forward [m/s] / not turning [rad/s]; the ratio of an axis is
 #: reported only where the reference moves on it
@@ -31,9 +31,7 @@ MOVING_SPEED, MOVING_YAW = 0.2, 0.2
 
 
 def _heading_velocity(lin_vel: np.ndarray, yaw_rate: np.ndarray, quat: np.ndarray) -> np.ndarray:
-    yaw = yaw_of(quat)
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack([c * lin_vel[:, 0] + s * lin_vel[:, 1], -s * lin_vel[:, 0] + c * lin_vel[:, 1], yaw_rate], axis=1)
+    return np.concatenate([to_heading(lin_vel[:, :2], yaw_of(quat)), yaw_rate[:, None]], axis=1)
 
 
 def zero_action_hold(clip: MotionClip, cfg: EnvConfig, starts: int = 8, seconds: float = 3.0,

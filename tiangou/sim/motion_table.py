@@ -30,7 +30,7 @@ import numpy as np
 
 from tiangou.errors import DataError
 from tiangou.motion.clip import MotionClip
-from tiangou.transforms import quat_conjugate, quat_multiply, yaw_of
+from tiangou.transforms import quat_conjugate, quat_multiply, to_heading, yaw_of
 
 
 def _nlerp(q0: np.ndarray, q1: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -163,10 +163,8 @@ def resample(clip: MotionClip, dt: float, loop: str = "none", min_fraction: floa
         "lin_vel": lerp(vel_clip),
         "ang_vel": lerp(angular_velocity(clip.root_quat, t)),
     }
-    yaw = yaw_of(out["root_quat"])
-    c, s = np.cos(yaw), np.sin(yaw)
-    v = out["lin_vel"]
-    out["command"] = np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1], out["ang_vel"][:, 2]], axis=1)
+    heading = to_heading(out["lin_vel"][:, :2], yaw_of(out["root_quat"]))
+    out["command"] = np.concatenate([heading, out["ang_vel"][:, 2:3]], axis=1)
     if loop == "wrap":
         start, period = loop_segment(out["q"], min_fraction)
         out = {name: v[start:] for name, v in out.items()}
