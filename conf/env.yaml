@@ -26,6 +26,17 @@ loop:                  # wrap: cyclic clips repeat, root carried over (motion_im
   mode: wrap
   min_fraction: 0.5
   trim_start_s: 0.0     # drop each clip's first seconds (the start-up transient of a gait cut from a programme)
+switch:                # clip (and command) switches within an episode, as the joystick makes them (beyond the paper)
+  enabled: false
+  interval_s: [2.0, 5.0]  # time between switches, drawn uniformly; the new clip starts at its phase-consistent frame
+start:                 # besides RSI (which copies the reference's velocity)
+  rest: 0.0            # share of episodes that start with zero joint and base velocity
+  stand: 0.0           # share that start on the Stand clip and switch to the drawn clip after stand_s
+  stand_s: [0.5, 2.0]
+leash:                 # the robot agent's leash in training: the reference root pulled back to <= distance / yaw
+  enabled: false
+  distance: 0.3        # [m], as deploy.agent.leash
+  yaw: 0.5             # [rad], as deploy.agent.yaw_leash
 min_start_steps: 10
 clip_sampling: duration
 friction: 1.0
@@ -43,15 +54,25 @@ reward:                # Eq. 13 with GenLoco/motion-imitation kernels
   root_ang_vel_ratio: 0.1
   normalize_size: true
   size_reference: 0.3762   # Go1 front-to-rear hip distance [m]
+  command:                 # beyond the paper: r = (1 - weight) r_Eq13 + weight r_command (docs/training.md)
+    weight: 0.0            # 0: Eq. 13 alone
+    sigma_lin: 0.25        # exp(-|v_cmd - v|^2 / sigma_lin), planar velocity in the heading frame [(m/s)^2]
+    sigma_yaw: 0.25        # exp(-(w_cmd - w)^2 / sigma_yaw), yaw rate [(rad/s)^2]
+    yaw_share: 0.5
 termination:
   max_root_distance: 0.6
   max_tilt: 0.8
   non_foot_contact: true
+  max_heading_error: null  # [rad]; null: off
 randomization:
   enabled: false
   friction: [0.5, 1.25]
   mass_scale: [0.9, 1.1]
   latency: [0.0, 0.01]
+  payload_kg: [0.0, 0.0]   # added to payload_kg per episode
+  payload_cap: none        # feasible: top capped at what 4 legs carry with payload_margin (docs/feasibility.md)
+  payload_margin: 0.2
+  push: {enabled: false, interval_s: [3.0, 6.0], max_velocity: 0.3}   # base velocity kicks [m/s per planar axis]
 safety_clamp:          # the robot agent's target limits during training too (tiangou.sim.actions.safe_target_window)
   enabled: false
   torque_limit: 57.5   # Kp * |target - q| within this [N m]

@@ -14,7 +14,18 @@ gaits:
     Turn Right: {yaw_rate: -1.0}
 retarget: {ablation: {seconds: 5.0}}
 env:
+  backend: mujoco                            # ~3x PyBullet on this machine; the evaluation walks in PyBullet
   episode_seconds: 10.0
   loop: {mode: wrap, trim_start_s: 1.0}      # drop each gait's start-up second, then loop its cycle
   safety_clamp: {enabled: true}              # train under the robot agent's target limits
-train: {num_envs: 32, workers: 2, total_env_steps: 4000000, save_interval: 100, eval_episodes: 8}
+  # what the joystick does to the policy (docs/training.md): beyond the paper, each explicit
+  reward: {command: {weight: 0.5}}           # half the reward pays for the commanded speed and yaw rate
+  termination: {max_heading_error: 0.8}      # a turn that does not turn ends
+  switch: {enabled: true, interval_s: [2.0, 5.0]}   # clip and command switches within an episode
+  start: {rest: 0.2, stand: 0.2, stand_s: [0.5, 2.0]}  # starts from rest and from Stand, as the agent hands over
+  randomization:
+    enabled: true                            # friction 0.5-1.25, trunk mass x0.9-1.1, 0-10 ms latency, pushes,
+    payload_kg: [0.0, 40.0]                  # and a payload, capped where 4 legs carry it (docs/feasibility.md)
+    payload_cap: feasible
+    push: {enabled: true, interval_s: [3.0, 6.0], max_velocity: 0.3}
+train: {num_envs: 64, workers: 2, total_env_steps: 1500000, save_interval: 20, eval_episodes: 10}

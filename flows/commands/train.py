@@ -44,6 +44,7 @@ def register(app: typer.Typer) -> None:
         TorchScript and ONNX and register it in MLflow as tiangou-policy."""
         from flows.train import train_flow
         from tiangou.config import load_config
+        from tiangou.learn.evaluate import per_clip_from_metrics
 
         overrides = (ppo_file_overrides(ppo_file) if ppo_file else []) + overrides_of(set_)
         total = load_config(preset, overrides).train.iterations
@@ -72,6 +73,7 @@ def register(app: typer.Typer) -> None:
                 table.add_row(key, f"{ev[key]:.4f}")
         tr = summary["train"]
         table.add_row("env steps", str(tr["env_steps"]))
+        clips = per_clip_from_metrics(ev)
         table.add_row("training time [s]", f"{tr['seconds']:.1f}")
         table.add_row("checkpoint", tr["checkpoint"])
         if "export" in summary:
@@ -80,3 +82,10 @@ def register(app: typer.Typer) -> None:
             table.add_row("onnx", ex["onnx"])
         table.add_row("MLflow parent run", summary["parent_run_id"])
         console.print(table)
+        if clips:
+            per = Table("clip", "return", "survival", "forward [m/s]", "command", "yaw rate [rad/s]", "command",
+                        title="per clip (the training evaluation)")
+            for name, f in clips.items():
+                per.add_row(name, f"{f['return']:.1f}", f"{f['survival']:.2f}", f"{f['forward_mps']:+.3f}",
+                            f"{f['command_forward_mps']:+.2f}", f"{f['yaw_radps']:+.3f}", f"{f['command_yaw_radps']:+.2f}")
+            console.print(per)

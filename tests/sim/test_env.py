@@ -72,7 +72,7 @@ def test_reward_is_one_at_the_reference_and_lower_off_it(trot, cfg, tiangou_spec
     for frame in (0, 17, 60):
         batch.set_reference_state(0, 0, frame)
         reward, terms = batch.compute_reward()
-        assert reward[0] == pytest.approx(1.0, abs=1e-6) and np.allclose(terms, 1.0, atol=1e-6)
+        assert reward[0] == pytest.approx(1.0, abs=1e-6) and np.allclose(terms[:, :4], 1.0, atol=1e-6)
     w, t = batch.worlds, batch.table
     w.set_base_state(0, t.root_pos[60] + [0.1, 0, 0], t.root_quat[60], t.lin_vel[60], t.ang_vel[60])
     reward, terms = batch.compute_reward()

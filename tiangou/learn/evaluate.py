@@ -10,6 +10,12 @@ Per episode: undiscounted return Σ r_t (Eq. 13), length, survival (ended by the
 time limit, not by early termination), and over its steps the mean of each reward term, the
 joint-angle RMSE [rad], the root position error [m] and orientation error [rad] against the
 reference, and the forward velocity in the heading frame [m/s] against the reference's.
+
+**Per clip.** Episode j tracks clip j mod C (C clips), so every clip gets ⌊M / C⌋ or ⌈M / C⌉ of the
+M episodes, and :meth:`EvalResult.per_clip` reports return, survival, forward speed and yaw rate
+against each clip's command (its mean command over the loop, what the robot agent selects it by):
+one average over clips hides the clip that fails. Evaluation episodes are nominal: one clip each,
+no switches, no Stand or rest starts and no pushes (:meth:`tiangou.sim.config.EnvConfig.nominal_episodes`).
 """
 
 from __future__ import annotations
@@ -40,7 +46,23 @@ class EvalResult:
     root_orientation_error: list[float]
     forward_velocity: list[float]
     reference_forward_velocity: list[float]
+    clip: list[str] = field(default_factory=list)  #: the clip each episode tracked
+    yaw_rate: list[float] = field(default_factory=list)  #: mean yaw rate [rad/s]
+    command: list[list[float]] = field(default_factory=list)  #: the clip's command (forward, lateral, yaw rate)
     extra: dict[str, Any] = field(default_factory=dict)
+
+    def per_clip(self) -> dict[str, dict[str, float]]:
+        """Per clip name: episodes, mean return, survival, forward speed and yaw rate, and the clip's command."""
+        out: dict[str, dict[str, float]] = {}
+        for name in dict.fromkeys(self.clip):
+            idx = [i for i, c in enumerate(self.clip) if c == name]
+            cmd = self.command[idx[0]]
+            out[name] = {"episodes": float(len(idx)), "return": float(np.mean([self.returns[i] for i in idx])),
+                         "survival": float(np.mean([self.survived[i] for i in idx])),
+                         "forward_mps": float(np.mean([self.forward_velocity[i] for i in idx])),
+                         "yaw_radps": float(np.mean([self.yaw_rate[i] for i in idx])),
+                         "command_forward_mps": float(cmd[0]), "command_yaw_radps": float(cmd[2])}
+        return out
 
     def metrics(self) -> dict[str, float]:
         """The means over episodes; ``average_return`` is the y that BO maximises."""
@@ -57,10 +79,28 @@ class EvalResult:
             "episodes": float(len(self.returns)),
         }
         out.update({f"reward_{k}": float(np.mean(v)) for k, v in self.terms.items()})
+        for name, figures in self.per_clip().items():
+            key = metric_key(name)
+            out.update({f"clip.{key}.{k}": v for k, v in figures.items() if k != "episodes"})
         return out
 
     def to_dict(self) -> dict[str, Any]:
         return {"metrics": self.metrics(), "episodes": asdict(self)}
+
+
+def metric_key(name: str) -> str:
+    """A clip name as an MLflow metric-name part: lower case, spaces to underscores."""
+    return "".join(ch if ch.isalnum() else "_" for ch in name.strip().lower())
+
+
+def per_clip_from_metrics(metrics: dict[str, float]) -> dict[str, dict[str, float]]:
+    """The ``clip.<name>.<figure>`` entries of :meth:`EvalResult.metrics`, back as {name: {figure: value}}."""
+    out: dict[str, dict[str, float]] = {}
+    for key, value in metrics.items():
+        if key.startswith("clip.") and key.count(".") >= 2:
+            name, figure = key[5:].rsplit(".", 1)
+            out.setdefault(name, {})[figure] = value
+    return out
 
 
 def _forward_speed(lin_vel: np.ndarray, quat: np.ndarray) -> np.ndarray:
@@ -80,15 +120,18 @@ def evaluate_policy(policy: torch.nn.Module, clips: list[MotionClip], env_cfg: A
     from tiangou.sim.batch import ImitationBatch
 
     policy.eval()
+    env_cfg = env_cfg.nominal_episodes()
     batch = ImitationBatch(clips, episodes, env_cfg, seed=seed)
     try:
+        batch.fixed_clip = np.arange(episodes) % batch.table.num_clips
         batch.reset()
         n, t, w = episodes, batch.table, batch.worlds
         limit = max_steps or env_cfg.max_episode_length
         alive = np.ones(n, dtype=bool)
         survived = np.zeros(n, dtype=bool)
         ret, length = np.zeros(n), np.zeros(n, dtype=int)
-        sums = {k: np.zeros(n) for k in ("sq_q", "pos", "rot", "v", "v_ref", *TERM_NAMES)}
+        sums = {k: np.zeros(n) for k in ("sq_q", "pos", "rot", "v", "v_ref", "yaw_rate", *TERM_NAMES)}
+        clip_of = batch.clip.copy()
         window = getattr(policy, "history", None)
         history = ObsHistory(n, batch.policy_dim, window) if window else None
         if history is not None:
@@ -102,13 +145,15 @@ def evaluate_policy(policy: torch.nn.Module, clips: list[MotionClip], env_cfg: A
             if history is not None:  # ended episodes keep stepping uncounted: no refill needed
                 history.push(batch.obs[:, :batch.policy_dim])
             rows = t.row(batch.clip, batch.frame)
+            ref = batch.reference_state()
             m = alive.astype(float)
             ret += m * batch.reward
             length += alive
             sums["sq_q"] += m * np.square(w.q - t.q[rows]).mean(axis=1)
-            sums["pos"] += m * np.linalg.norm(w.pos - t.root_pos[rows], axis=1)
-            sums["rot"] += m * orientation_error(t.root_quat[rows], w.quat)
+            sums["pos"] += m * np.linalg.norm(w.pos - ref[:, 24:27], axis=1)
+            sums["rot"] += m * orientation_error(ref[:, 27:31], w.quat)
             sums["v"] += m * _forward_speed(w.lin_vel, w.quat)
+            sums["yaw_rate"] += m * w.ang_vel[:, 2]
             sums["v_ref"] += m * t.command[rows, 0]
             for j, name in enumerate(TERM_NAMES):
                 sums[name] += m * batch.terms[:, j]
@@ -127,6 +172,8 @@ def evaluate_policy(policy: torch.nn.Module, clips: list[MotionClip], env_cfg: A
             root_orientation_error=(sums["rot"] / steps).tolist(),
             forward_velocity=(sums["v"] / steps).tolist(),
             reference_forward_velocity=(sums["v_ref"] / steps).tolist(),
+            clip=[t.names[c] for c in clip_of.tolist()], yaw_rate=(sums["yaw_rate"] / steps).tolist(),
+            command=[t.clip_command[c].round(4).tolist() for c in clip_of.tolist()],
             extra={"seed": seed, "max_steps": limit})
     finally:
         batch.worlds.close()

@@ -13,6 +13,24 @@ from pydantic import Field, model_validator
 from tiangou.config import Section
 
 
+class CommandRewardConfig(Section):
+    """A command-tracking task term (beyond the paper; legged_gym-style kernels), blended with Eq. 13.
+
+    r = (1 − λ) r_imitation + λ r_command, with
+    r_command = (1 − yaw_share) exp(−|v_cmd − v|² / sigma_lin) + yaw_share exp(−(ω_cmd − ω)² / sigma_yaw),
+    v the base's (forward, lateral) velocity in its heading frame [m/s], ω its yaw rate [rad/s] and the
+    command the clip's mean command over its loop (what the robot agent selects the clip by). It is 1 at
+    the command and falls off it; λ = 0 (the default) is the paper's Eq. 13 alone. Style + task, as
+    AMP-based controllers blend them: the imitation terms keep the gait, this one pays for moving at the
+    commanded speed, which Eq. 13's root terms barely do once size-normalised (docs/training.md).
+    """
+
+    weight: float = Field(0.0, ge=0, le=1, description="λ: share of the command-tracking term in the reward (0: Eq. 13 only).")
+    sigma_lin: float = Field(0.25, gt=0, description="Kernel width of the planar velocity error [(m/s)²].")
+    sigma_yaw: float = Field(0.25, gt=0, description="Kernel width of the yaw-rate error [(rad/s)²].")
+    yaw_share: float = Field(0.5, ge=0, le=1, description="Share of the yaw-rate kernel within the term.")
+
+
 class RewardConfig(Section):
     """Eq. 13: r = w_p r_p + w_v r_v + w_bp r_bp + w_bv r_bv, each r = exp(-scale · error).
 
@@ -35,6 +53,8 @@ class RewardConfig(Section):
     root_ang_vel_ratio: float = Field(0.1, ge=0, description="Weight of angular velocity² inside the root velocity error.")
     normalize_size: bool = Field(True, description="Scale length errors by (size_reference / body length)².")
     size_reference: float = Field(0.3762, gt=0, description="S₀ [m]: body length errors are normalised to (Go1 hip distance).")
+    command: CommandRewardConfig = Field(default_factory=CommandRewardConfig, description=(
+        "Beyond the paper: a command-tracking term blended with Eq. 13 by weight λ (0: the paper's reward)."))
 
 
 class TerminationConfig(Section):
@@ -43,6 +63,75 @@ class TerminationConfig(Section):
     max_root_distance: float = Field(0.6, gt=0, description="Base farther than this from the reference root [m].")
     max_tilt: float = Field(0.8, gt=0, description="Angle between base z and world z above this [rad].")
     non_foot_contact: bool = Field(True, description="Any link other than a foot touching the ground.")
+    max_heading_error: float | None = Field(None, gt=0, description=(
+        "Heading of the base farther than this from the reference root's [rad] (null: off). Without it nothing "
+        "ends an episode that does not turn: the root-distance test barely sees a turn in place."))
+
+
+class LeashConfig(Section):
+    """The robot agent's leash in training (:class:`tiangou.deploy.reference.ReferencePlayer`).
+
+    On the robot the reference root is pulled back onto a leash around the robot (0.3 m, 0.5 rad by
+    default, ``deploy.agent``), so a policy never sees a larger lag, however long it lags. With this
+    on, the training reference is pulled the same way every control step, so training sees what the
+    agent shows. The root-distance and heading terminations then fire only beyond the leash, i.e. never
+    when their thresholds exceed it; the command-tracking term (``reward.command``) is what then pays
+    for keeping up.
+    """
+
+    enabled: bool = Field(False, description="Pull the training reference onto the agent's leash every control step.")
+    distance: float = Field(0.3, gt=0, description="Leash length [m] (the agent's deploy.agent.leash).")
+    yaw: float = Field(0.5, gt=0, description="Yaw leash [rad] (the agent's deploy.agent.yaw_leash).")
+
+
+class SwitchConfig(Section):
+    """Clip (and so command) switches within an episode, as the joystick makes them.
+
+    At a switch the env moves to another clip at the frame of its loop whose joint angles are nearest
+    to the robot's (the agent's phase-consistent switch), and the new clip's reference root continues
+    from the old one's position and heading, so the reference is continuous and only its gait and
+    command change. Switch times are drawn per episode, uniformly in ``interval_s``.
+    """
+
+    enabled: bool = Field(False, description="Switch clips within an episode.")
+    interval_s: tuple[float, float] = Field((2.0, 5.0), description="Time between switches [s], drawn uniformly.")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> SwitchConfig:
+        lo, hi = self.interval_s
+        if not 0 < lo <= hi:
+            raise ValueError(f"interval_s: expected 0 < low <= high, got ({lo}, {hi})")
+        return self
+
+
+class StartConfig(Section):
+    """How episodes start besides reference state initialisation (RSI copies the reference's velocity).
+
+    ``rest``: the share of episodes that start at the reference pose with zero joint and base velocity
+    (the robot agent hands over from a standing ramp, not at speed). ``stand``: the share that start on
+    the Stand clip (the trained clip whose mean command is nearest zero, which must be ~0) and switch
+    to the drawn clip after ``stand_s`` [s] (a joystick push from standing; needs a Stand clip).
+    """
+
+    rest: float = Field(0.0, ge=0, le=1, description="Share of episodes that start with zero velocities.")
+    stand: float = Field(0.0, ge=0, le=1, description="Share of episodes that start on the Stand clip, then switch.")
+    stand_s: tuple[float, float] = Field((0.5, 2.0), description="Time on the Stand clip before the switch [s].")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> StartConfig:
+        lo, hi = self.stand_s
+        if not 0 <= lo <= hi:
+            raise ValueError(f"stand_s: expected 0 <= low <= high, got ({lo}, {hi})")
+        return self
+
+
+class PushConfig(Section):
+    """Random pushes: every ``interval_s`` (drawn per push) the base velocity gets a kick (legged_gym's
+    push_robots), planar, each axis uniform in ±``max_velocity``."""
+
+    enabled: bool = Field(False, description="Kick the base now and then (within randomization.enabled).")
+    interval_s: tuple[float, float] = Field((3.0, 6.0), description="Time between pushes [s].")
+    max_velocity: float = Field(0.3, ge=0, description="Largest kick per planar axis [m/s].")
 
 
 class RandomizationConfig(Section):
@@ -52,10 +141,16 @@ class RandomizationConfig(Section):
     friction: tuple[float, float] = Field((0.5, 1.25), description="Ground and foot lateral friction range.")
     mass_scale: tuple[float, float] = Field((0.9, 1.1), description="Base (trunk) mass multiplier range.")
     latency: tuple[float, float] = Field((0.0, 0.01), description="Action latency range [s] (≤ control_dt).")
+    payload_kg: tuple[float, float] = Field((0.0, 0.0), description="Extra base mass range [kg], added to env.payload_kg.")
+    payload_cap: Literal["none", "feasible"] = Field("none", description=(
+        "feasible: the payload range's top is capped at what the joints carry on 4 legs standing, with "
+        "payload_margin (tiangou.robots.load.max_payload; docs/feasibility.md); none: as given."))
+    payload_margin: float = Field(0.2, ge=0, lt=1, description="payload_cap feasible: the torque margin kept (as robots.load_margin).")
+    push: PushConfig = Field(default_factory=PushConfig)
 
     @model_validator(mode="after")
     def _ordered(self) -> RandomizationConfig:
-        for name in ("friction", "mass_scale", "latency"):
+        for name in ("friction", "mass_scale", "latency", "payload_kg"):
             lo, hi = getattr(self, name)
             if lo > hi or lo < 0:
                 raise ValueError(f"{name}: expected 0 <= low <= high, got ({lo}, {hi})")
@@ -140,6 +235,9 @@ class EnvConfig(Section):
     episode_seconds: float = Field(10.0, gt=0, description="Time limit [s]; the clip's end also truncates.")
     rsi: bool = Field(True, description="Reference state initialisation: start at a random clip frame (in the first lap when looping).")
     loop: LoopConfig = Field(default_factory=LoopConfig)
+    switch: SwitchConfig = Field(default_factory=SwitchConfig)
+    start: StartConfig = Field(default_factory=StartConfig)
+    leash: LeashConfig = Field(default_factory=LeashConfig)
     min_start_steps: int = Field(10, ge=1, description="RSI leaves at least this many control steps before the clip's end.")
     clip_sampling: Literal["uniform", "duration"] = Field("duration", description="How a clip is drawn per episode.")
     friction: float = Field(1.0, gt=0, description="Nominal ground/foot lateral friction.")
@@ -159,6 +257,9 @@ class EnvConfig(Section):
         if self.mujoco.solref[0] < 2 * self.sim_dt - 1e-12:
             raise ValueError(f"mujoco.solref: the contact time constant {self.mujoco.solref[0]} s is below 2 x sim_dt "
                              f"({2 * self.sim_dt:g} s), which MuJoCo would silently raise to it")
+        if self.payload_kg + self.randomization.payload_kg[1] > 40:
+            raise ValueError(f"payload_kg ({self.payload_kg}) + randomization.payload_kg high "
+                             f"({self.randomization.payload_kg[1]}) exceeds the 40 kg load test")
         if any(h < 1 for h in self.ref_horizon):
             raise ValueError(f"ref_horizon entries must be >= 1, got {self.ref_horizon}")
         return self
@@ -172,6 +273,17 @@ class EnvConfig(Section):
     def max_episode_length(self) -> int:
         """Time limit in control steps."""
         return int(round(self.episode_seconds / self.control_dt))
+
+    def nominal_episodes(self) -> EnvConfig:
+        """This section with the training-only episode shaping off: no clip switches, no rest or Stand starts,
+        no pushes (what the evaluation and the zero-action hold run: one clip per episode, from RSI)."""
+        if not (self.switch.enabled or self.start.rest or self.start.stand or self.randomization.push.enabled):
+            return self
+        dr = self.randomization
+        return self.model_copy(update={
+            "switch": self.switch.model_copy(update={"enabled": False}),
+            "start": self.start.model_copy(update={"rest": 0.0, "stand": 0.0}),
+            "randomization": dr.model_copy(update={"push": dr.push.model_copy(update={"enabled": False})})})
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (rsl-rl's log writers store ``env_cfg.to_dict()``)."""

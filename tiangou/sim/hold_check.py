@@ -39,9 +39,15 @@ def zero_action_hold(clip: MotionClip, cfg: EnvConfig, starts: int = 8, seconds:
     """Hold ``clip`` with zero actions from ``starts`` RSI starts for ``seconds`` each (see module docstring).
 
     ``cfg``: the env section (its PD, torque limit, gravity offset, safety clamp, loop settings); RSI is on
-    and domain randomisation off here whatever it says."""
-    cfg = cfg.model_copy(update={"episode_seconds": float(seconds), "rsi": True,
-                                 "randomization": cfg.randomization.model_copy(update={"enabled": False})})
+    and domain randomisation off here whatever it says, episodes are nominal
+    (:meth:`~tiangou.sim.config.EnvConfig.nominal_episodes`: one clip, no switches) and the endings are the
+    paper's (root distance, tilt, contact: no heading termination, no leash), so the figures do not depend
+    on the training options of beyond-the-paper presets."""
+    cfg = cfg.nominal_episodes().model_copy(update={
+        "episode_seconds": float(seconds), "rsi": True,
+        "randomization": cfg.randomization.model_copy(update={"enabled": False}),
+        "termination": cfg.termination.model_copy(update={"max_heading_error": None}),
+        "leash": cfg.leash.model_copy(update={"enabled": False})})
     batch = ImitationBatch([clip], starts, cfg, seed=seed)
     try:
         steps = cfg.max_episode_length

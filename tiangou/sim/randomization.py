@@ -18,10 +18,14 @@ class EpisodePhysics:
     latency_steps: int
 
 
-def sample_physics(cfg: EnvConfig, base_mass0: float, rng: np.random.Generator) -> EpisodePhysics:
+def sample_physics(cfg: EnvConfig, base_mass0: float, rng: np.random.Generator,
+                   payload_high: float | None = None) -> EpisodePhysics:
     """Nominal physics, or a draw from ``cfg.randomization`` when it is enabled.
 
-    The payload is added on top of the (possibly scaled) trunk mass: base = m₀ · scale + payload.
+    The payload is added on top of the (possibly scaled) trunk mass: base = m₀ · scale + payload, the
+    payload being ``env.payload_kg`` plus a draw from ``randomization.payload_kg`` (its top capped at
+    ``payload_high`` when given). A zero-width payload range draws nothing, so the other draws stay
+    as they were before payloads were randomised.
     """
     dr = cfg.randomization
     if not dr.enabled:
@@ -29,4 +33,7 @@ def sample_physics(cfg: EnvConfig, base_mass0: float, rng: np.random.Generator) 
     friction = float(rng.uniform(*dr.friction))
     scale = float(rng.uniform(*dr.mass_scale))
     latency = float(rng.uniform(*dr.latency))
-    return EpisodePhysics(friction, base_mass0 * scale + cfg.payload_kg, int(round(latency / cfg.sim_dt)))
+    lo, hi = dr.payload_kg
+    hi = hi if payload_high is None else max(lo, min(hi, payload_high))
+    payload = cfg.payload_kg + (float(rng.uniform(lo, hi)) if hi > lo else lo)
+    return EpisodePhysics(friction, base_mass0 * scale + payload, int(round(latency / cfg.sim_dt)))

@@ -7,6 +7,9 @@ with hats for the reference, θ the angle between reference and actual base orie
 s = (S₀ / body length)² the size normalisation (1 when disabled). The weights sum to 1 in the
 paper (0.6, 0.1, 0.15, 0.15), so the reward is 1 when the state equals the reference.
 
+Beyond the paper, ``reward.command.weight`` λ blends in a command-tracking term
+(:func:`command_kernel`): r = (1 − λ) r_Eq.13 + λ r_command; λ = 0 is Eq. 13 alone.
+
 States are rows of 37 numbers (q, dq, pos, quat, lin_vel, ang_vel; :data:`STATE_SLICES`), so one
 subtraction, one square and one segmented sum give every error; the kernel scales are a (6, 4)
 matrix. This keeps the per-step cost to a dozen numpy calls whatever the batch size.
@@ -16,10 +19,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from tiangou.sim.config import RewardConfig
+from tiangou.sim.config import CommandRewardConfig, RewardConfig
 from tiangou.sim.worlds import STATE_SLICES
 
-TERM_NAMES: tuple[str, ...] = ("pose", "velocity", "root_pose", "root_velocity")
+TERM_NAMES: tuple[str, ...] = ("pose", "velocity", "root_pose", "root_velocity", "command")
+#: the four kernels of Eq. 13 (``command`` is the task term of :func:`command_kernel`, beyond the paper)
+IMITATION_TERMS = TERM_NAMES[:4]
 _SEGMENTS = np.array([s.start for s in STATE_SLICES.values()])  # q, dq, pos, quat, lin_vel, ang_vel
 
 
@@ -64,6 +69,17 @@ class ImitationReward:
         return err
 
     def __call__(self, state: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(B, 5): the total reward then the kernels in :data:`TERM_NAMES` order; and the errors (B, 6)."""
+        """(B, 5): the Eq. 13 reward then its four kernels (:data:`IMITATION_TERMS`); and the errors (B, 6)."""
         err = self.errors(state, ref)
         return np.exp(err @ self.exponents) @ self._total_and_terms, err
+
+
+def command_kernel(cfg: CommandRewardConfig, command: np.ndarray, planar: np.ndarray, yaw_rate: np.ndarray) -> np.ndarray:
+    """The command-tracking term (B,) of :class:`tiangou.sim.config.CommandRewardConfig`: 1 at the command.
+
+    ``command`` (B, 3): forward, lateral [m/s], yaw rate [rad/s]; ``planar`` (B, 2) the base's heading-
+    frame velocity [m/s]; ``yaw_rate`` (B,) [rad/s].
+    """
+    lin = np.exp(-np.sum(np.square(planar - command[:, :2]), axis=1) / cfg.sigma_lin)
+    yaw = np.exp(-np.square(yaw_rate - command[:, 2]) / cfg.sigma_yaw)
+    return (1.0 - cfg.yaw_share) * lin + cfg.yaw_share * yaw
