@@ -1,6 +1,7 @@
 # PPO imitation training: the baseline of the paper's Tables I and II (section `ppo`).
-# Batch size is the mini-batch size; rsl-rl gets num_mini_batches = num_envs * num_steps_per_env / batch_size
-# (rounded to the nearest integer, see tiangou/learn/rsl_config.py).
+# Batch size is read as batch_reading says (tiangou/learn/rsl_config.py): samples (the default) makes it the
+# mini-batch size, rsl-rl gets num_mini_batches = num_envs * num_steps_per_env / batch_size (rounded to the nearest
+# integer); minibatches makes it the number of mini-batches per update.
 activation: relu
 actor_hidden_dims: [512, 512]
 critic_hidden_dims: [512, 512]
@@ -10,6 +11,7 @@ desired_kl: 0.01         # used by the adaptive schedule only
 clip_param: 0.2
 num_learning_epochs: 1
 batch_size: 64
+batch_reading: samples   # samples: samples per mini-batch | minibatches: mini-batches per update (the paper does not say)
 gamma: 0.95
 lam: 0.95
 # not in the paper's tables: rsl-rl settings held fixed

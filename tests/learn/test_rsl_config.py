@@ -75,3 +75,38 @@ def test_bad_values_are_rejected_naming_the_key():
 def test_iterations_cover_the_budget():
     t = TrainConfig(num_envs=16, num_steps_per_env=24, total_env_steps=1000)
     assert t.batch_per_iteration == 384 and t.iterations == 3  # ceil(1000 / 384)
+
+
+@pytest.mark.parametrize(("reading", "count", "size"), [("samples", 48, 32), ("minibatches", 32, 48)])
+def test_batch_reading_gives_the_stated_minibatch_count(reading, count, size):
+    """64 envs x 24 steps = 1536 samples, batch size 32: 48 mini-batches of 32 samples, or 32 of 48."""
+    plan = minibatch_plan(64, 24, 32, reading)
+    assert (plan.num_mini_batches, plan.mini_batch_size, plan.unused, plan.reading) == (count, size, 0, reading)
+    assert plan.exact
+    ppo = PPOConfig(batch_size=32, batch_reading=reading)
+    assert train_cfg(ppo, TrainConfig(num_envs=64, num_steps_per_env=24))["algorithm"]["num_mini_batches"] == count
+
+
+def test_minibatch_reading_caps_at_the_rollout_and_reports_leftovers():
+    assert minibatch_plan(2, 8, 32, "minibatches").num_mini_batches == 16  # 16 samples: 16 mini-batches of one
+    plan = minibatch_plan(10, 10, 64, "minibatches")
+    assert (plan.num_mini_batches, plan.mini_batch_size, plan.unused) == (64, 1, 36) and not plan.exact
+    with pytest.raises(ValueError, match="batch reading"):
+        minibatch_plan(10, 10, 64, "rows")
+
+
+def test_default_batch_reading_keeps_the_ppo_hash():
+    """At its default the reading is left out of the section's dump, so cache keys and study files stand."""
+    from tiangou.config import stable_hash
+
+    cfg = load_config()
+    assert cfg.ppo.batch_reading == "samples" and "batch_reading" not in cfg.ppo.model_dump(mode="json")
+    dump = cfg.ppo.model_dump(mode="json")
+    assert set(dump) == set(PPOConfig.model_fields) - {"batch_reading"}  # every other field, as before the key
+    assert cfg.hash("ppo") == stable_hash(dump)
+    other = load_config(None, ["ppo.batch_reading=minibatches"])
+    assert other.ppo.model_dump(mode="json")["batch_reading"] == "minibatches"
+    assert other.hash("ppo") != cfg.hash("ppo")
+    assert PPOConfig.model_validate(other.ppo.model_dump(mode="json")).batch_reading == "minibatches"
+    with pytest.raises(ConfigError, match="ppo.batch_reading"):
+        load_config(None, ["ppo.batch_reading=rows"]).ppo

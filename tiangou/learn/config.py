@@ -9,9 +9,9 @@ from ``conf/ppo/baseline.yaml`` (Tables I/II baseline); ``conf/ppo/paper_optimum
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, SerializerFunctionWrapHandler, field_validator, model_serializer, model_validator
 
 from tiangou.config import Section
 
@@ -68,7 +68,14 @@ class PPOConfig(Section):
     desired_kl: float = Field(0.01, gt=0, description="Target KL of the adaptive schedule.")
     clip_param: float = Field(0.2, gt=0, description="PPO clipping threshold epsilon of Eq. 11.")
     num_learning_epochs: int = Field(1, ge=1, description="Optimisation epochs over each rollout.")
-    batch_size: int = Field(64, ge=1, description="Samples per mini-batch (mapped to num_mini_batches).")
+    batch_size: int = Field(64, ge=1, description=(
+        "The paper's batch size (Table II: 32-256), read as batch_reading says: samples per mini-batch "
+        "(mapped to num_mini_batches), or the mini-batch count itself."))
+    batch_reading: Literal["samples", "minibatches"] = Field("samples", description=(
+        "What batch_size counts. samples: samples per mini-batch, num_mini_batches = num_envs * num_steps_per_env "
+        "/ batch_size (rounded); minibatches: num_mini_batches = batch_size (capped at the rollout). Left out of "
+        "the section's dump and hash at its default, so cache keys and BO study files made before it stand "
+        "(tiangou/learn/rsl_config.py)."))
     gamma: float = Field(0.95, gt=0, le=1, description="Discount factor of Eq. 1.")
     lam: float = Field(0.95, ge=0, le=1, description="GAE lambda.")
     entropy_coef: float = Field(0.0, ge=0, description="Entropy bonus weight.")
@@ -83,6 +90,15 @@ class PPOConfig(Section):
         if not v or any(w < 1 for w in v):
             raise ValueError("hidden sizes must be a non-empty list of positive integers")
         return v
+
+    @model_serializer(mode="wrap")
+    def _omit_default_reading(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """The dump without ``batch_reading`` at its default: the section's hash (every train cache key, every BO
+        study file name) is what it was before the key existed."""
+        data = handler(self)
+        if isinstance(data, dict) and data.get("batch_reading") == "samples":
+            del data["batch_reading"]
+        return data
 
     @property
     def history(self) -> int | None:

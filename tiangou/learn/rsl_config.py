@@ -7,6 +7,13 @@ which keeps each mini-batch as close to the requested size as possible: rsl-rl t
 ``N // num_mini_batches`` samples per mini-batch and leaves the last ``N mod num_mini_batches``
 samples of the rollout out of the update (fewer than one per mini-batch). A ``batch_size`` larger
 than ``N`` means one mini-batch of the whole rollout. :func:`minibatch_plan` reports all three.
+
+That is the ``samples`` reading of the paper's "batch size" (Table II: 32–256), the default of
+``ppo.batch_reading``. The paper does not say which it means; under ``minibatches`` the batch size
+*is* the mini-batch count per update (``num_mini_batches = batch_size``, each of ``N // batch_size``
+samples, the last ``N mod batch_size`` left out); a count above ``N`` is capped at ``N`` (mini-batches
+of one sample). At 64 envs × 24 steps (N = 1536), batch size 32 gives 48 mini-batches of 32 samples
+under ``samples`` and 32 mini-batches of 48 samples under ``minibatches``.
 """
 
 from __future__ import annotations
@@ -30,20 +37,31 @@ class MiniBatchPlan:
     num_mini_batches: int  #: what rsl-rl is given
     mini_batch_size: int  #: samples per mini-batch actually used
     unused: int  #: samples of each rollout left out of the update
+    reading: str = "samples"  #: what ``requested`` counts: samples per mini-batch, or mini-batches (ppo.batch_reading)
 
     @property
     def exact(self) -> bool:
-        return self.unused == 0 and self.mini_batch_size == self.requested
+        got = self.mini_batch_size if self.reading == "samples" else self.num_mini_batches
+        return self.unused == 0 and got == self.requested
 
 
-def minibatch_plan(num_envs: int, num_steps_per_env: int, batch_size: int) -> MiniBatchPlan:
-    """The mini-batch count for a requested mini-batch size (see the module docstring)."""
+#: what ``ppo.batch_size`` may mean (``ppo.batch_reading``)
+BATCH_READINGS = ("samples", "minibatches")
+
+
+def minibatch_plan(num_envs: int, num_steps_per_env: int, batch_size: int, reading: str = "samples") -> MiniBatchPlan:
+    """The mini-batch count for a requested batch size, read as ``reading`` (see the module docstring)."""
     if min(num_envs, num_steps_per_env, batch_size) < 1:
         raise ValueError("num_envs, num_steps_per_env and batch_size must be positive")
+    if reading not in BATCH_READINGS:
+        raise ValueError(f"batch reading {reading!r}: expected one of {', '.join(BATCH_READINGS)}")
     rollout = num_envs * num_steps_per_env
-    count = max(1, math.floor(rollout / batch_size + 0.5))  # round half up, not to even
+    if reading == "samples":
+        count = max(1, math.floor(rollout / batch_size + 0.5))  # round half up, not to even
+    else:
+        count = min(batch_size, rollout)
     size = rollout // count
-    return MiniBatchPlan(rollout, batch_size, count, size, rollout - count * size)
+    return MiniBatchPlan(rollout, batch_size, count, size, rollout - count * size, reading)
 
 
 #: ``ppo.arch`` → the rsl-rl model class of the actor and of the critic
@@ -87,7 +105,7 @@ def train_cfg(ppo: PPOConfig, train: TrainConfig, logger: dict[str, Any] | None 
     config (``{"class_name": "module:Class", **kwargs}``); None means tensorboard if a log dir is
     given to the runner.
     """
-    plan = minibatch_plan(train.num_envs, train.num_steps_per_env, ppo.batch_size)
+    plan = minibatch_plan(train.num_envs, train.num_steps_per_env, ppo.batch_size, ppo.batch_reading)
     actor, critic = model_cfgs(ppo)
     cfg: dict[str, Any] = {
         "num_steps_per_env": train.num_steps_per_env,

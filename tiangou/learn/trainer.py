@@ -84,7 +84,7 @@ class PolicyTrainer:
         from rsl_rl.runners import OnPolicyRunner
 
         self.env, self.ppo, self.train = env, ppo, train
-        self.plan = minibatch_plan(env.num_envs, train.num_steps_per_env, ppo.batch_size)
+        self.plan = minibatch_plan(env.num_envs, train.num_steps_per_env, ppo.batch_size, ppo.batch_reading)
         self.cfg = train_cfg(ppo, train.model_copy(update={"num_envs": env.num_envs}), logger)
         self.quiet = not verbose
         if train.torch_threads:
