@@ -109,4 +109,4 @@ def test_default_batch_reading_keeps_the_ppo_hash():
     assert other.hash("ppo") != cfg.hash("ppo")
     assert PPOConfig.model_validate(other.ppo.model_dump(mode="json")).batch_reading == "minibatches"
     with pytest.raises(ConfigError, match="ppo.batch_reading"):
-        load_config(None, ["ppo.batch_reading=rows"]).ppo
+        load_config(None, ["ppo.batch_reading=rows"]).section("ppo")
