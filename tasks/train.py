@@ -32,21 +32,23 @@ def _configs(ppo: dict, train: dict, env: dict) -> tuple[PPOConfig, TrainConfig,
 
 
 def _run_training(run: TrackedRun, ppo: dict, train: dict, env: dict, clip_paths: list[str],
-                  resume_from: str | None, progress: Callable | None) -> dict[str, Any]:
+                  resume_from: str | None, progress: Callable | None, wall_budget_s: float | None = None
+                  ) -> dict[str, Any]:
     import tasks.mlflow_writer  # noqa: F401 - the writer rsl-rl loads by WRITER (and in this stage's cache key)
     from tiangou.learn import reference_clips, train_policy
 
     p, t, e = _configs(ppo, train, env)
     log_dir = str(state_dir() / "train" / run.run_id)
     clips = reference_clips(clip_paths, e.robot)
-    run.set_tags({"stage": "train", "minibatch.requested": p.batch_size})
+    run.set_tags({"stage": "train", "minibatch.requested": p.batch_size, "minibatch.reading": p.batch_reading})
     outcome = train_policy(p, t, e, clips, log_dir, logger={"class_name": WRITER, "run_id": run.run_id},
-                           resume_from=resume_from, on_iteration=progress)
+                           resume_from=resume_from, on_iteration=progress, wall_budget_s=wall_budget_s)
     curve = outcome.curve()
     run.log_dict(curve, "learning_curve.json")
     summary = outcome.summary()
     run.log_dict(summary, "train_summary.json")
     run.log_metrics({"env_steps": outcome.env_steps, "train_seconds": outcome.seconds,
+                     "learn_seconds": outcome.learn_seconds,
                      "minibatch.size": outcome.plan.mini_batch_size, "minibatch.unused": outcome.plan.unused,
                      "minibatch.count": outcome.plan.num_mini_batches}, step=outcome.iterations)
     return {**summary, "curve": curve, "mlflow_run_id": run.run_id, "log_dir": log_dir}
@@ -112,28 +114,38 @@ def export_task(checkpoint: Path, ppo: dict, train: dict, env: dict, clip_paths:
 
 
 def train_and_evaluate(ppo: dict, train: dict, env: dict, clip_paths: list[str], _experiment: str,
-                       _parent_run_id: str | None = None) -> dict[str, Any]:
+                       _parent_run_id: str | None = None, wall_budget_s: float | None = None,
+                       untrained: bool = False) -> dict[str, Any]:
     """The BO trial objective: train, then evaluate, in one MLflow run; never raises on divergence.
 
     Returns ``{"average_return": float | None, "status": "ok" | "failed", "reason": str | None,
-    "mlflow_run_id": str, "checkpoint": str | None, "env_steps": int, "metrics": dict}``. A NaN/inf
-    run (:class:`TrainingDiverged`) gives ``status: "failed"`` and its MLflow run ends FAILED with
+    "mlflow_run_id": str, "checkpoint": str | None, "env_steps": int, "learn_seconds": float, "metrics": dict}``,
+    and ``"untrained_return"`` (the untrained policy, ``model_0.pt``, evaluated the same way) when
+    ``untrained``. ``wall_budget_s``: train for that many wall-clock seconds instead of ``train.total_env_steps``.
+    A NaN/inf run (:class:`TrainingDiverged`) gives ``status: "failed"`` and its MLflow run ends FAILED with
     the reason in the ``error`` tag; any other exception propagates (a bug, not a bad trial).
     """
     config = {"ppo": ppo, "train": train, "env": env, "clips": clip_paths}
     holder: dict[str, str] = {}
+    extra: dict[str, Any] = {}
     try:
         with tracked_run(_experiment, "trial", config=config, parent_run_id=_parent_run_id,
-                         tags={"stage": "trial"}) as run:
+                         tags={"stage": "trial", **({"wall_budget_s": wall_budget_s} if wall_budget_s else {})}) as run:
             holder["run_id"] = run.run_id
-            trained = _run_training(run, ppo, train, env, clip_paths, None, None)
+            trained = _run_training(run, ppo, train, env, clip_paths, None, None, wall_budget_s)
             metrics = _run_evaluation(run, trained["checkpoint"], ppo, train, env, clip_paths)
             run.log_metrics({"average_return": metrics["average_return"]})
+            if untrained:
+                before = _run_evaluation(run, trained["initial_checkpoint"], ppo, train, env, clip_paths,
+                                         prefix="untrained")
+                extra["untrained_return"] = before["average_return"]
+                run.log_metrics({"untrained_return": before["average_return"]})
     except TrainingDiverged as exc:
         return {"average_return": None, "status": "failed", "reason": str(exc), "mlflow_run_id": holder.get("run_id"),
-                "checkpoint": None, "env_steps": 0, "metrics": {}}
+                "checkpoint": None, "env_steps": 0, "learn_seconds": 0.0, "metrics": {}}
     return {"average_return": metrics["average_return"], "status": "ok", "reason": None, "mlflow_run_id": run.run_id,
-            "checkpoint": trained["checkpoint"], "env_steps": trained["env_steps"], "metrics": metrics}
+            "checkpoint": trained["checkpoint"], "env_steps": trained["env_steps"],
+            "learn_seconds": trained["learn_seconds"], "metrics": metrics, **extra}
 
 
 train_and_evaluate_task = task(name="train-and-evaluate")(train_and_evaluate)

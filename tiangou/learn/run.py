@@ -34,6 +34,8 @@ class TrainOutcome:
     history: list[IterationStats] = field(default_factory=list)
     actor_parameters: int = 0  #: trainable parameters of the actor (its std included)
     critic_parameters: int = 0
+    learn_seconds: float = 0.0  #: wall time of the PPO loop alone (rollouts, updates, its checkpoints) [s]
+    wall_budget_s: float | None = None  #: the wall-clock budget that ended the loop (None: the env-step budget)
 
     def curve(self) -> list[dict[str, Any]]:
         """The learning curve: one row per iteration of this call (wall times of its rollout and update [s])."""
@@ -47,14 +49,22 @@ class TrainOutcome:
         return {"checkpoint": self.checkpoint, "initial_checkpoint": self.initial_checkpoint,
                 "iterations": self.iterations, "env_steps": self.env_steps, "seconds": self.seconds,
                 "learning_rate": self.learning_rate, "minibatch_plan": asdict(self.plan),
-                "actor_parameters": self.actor_parameters, "critic_parameters": self.critic_parameters}
+                "actor_parameters": self.actor_parameters, "critic_parameters": self.critic_parameters,
+                "learn_seconds": self.learn_seconds, "wall_budget_s": self.wall_budget_s}
+
+
+#: the iteration count of a wall-clock budget: the deadline ends the loop, never this
+UNBOUNDED_ITERATIONS = 10**12
 
 
 def train_policy(ppo: PPOConfig, train: TrainConfig, env_cfg: Any, clips: list[MotionClip], log_dir: str,
                  logger: dict[str, Any] | None = None, resume_from: str | None = None,
                  on_iteration: Callable[[IterationStats], None] | None = None,
-                 verbose: bool = False) -> TrainOutcome:
+                 verbose: bool = False, wall_budget_s: float | None = None) -> TrainOutcome:
     """Train until ``train.total_env_steps`` (counting steps done before a resume), checkpoint, return.
+
+    ``wall_budget_s``: train for this many wall-clock seconds instead (the PPO loop's time; the iteration
+    under way when it runs out finishes, at least one runs), whatever ``train.total_env_steps`` says.
 
     Writes ``model_0.pt`` (the untrained policy, for the before/after evaluation) unless resuming,
     a checkpoint every ``train.save_interval`` iterations and ``model_<iterations>.pt`` at the end.
@@ -71,13 +81,19 @@ def train_policy(ppo: PPOConfig, train: TrainConfig, env_cfg: Any, clips: list[M
             trainer.load(resume_from)
         else:
             initial = trainer.save(os.path.join(log_dir, "model_0.pt"))
-        history = trainer.learn(max(0, train.iterations - trainer.iteration), on_iteration)
+        loop_start = time.perf_counter()
+        if wall_budget_s is None:
+            history = trainer.learn(max(0, train.iterations - trainer.iteration), on_iteration)
+        else:
+            history = trainer.learn(UNBOUNDED_ITERATIONS, on_iteration, deadline=loop_start + wall_budget_s)
+        learn_seconds = time.perf_counter() - loop_start
         trainer.close()
         final = os.path.join(log_dir, f"model_{trainer.iteration}.pt")
         alg = trainer.runner.alg
         return TrainOutcome(final, initial, trainer.iteration, trainer.env_steps, time.perf_counter() - start,
                             trainer.plan, trainer.learning_rate, history,
-                            sum(p.numel() for p in alg.actor.parameters()), sum(p.numel() for p in alg.critic.parameters()))
+                            sum(p.numel() for p in alg.actor.parameters()), sum(p.numel() for p in alg.critic.parameters()),
+                            learn_seconds, wall_budget_s)
     finally:
         close = getattr(env, "close", None)
         if close is not None:

@@ -154,9 +154,13 @@ class PolicyTrainer:
         self.env_steps = int(infos.get("env_steps", self.iteration * self.plan.rollout))
         self.runner.logger.tot_timesteps = self.env_steps
 
-    def learn(self, iterations: int, on_iteration: Callable[[IterationStats], None] | None = None
-              ) -> list[IterationStats]:
-        """Run ``iterations`` PPO iterations (rollout of ``num_steps_per_env`` steps, then an update)."""
+    def learn(self, iterations: int, on_iteration: Callable[[IterationStats], None] | None = None,
+              deadline: float | None = None) -> list[IterationStats]:
+        """Run ``iterations`` PPO iterations (rollout of ``num_steps_per_env`` steps, then an update).
+
+        ``deadline``: a :func:`time.perf_counter` time; no iteration starts after it (the one under way
+        finishes), so a wall-clock budget ends the loop before ``iterations`` (at least one runs).
+        """
         runner, alg, env = self.runner, self.runner.alg, self.env
         device = self.train.device
         self._ensure_writer()
@@ -205,6 +209,8 @@ class PolicyTrainer:
                 self.save(os.path.join(self.log_dir, f"model_{self.iteration}.pt"))
             if on_iteration is not None:
                 on_iteration(stats)
+            if deadline is not None and time.perf_counter() >= deadline:
+                break
         return history
 
     def _ensure_writer(self) -> None:
