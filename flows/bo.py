@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 import traceback
 from collections.abc import Iterator, Sequence
@@ -38,12 +39,30 @@ from tasks.bo import TRACEBACK_ATTR, bo_trial, check_objective, ppo_overrides
 from tasks.tracking import flow_experiment, markdown_table, tracked_run
 from tiangou.bo import SearchSpace, Study
 from tiangou.bo.report import convergence_plot, sampling_heatmap, write_posterior_table
-from tiangou.config import load_config, stable_hash
-from tiangou.errors import ConfigError
+from tiangou.config import deep_merge, load_config, stable_hash
+from tiangou.errors import ConfigError, DataError
 from tiangou.paths import conf_dir, state_dir
 
 #: bo keys that do not change what a study is (so changing them continues the same study)
 RUN_ONLY_KEYS = ("trials", "workers", "dask_address", "resume", "retrain_best")
+#: bo keys that change what a trial does, hashed through the trial settings (:func:`trial_settings`) instead of
+#: the ``bo`` section: there they appear only when they do something (``bo.env`` merged into ``env``, ``cost``
+#: only when it is not ``none``), so a study made before they existed keeps its file name
+SETTINGS_KEYS = ("env", "cost", "wall_budget_s")
+
+
+def trial_env(cfg: Any) -> dict[str, Any]:
+    """The env section of every trial: ``env`` with ``bo.env`` merged in, validated (errors name ``bo.env``)."""
+    from tiangou.sim.config import EnvConfig
+
+    env = cfg.env.model_dump(mode="json")
+    if not cfg.bo.env:
+        return env
+    try:
+        return EnvConfig.model_validate(deep_merge(env, cfg.bo.env)).model_dump(mode="json")
+    except ValueError as exc:
+        raise ConfigError(f"bo.env: the trials' env overrides {cfg.bo.env} do not make a valid env section: "
+                          f"{exc}") from None
 
 
 def trial_settings(cfg: Any, space: SearchSpace) -> dict[str, Any]:
@@ -52,14 +71,95 @@ def trial_settings(cfg: Any, space: SearchSpace) -> dict[str, Any]:
     if bo.objective == "synthetic":
         return {"space": space.to_dict(), "synthetic": bo.synthetic.model_dump(mode="json")}
     train = {**cfg.train.model_dump(mode="json"), **bo.train}
-    return {"ppo": cfg.ppo.model_dump(mode="json"), "train": train, "env": cfg.env.model_dump(mode="json"),
-            "clips": [str(c) for c in train.get("clips", [])]}
+    settings = {"ppo": cfg.ppo.model_dump(mode="json"), "train": train, "env": trial_env(cfg),
+                "clips": [str(c) for c in train.get("clips", [])]}
+    if bo.cost != "none":  # absent at the default: the settings (and the study's hash) are what they were
+        settings["cost"] = {"mode": bo.cost, **({"wall_budget_s": bo.wall_budget_s} if bo.cost == "wall_budget" else {})}
+    return settings
 
 
 def study_path(cfg: Any, settings: dict[str, Any]) -> Path:
-    """``<state>/bo/<study>-<hash>.json``: the hash covers the study's definition and its objective."""
-    key = {k: v for k, v in cfg.bo.model_dump(mode="json").items() if k not in RUN_ONLY_KEYS}
+    """``<state>/bo/<study>-<hash>.json``: the hash covers the study's definition and its objective.
+
+    :data:`RUN_ONLY_KEYS` are left out (they do not change the study); :data:`SETTINGS_KEYS` enter through
+    ``settings`` only, and there only when they are not at their defaults.
+    """
+    key = {k: v for k, v in cfg.bo.model_dump(mode="json").items() if k not in RUN_ONLY_KEYS + SETTINGS_KEYS}
     return state_dir() / "bo" / f"{cfg.bo.study}-{stable_hash({'bo': key, 'objective': settings})}.json"
+
+
+#: a study file's name: ``<study>-<16 hex digits of the hash>.json``
+STUDY_FILE = re.compile(r"^(?P<study>.+)-(?P<hash>[0-9a-f]{16})\.json$")
+
+
+def study_files() -> list[Path]:
+    """The study state files under ``<state>/bo/``, sorted by name."""
+    folder = state_dir() / "bo"
+    return sorted(p for p in folder.glob("*.json") if STUDY_FILE.match(p.name)) if folder.is_dir() else []
+
+
+def configured_study(preset: str | None, overrides: Sequence[str]) -> Path:
+    """The study file that ``run_bo(preset, overrides)`` would run or resume (nothing is run)."""
+    cfg = load_config(preset, overrides)
+    space = SearchSpace.from_yaml(cfg.bo.space)
+    check_study_config(cfg, space)
+    return study_path(cfg, trial_settings(cfg, space))
+
+
+def _listing(files: list[Path]) -> str:
+    return ", ".join(p.name for p in files) if files else "none"
+
+
+def find_study(ref: str) -> Path:
+    """The study file ``ref`` names: a path (it has a ``/`` or ends in ``.json``: as given, else under
+    ``<state>/bo/``) or a study name (the one ``<state>/bo/<name>-<hash>.json``).
+
+    :class:`ConfigError` naming the study and the files found when there is none, or several for a name.
+    """
+    folder = state_dir() / "bo"
+    if "/" in ref or ref.endswith(".json"):
+        for p in (Path(ref).expanduser(), folder / ref):
+            if p.is_file():
+                return p
+        raise ConfigError(f"study {ref!r}: no such study file (nor under {folder}); study files found there: "
+                          f"{_listing(study_files())}")
+    mine = [p for p in study_files() if STUDY_FILE.match(p.name)["study"] == ref]  # type: ignore[index]
+    if not mine:
+        raise ConfigError(f"study {ref!r}: no study file {folder}/{ref}-<hash>.json; study files found there: "
+                          f"{_listing(study_files())}")
+    if len(mine) > 1:
+        raise ConfigError(f"study {ref!r}: {len(mine)} study files of that name under {folder} ({_listing(mine)}), "
+                          f"one per configuration; name one: study:<path>")
+    return mine[0]
+
+
+def study_best(path: Path) -> dict[str, Any]:
+    """What the final training takes from the study at ``path``: h* (the highest posterior mean, as the study's
+    summary reports it) as PPO fields, and where it came from: the study's name and file, the completed trial
+    that observed h* (the best of them when it ran more than once; None when h* was never run) and its value,
+    h*'s posterior mean, the trial counts.
+
+    :class:`ConfigError` naming the study when the file cannot be read or has no completed trial.
+    """
+    try:
+        study = Study.load(path)
+    except DataError as exc:
+        raise ConfigError(f"study file {path}: {exc}") from None
+    m = STUDY_FILE.match(path.name)
+    name = m["study"] if m else path.stem
+    if not study.completed():
+        raise ConfigError(f"study {name!r} ({path}) has no completed trial ({len(study.trials)} trials: "
+                          f"{len(study.failed())} failed, {len(study.pending())} pending), so it has no best "
+                          f"configuration")
+    index = study.best_index()
+    best = study.space.config(index)
+    runs = [t for t in study.completed() if t.index == index]
+    trial = max(runs, key=lambda t: t.value) if runs else None
+    return {"study": name, "file": str(path), "config": best, "ppo": ppo_overrides(best, source=str(path)),
+            "trial": trial.id if trial else None, "value": trial.value if trial else None,
+            "average_return": (trial.extra.get("average_return", trial.value) if trial else None),
+            "posterior_mean": float(study.gp.mean()[index]),
+            "complete": len(study.completed()), "failed": len(study.failed()), "trials": len(study.trials)}
 
 
 @contextmanager
@@ -83,8 +183,12 @@ def space_file(cfg: Any) -> Path:
 def check_study_config(cfg: Any, space: SearchSpace) -> None:
     """Errors every trial would hit, before any runs: the objective's name, the space's PPO keys."""
     check_objective(cfg.bo.objective)
+    if cfg.bo.cost != "none" and cfg.bo.objective != "train":
+        raise ConfigError(f"bo.cost={cfg.bo.cost} needs bo.objective=train (a trial that trains), "
+                          f"not {cfg.bo.objective!r}")
     if cfg.bo.objective == "train":
         ppo_overrides(space.config(0), source=str(space_file(cfg)))  # every grid point has the same keys
+        trial_env(cfg)
 
 
 def _log_artifacts(parent: Any, study: Study) -> None:
@@ -131,7 +235,9 @@ def run_trials(study: Study, target: int, workers: int, objective: str, settings
             crash = crash or exc
             continue
         if res["status"] == "ok":
-            study.observe(trial.config, res["value"], seconds=res["seconds"], mlflow_run_id=res.get("mlflow_run_id"))
+            extra = {k: res[k] for k in ("average_return", "untrained_return", "learn_seconds") if res.get(k) is not None}
+            study.observe(trial.config, res["value"], seconds=res["seconds"], mlflow_run_id=res.get("mlflow_run_id"),
+                          **extra)
             best = max(best, res["value"])
             parent.log_metrics({"trial_value": res["value"], "best_so_far": best}, step=trial.id)
         else:

@@ -4,7 +4,10 @@ Objectives (``bo.objective``):
 
 - ``train``: PPO training for the trial's short budget, then the deterministic evaluation
   (``tasks.train.train_and_evaluate``, imported lazily); the value is the average return. The
-  trial config's keys map onto the PPO config fields by :data:`PPO_FIELDS`.
+  trial config's keys map onto the PPO config fields by :data:`PPO_FIELDS`. ``bo.cost`` (in the
+  settings as ``cost`` when it is not ``none``) changes the budget or the value: ``wall_budget``
+  trains for ``wall_budget_s`` wall-clock seconds instead of an env-step count; ``per_second``
+  makes the value (average return − the untrained policy's) / the training's wall seconds.
 - ``synthetic``: a known function of the grid (:mod:`tiangou.bo.synthetic`) — for the flow's tests
   and the benchmarks only; it says nothing about PPO.
 
@@ -69,16 +72,26 @@ def _train(trial: int, config: dict[str, Any], settings: dict[str, Any], experim
     from tasks.train import train_and_evaluate  # lazily: the synthetic objective needs no torch
 
     ppo = {**settings["ppo"], **ppo_overrides(config)}
+    cost = settings.get("cost") or {"mode": "none"}  # absent: the default, as in studies made before bo.cost
     out = train_and_evaluate(ppo, settings["train"], settings["env"], list(settings["clips"]), experiment,
-                             parent_run_id)
-    if out.get("mlflow_run_id"):
-        run = TrackedRun(out["mlflow_run_id"])
-        run.set_tags({"mlflow.runName": f"trial-{trial:03d}", "bo.trial": trial, "stage": "bo-trial"})
+                             parent_run_id, wall_budget_s=cost.get("wall_budget_s") if cost["mode"] == "wall_budget"
+                             else None, untrained=cost["mode"] == "per_second")
+    run = TrackedRun(out["mlflow_run_id"]) if out.get("mlflow_run_id") else None
+    if run is not None:
+        run.set_tags({"mlflow.runName": f"trial-{trial:03d}", "bo.trial": trial, "stage": "bo-trial",
+                      "bo.cost": cost["mode"]})
         run.log_params({f"trial.{k}": v for k, v in config.items()})
     if out["status"] != "ok":
         return {"value": float("nan"), "error": out.get("reason") or "failed", "mlflow_run_id": out.get("mlflow_run_id")}
-    return {"value": float(out["average_return"]), "mlflow_run_id": out["mlflow_run_id"],
-            "env_steps": out.get("env_steps"), "checkpoint": out.get("checkpoint")}
+    value = float(out["average_return"])
+    if cost["mode"] == "per_second":
+        value = (value - float(out["untrained_return"])) / max(float(out["learn_seconds"]), 1e-9)
+    if run is not None and cost["mode"] != "none":
+        run.log_metrics({"objective_value": value})
+    return {"value": value, "average_return": float(out["average_return"]), "mlflow_run_id": out["mlflow_run_id"],
+            "env_steps": out.get("env_steps"), "learn_seconds": out.get("learn_seconds"),
+            "checkpoint": out.get("checkpoint"),
+            **({"untrained_return": out["untrained_return"]} if "untrained_return" in out else {})}
 
 
 @task(name="bo-trial")

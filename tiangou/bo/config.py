@@ -83,4 +83,14 @@ class BOConfig(Section):
     hierarchical: HierarchicalConfig = Field(default_factory=HierarchicalConfig)
     synthetic: SyntheticConfig = Field(default_factory=SyntheticConfig)
     train: dict[str, Any] = Field(default_factory=dict,
-                                  description="overrides of the PPO config for every trial (e.g. a short budget)")
+                                  description="overrides of the train section for every trial (e.g. a short budget)")
+    env: dict[str, Any] = Field(default_factory=dict, description=(
+        "overrides of the env section for every trial, merged key by key (e.g. {backend: mujoco}: trials on "
+        "MuJoCo, the final training on the env section as it is)"))
+    cost: Literal["none", "wall_budget", "per_second"] = Field("none", description=(
+        "what a trial's cost does to the objective (objective train only). none: each trial trains "
+        "train.total_env_steps (with bo.train) and its value is the average return; wall_budget: each trial "
+        "trains for bo.wall_budget_s wall-clock seconds instead of an env-step count (the iteration under way "
+        "finishes), then is evaluated; per_second: the value is the average return's gain over the untrained "
+        "policy divided by the training's wall seconds (the untrained policy is evaluated too)"))
+    wall_budget_s: float = Field(300.0, gt=0, description="cost wall_budget: training seconds per trial")

@@ -1,0 +1,125 @@
+"""bo.env, bo.cost and ppo.batch_reading: what they change in a study's file name, and what a trial does under each cost."""
+
+from __future__ import annotations
+
+import pytest
+
+from tiangou.errors import ConfigError
+
+#: the bo keys that came with bo.env and bo.cost
+NEW_BO_KEYS = ("env", "cost", "wall_budget_s")
+
+
+def _path(preset, overrides):
+    from flows.bo import study_path, trial_settings
+    from tiangou.bo import SearchSpace
+    from tiangou.config import load_config
+
+    cfg = load_config(preset, overrides)
+    return cfg, study_path(cfg, trial_settings(cfg, SearchSpace.from_yaml(cfg.bo.space)))
+
+
+@pytest.mark.parametrize(("preset", "overrides"), [(None, []), ("quick", []), ("paper", []),
+                                                   ("quick", ["train.clips=[/a/b.parquet]", "bo.study=x"]),
+                                                   (None, ["bo.objective=synthetic"])])
+def test_defaults_keep_the_study_file_name(preset, overrides):
+    """At their defaults the new keys change nothing: the hash is the one of the formula before them."""
+    from flows.bo import RUN_ONLY_KEYS
+    from tiangou.bo import SearchSpace
+    from tiangou.config import stable_hash
+
+    cfg, path = _path(preset, overrides)
+    bo = cfg.bo.model_dump(mode="json")
+    old_key = {k: v for k, v in bo.items() if k not in RUN_ONLY_KEYS and k not in NEW_BO_KEYS}
+    if cfg.bo.objective == "synthetic":
+        old_settings = {"space": SearchSpace.from_yaml(cfg.bo.space).to_dict(), "synthetic": bo["synthetic"]}
+    else:
+        train = {**cfg.train.model_dump(mode="json"), **cfg.bo.train}
+        ppo = cfg.ppo.model_dump(mode="json")
+        assert "batch_reading" not in ppo  # at its default the ppo dump is what it was
+        old_settings = {"ppo": ppo, "train": train, "env": cfg.env.model_dump(mode="json"),
+                        "clips": [str(c) for c in train.get("clips", [])]}
+    assert path.name == f"{cfg.bo.study}-{stable_hash({'bo': old_key, 'objective': old_settings})}.json"
+
+
+def test_cost_env_and_batch_reading_make_other_studies():
+    _, base = _path("quick", [])
+    seen = {base.name}
+    for overrides in (["bo.cost=per_second"], ["bo.cost=wall_budget"], ["bo.cost=wall_budget", "bo.wall_budget_s=60"],
+                      ["bo.env={backend: mujoco}"], ["ppo.batch_reading=minibatches"]):
+        _, path = _path("quick", overrides)
+        assert path.name not in seen, overrides
+        seen.add(path.name)
+    # what does nothing keeps the study: a wall budget under cost none, env overrides equal to the env section
+    assert _path("quick", ["bo.wall_budget_s=60"])[1] == base
+    assert _path("quick", ["bo.env={backend: pybullet}"])[1] == base
+    assert _path("quick", ["ppo.batch_reading=samples"])[1] == base
+
+
+def test_bo_env_reaches_the_trials_only():
+    from flows.bo import trial_settings
+    from tiangou.bo import SearchSpace
+
+    cfg, _ = _path("quick", ["bo.env={backend: mujoco, mujoco: {threads: 2}}"])
+    settings = trial_settings(cfg, SearchSpace.from_yaml(cfg.bo.space))
+    assert settings["env"]["backend"] == "mujoco" and settings["env"]["mujoco"]["threads"] == 2
+    assert settings["env"]["mujoco"]["integrator"] == cfg.env.mujoco.integrator  # merged key by key
+    assert cfg.env.backend == "pybullet"  # the final training's env section is untouched
+    with pytest.raises(ConfigError, match="bo.env"):
+        _path("quick", ["bo.env={backend: bullet}"])
+
+
+def test_cost_needs_the_train_objective():
+    from flows.bo import check_study_config
+    from tiangou.bo import SearchSpace
+    from tiangou.config import load_config
+
+    cfg = load_config(None, ["bo.objective=synthetic", "bo.cost=per_second"])
+    with pytest.raises(ConfigError, match="bo.cost=per_second needs bo.objective=train"):
+        check_study_config(cfg, SearchSpace.from_yaml(cfg.bo.space))
+    with pytest.raises(ConfigError, match="bo.cost"):
+        load_config(None, ["bo.cost=seconds"]).section("bo")
+
+
+#: a trial at its smallest: 32x32 networks, 2 envs x 8 steps, one short evaluation episode
+TINY_SETTINGS = {"train": {"num_envs": 2, "num_steps_per_env": 8, "total_env_steps": 16, "save_interval": 1000,
+                           "eval_episodes": 1, "eval_max_steps": 10}}
+TRIAL = {"activation": "relu", "actor_hidden": [32, 32], "critic_hidden": [32, 32], "learning_rate": 1e-4,
+         "clip": 0.2, "epochs": 1, "batch_size": 8, "gamma": 0.95, "lam": 0.95}
+
+
+def _trial(cost: dict | None):
+    from tasks.bo import bo_trial
+    from tasks.tracking import tracked_run
+    from tiangou.config import load_config
+
+    cfg = load_config(None, [f"train.{k}={v}" for k, v in TINY_SETTINGS["train"].items()])
+    settings = {"ppo": cfg.ppo.model_dump(mode="json"), "train": cfg.train.model_dump(mode="json"),
+                "env": cfg.env.model_dump(mode="json"), "clips": []}
+    if cost:
+        settings["cost"] = cost
+    with tracked_run("tiangou-test-bo-cost", "study") as parent:
+        return bo_trial.fn(0, TRIAL, "train", settings, "tiangou-test-bo-cost", parent.run_id)
+
+
+def test_per_second_cost_divides_the_gain_over_the_untrained_policy():
+    out = _trial({"mode": "per_second"})
+    assert out["status"] == "ok", out
+    gain = out["average_return"] - out["untrained_return"]
+    assert out["value"] == pytest.approx(gain / out["learn_seconds"])
+    from tasks.tracking import client
+
+    run = client().get_run(out["mlflow_run_id"])
+    assert run.data.tags["bo.cost"] == "per_second"
+    assert run.data.metrics["objective_value"] == pytest.approx(out["value"])
+    assert "untrained_return" in run.data.metrics
+
+
+def test_wall_budget_cost_trains_for_seconds_not_steps():
+    out = _trial({"mode": "wall_budget", "wall_budget_s": 1.0})
+    assert out["status"] == "ok", out
+    assert out["learn_seconds"] >= 1.0
+    assert out["env_steps"] > TINY_SETTINGS["train"]["total_env_steps"]  # past the step budget: the clock ended it
+    assert out["value"] == out["average_return"]
+    plain = _trial(None)  # no cost: the step budget, the return as the value
+    assert plain["env_steps"] == 16 and plain["value"] == plain["average_return"] and "untrained_return" not in plain
