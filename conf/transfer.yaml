@@ -4,7 +4,10 @@ train_gaits: [Trot]    # retargeted clips of these gaits train the policy
 variant: car-jl        # CAR without the joint low-pass: on the MPC data JL (eta=0.12 at 100 Hz) lags the IK
                        # by ~80 ms and sinks feet below the ground in 5 of 6 gaits; CAR-JL passes every check
 ablation: true         # the 6 gaits x 7 variants ablation of retarget.ablation
-optimise: false        # Bayesian optimisation of PPO (bo section) before the final training
+ppo_from: baseline     # the final training's PPO configuration: baseline (the ppo section) | bo (run or resume the
+                       # bo section's study on the training clips, train its h*) | study:<name-or-path> (h* of a
+                       # finished study under <state>/bo/, no trials run)
+optimise: false        # the older switch for ppo_from: bo
 register_policy: true         # export (TorchScript + ONNX) and register the policy as train.register_name@alias
 evaluate_policy: true  # the registered policy through the robot agent on the paper's tests (section evaluate); 'champion' moves to it when better
 deploy: false          # push the registered policy to the robot agent at deploy.lcm_url (one must be running)

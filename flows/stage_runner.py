@@ -32,6 +32,7 @@ class StageOutcome:
     metrics: dict[str, Any] = field(default_factory=dict)
     skipped: bool = False
     own_run: bool = False  #: the stage made its own stage run (no "(cached)" run is added for it)
+    tags: dict[str, Any] = field(default_factory=dict)  #: tags of its "(cached)" run when it is a cache hit
 
 
 def is_cached(task: Any, **params: Any) -> bool:
@@ -65,10 +66,11 @@ def record_cached(outcome: StageOutcome, experiment: str, parent_run_id: str, so
     """Give a cached stage a child run under this flow's parent too, pointing at the runs that made it.
 
     A cache hit runs no task body, so without this the parent run of a fully cached flow would
-    show no stages at all.
+    show no stages at all. The run also carries ``outcome.tags`` (what this flow says of the stage).
     """
     from tasks.tracking import tracked_run
 
     with tracked_run(experiment, f"{outcome.name} (cached)", parent_run_id=parent_run_id,
-                     tags={"stage": outcome.name, "cached": "true", "cached_from": ",".join(source_run_ids)}) as run:
+                     tags={**outcome.tags, "stage": outcome.name, "cached": "true",
+                           "cached_from": ",".join(source_run_ids)}) as run:
         run.log_dict({"stage": outcome.name, "cached_from": source_run_ids, "metrics": outcome.metrics}, "cached.json")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from tiangou.config import Section
 from tiangou.render.settings import VideoSettings
@@ -15,7 +15,13 @@ class TransferConfig(Section):
     train_gaits: list[str] = Field(default_factory=lambda: ["Trot"], description="Gaits whose retargeted clips train the policy.")
     variant: str = Field("car-jl", description="Retargeting variant of the training clips (car, car-jl, ik, ...).")
     ablation: bool = Field(True, description="Run the retargeting ablation (gaits x variants of retarget.ablation).")
-    optimise: bool = Field(False, description="Tune PPO by Bayesian optimisation (bo section) before the final training.")
+    ppo_from: str = Field("baseline", description=(
+        "The PPO configuration of the final training. baseline: the ppo section as it is; bo: the bo stage runs "
+        "(or resumes: same configuration, same study file) the study of the bo section on the training clips, then "
+        "the final training takes its best configuration h* (highest posterior mean); study:<name-or-path>: h* of a "
+        "study already run, read from its file (<state>/bo/<name>-<hash>.json by study name, or a path), no trial "
+        "run. The source is recorded on the train stage's run and the flow's run (ppo.source* and hstar.* tags)."))
+    optimise: bool = Field(False, description="The older switch for ppo_from: bo (true with ppo_from: baseline runs the bo stage).")
     register_policy: bool = Field(True, description="Export the final policy and register it (train.register_name, alias).")
     evaluate_policy: bool = Field(True, description="Evaluate the registered policy through the robot agent on the paper's "
                                                     "tests (section evaluate) and move 'champion' to it when it is better.")
@@ -25,3 +31,22 @@ class TransferConfig(Section):
         default_factory=VideoSettings,
         description="Videos of the retarget stage: per training gait, Go1 (source) beside Tiangou (retargeted) with "
                     "feet contacts (MLflow: the cell's videos/); enabled: false for none.")
+
+    @field_validator("ppo_from")
+    @classmethod
+    def _known_source(cls, v: str) -> str:
+        if v in ("baseline", "bo") or (v.startswith("study:") and v[len("study:"):].strip()):
+            return v
+        raise ValueError("expected baseline, bo or study:<name-or-path>")
+
+    @property
+    def ppo_source(self) -> str:
+        """``baseline``, ``bo`` or ``study`` (``optimise: true`` reads as ``bo`` when ``ppo_from`` is the baseline)."""
+        if self.ppo_from.startswith("study:"):
+            return "study"
+        return "bo" if self.ppo_from == "bo" or self.optimise else "baseline"
+
+    @property
+    def study_ref(self) -> str | None:
+        """The study name or path of ``ppo_from: study:<ref>`` (None otherwise)."""
+        return self.ppo_from[len("study:"):].strip() if self.ppo_from.startswith("study:") else None

@@ -1,9 +1,19 @@
 # Command preset: a command-following Tiangou policy on this kind of machine (2 cores), evaluated on the paper's tests.
 # `tiangou run transfer --preset command` simulates Go1 through Stand, Trot, Backward Trot, Turn Left and Turn Right
-# at the paper's joystick commands (0.9 m/s, -0.8 m/s, ±1.0 rad/s), retargets each with CAR-JL, trains one policy on
-# all five looping clips (the clip's velocity is the command in the observation), registers it, and evaluates it
+# at the paper's joystick commands (0.9 m/s, -0.8 m/s, ±1.0 rad/s), retargets each with CAR-JL, tunes PPO on them by
+# Bayesian optimisation (section bo below), trains one policy with the study's best configuration on all five
+# looping clips (the clip's velocity is the command in the observation), registers it, and evaluates it
 # through the robot agent (champion chosen by measurement). Budget and the figures it reached: README, "Evaluation".
-transfer: {train_gaits: [Stand, Trot, Backward Trot, Turn Left, Turn Right], ablation: false}
+transfer:
+  train_gaits: [Stand, Trot, Backward Trot, Turn Left, Turn Right]
+  ablation: false
+  ppo_from: bo         # the paper's pipeline: BO on the command clips first, then the final training with its h*
+bo:                    # the study of the bo stage: resumed by rerunning the command (same configuration, same file)
+  study: command
+  trials: 20           # 6 Latin trials, then 14 by Thompson sampling in the trust region
+  workers: 2           # two trials at once (a Dask LocalCluster of 2 single-threaded processes)
+  env: {backend: mujoco}   # trials train and evaluate on MuJoCo (~2x PyBullet's training per CPU second); the final training on env.backend
+  train: {total_env_steps: 100000, num_envs: 32, workers: 1, save_interval: 1000, eval_episodes: 5, eval_max_steps: 250}   # per trial: the paper's 1e5 env steps
 gaits:
   seconds: 5.0
   physics: {log_hz: 100}

@@ -1,0 +1,160 @@
+"""The command preset's pipeline: BO on the training clips (trials on MuJoCo), then the final training with the
+study's h*, its source recorded in MLflow; a finished study reused by name; resuming the study."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tasks.tracking import client
+from tiangou.errors import ConfigError
+
+STUDY = "pipeline-test"
+#: the command preset at its smallest: one short gait, tiny networks and trainings, 2 BO trials of 128 env steps
+#: on one worker, no retarget video; the final training as small as the transfer flow's tests make it
+TINY_COMMAND = [
+    "transfer.train_gaits=[Trot]",
+    "transfer.retarget_video.enabled=false",
+    "gaits.seconds=1.5",
+    "gaits.physics.log_hz=50",
+    "retarget.ablation.seconds=1.5",
+    "retarget.dynamics.closed_loop.starts=2",
+    "retarget.dynamics.closed_loop.seconds=1.0",
+    "env.episode_seconds=2.0",
+    "env.loop.trim_start_s=0.0",
+    "ppo.actor_hidden_dims=[32, 32]",
+    "ppo.critic_hidden_dims=[32, 32]",
+    "ppo.batch_size=8",
+    "train.num_envs=2",
+    "train.num_steps_per_env=8",
+    "train.total_env_steps=32",
+    "train.workers=1",
+    "train.save_interval=1",
+    "train.eval_episodes=2",
+    "train.eval_max_steps=10",
+    f"bo.study={STUDY}",
+    "bo.trials=2",
+    "bo.workers=1",
+    "bo.train.num_envs=4",
+    "bo.train.num_steps_per_env=8",
+    "bo.train.total_env_steps=128",
+    "bo.train.eval_episodes=1",
+    "bo.train.eval_max_steps=20",
+]
+
+
+def _stages(result):
+    return {r["stage"]: r for r in result["stages"]}
+
+
+def _children(run_id, extra=""):
+    c = client()
+    exp = c.get_run(run_id).info.experiment_id
+    return c.search_runs([exp], f"tags.mlflow.parentRunId = '{run_id}'{extra}", max_results=200)
+
+
+def _train_run(parent_run_id):
+    runs = [r for r in _children(parent_run_id) if r.data.tags.get("stage") == "train"]
+    assert len(runs) == 1, [r.data.tags.get("mlflow.runName") for r in runs]
+    return runs[0]
+
+
+def _assert_trained_on(run, best):
+    """The run's ppo params are h*'s (the config the training was given)."""
+    params = run.data.params
+    for field, value in best["ppo"].items():
+        assert params[f"ppo.{field}"] == (json.dumps(value) if isinstance(value, list) else str(value)), field
+
+
+def test_command_pipeline_trains_the_studys_best_and_records_its_source():
+    from flows.bo import find_study, study_best
+    from flows.transfer import source_tags, transfer_flow
+    from tiangou.bo import Study
+    from tiangou.config import load_config
+
+    cfg = load_config("command", TINY_COMMAND)
+    assert cfg.transfer.ppo_source == "bo" and cfg.bo.env == {"backend": "mujoco"} and cfg.env.backend == "pybullet"
+    first = transfer_flow("command", [*TINY_COMMAND, "bo.resume=false"], until="train")
+    rows = _stages(first)
+    assert not rows["bo"]["skipped"], rows["bo"]
+    path = find_study(STUDY)
+    best = study_best(path)
+    assert best["complete"] >= 1 and best["trials"] == 2
+    assert rows["bo"]["metrics"]["ppo.source"].startswith(f"bo: study {STUDY} ({path.name})")
+    assert rows["train"]["metrics"]["ppo.source"] == rows["bo"]["metrics"]["ppo.source"]
+
+    # the final training used the study's h*, on the env section (PyBullet); the trials ran on MuJoCo
+    train = _train_run(first["parent_run_id"])
+    _assert_trained_on(train, best)
+    assert train.data.params["env.backend"] == "pybullet"
+    study_run = [r for r in _children(first["parent_run_id"]) if r.data.tags.get("stage") == "bo"][0]
+    trials = _children(study_run.info.run_id)
+    assert len(trials) == 2 and {r.data.params["env.backend"] for r in trials} == {"mujoco"}
+
+    # MLflow says where the configuration came from: the train stage's run, the flow's run, the study's run
+    parent = client().get_run(first["parent_run_id"])
+    expected = source_tags("bo", best)
+    assert {"ppo.source.trial", "ppo.source.return", "hstar.learning_rate", "hstar.actor_hidden_dims"} <= set(expected)
+    for run in (train, parent, study_run):
+        tags = run.data.tags
+        assert tags["ppo.source"] == "bo" and tags["ppo.source.study"] == STUDY, run.info.run_id
+        assert tags["ppo.source.file"] == str(path)
+        assert tags["hstar.learning_rate"] == str(best["ppo"]["learning_rate"])
+        assert {k: tags.get(k) for k in expected} == {k: str(v) for k, v in expected.items()}
+    if best["trial"] is not None:  # h* was run: its trial is the study's, with that return
+        trial = Study.load(path).trials[best["trial"]]
+        assert trial.status == "complete" and trial.value == best["value"]
+
+    # a finished study reused by name: no trial runs, the same h* trains (a cache hit, recorded as such)
+    reused = transfer_flow("command", [*TINY_COMMAND, f"transfer.ppo_from=study:{STUDY}"], until="train")
+    rows = _stages(reused)
+    assert rows["bo"]["metrics"]["ran"] == "no trial (read the study file)"
+    assert rows["bo"]["metrics"]["ppo.source"].startswith(f"study: study {STUDY}")
+    assert len(Study.load(path).trials) == 2
+    assert rows["train"]["cached"]
+    train = _train_run(reused["parent_run_id"])
+    assert train.data.tags["cached"] == "true" and train.data.tags["ppo.source"] == "study"
+    assert train.data.tags["ppo.source.file"] == str(path)
+    assert client().get_run(reused["parent_run_id"]).data.tags["ppo.source"] == "study"
+
+    # rerunning the pipeline resumes the study: the two trials stand, one more runs
+    before = [(t.id, t.index, t.value) for t in Study.load(path).trials]
+    again = transfer_flow("command", [*TINY_COMMAND, "bo.trials=3"], until="bo")
+    assert find_study(STUDY) == path and _stages(again)["bo"]["metrics"]["trials"] == 3
+    after = Study.load(path).trials
+    assert len(after) == 3 and [(t.id, t.index, t.value) for t in after[:2]] == before
+
+
+def test_a_study_that_is_missing_or_unfinished_is_a_clear_error():
+    from flows.bo import find_study, study_best
+    from flows.transfer import _bo
+    from tasks.tracking import tracked_run
+    from tiangou.bo import SearchSpace, Study
+    from tiangou.config import load_config
+    from tiangou.paths import state_dir
+
+    with pytest.raises(ConfigError, match=r"study 'no-such-study': no study file .*no-such-study-<hash>\.json; "
+                                          r"study files found there: "):
+        find_study("no-such-study")
+    with pytest.raises(ConfigError, match=r"study '/nowhere/x\.json': no such study file"):
+        find_study("/nowhere/x.json")
+    path = state_dir() / "bo" / "unfinished-0123456789abcdef.json"
+    study = Study(SearchSpace.from_yaml(), path=path)
+    study.suggest_trials(1)  # one pending trial, none completed
+    study.fail(study.trials[0].config, "diverged")
+    assert find_study("unfinished") == path == find_study(str(path))
+    with pytest.raises(ConfigError, match=r"study 'unfinished' \(.*\) has no completed trial \(1 trials: 1 failed"):
+        study_best(path)
+    # through the transfer flow's bo stage: the setting is named too
+    cfg = load_config(None, ["transfer.ppo_from=study:unfinished"])
+    with tracked_run("tiangou-test-pipeline", "parent") as parent:
+        ctx = {"experiment": "tiangou-test-pipeline", "parent_run_id": parent.run_id, "preset": None,
+               "overrides": [], "retarget": {"clips": []}}
+        with pytest.raises(ConfigError, match=r"transfer.ppo_from=study:unfinished: study 'unfinished'.*run it first"):
+            _bo(cfg, ctx, {"refresh": False, "require_cached": False})
+        with pytest.raises(ConfigError, match="study files found there: .*unfinished-0123456789abcdef.json"):
+            _bo(load_config(None, ["transfer.ppo_from=study:other"]), ctx, {"refresh": False, "require_cached": False})
+        out = _bo(load_config(None, []), ctx, {"refresh": False, "require_cached": False})
+        assert out.skipped and out.result["overrides"] == [] and ctx["ppo_source"] == {"ppo.source": "baseline"}
+    assert client().get_run(parent.run_id).data.tags["ppo.source"] == "baseline"
