@@ -47,3 +47,10 @@ synthetic:                     # objective=synthetic only (tests, benchmarks): a
   work_s: 0.0
   divergence: true
 train: {}                      # overrides of the `train` section for every trial (a short budget)
+env: {}                        # overrides of the `env` section for every trial, merged key by key (e.g. {backend: mujoco});
+                               #   the final training keeps the env section as it is
+cost: none                     # none: a trial trains train.total_env_steps, its value is the average return
+                               # wall_budget: a trial trains for wall_budget_s wall-clock seconds instead, then is evaluated
+                               # per_second: value = (average return - the untrained policy's) / the PPO loop's wall seconds
+wall_budget_s: 300.0           # cost wall_budget only: training seconds per trial
+# At their defaults env, cost and wall_budget_s leave the study's file name as it was before they existed.
