@@ -118,6 +118,11 @@ def test_command_pipeline_trains_the_studys_best_and_records_its_source():
     assert train.data.tags["ppo.source.file"] == str(path)
     assert client().get_run(reused["parent_run_id"]).data.tags["ppo.source"] == "study"
 
+    # one stage alone (`tiangou stage train`): the configured study is read, not run
+    alone = _stages(transfer_flow("command", TINY_COMMAND, only="train"))
+    assert alone["bo"]["metrics"]["ran"] == "no trial (read the study file)" and alone["train"]["cached"]
+    assert alone["bo"]["metrics"]["ppo.source"].startswith(f"bo: study {STUDY} ({path.name})")
+
     # rerunning the pipeline resumes the study: the two trials stand, one more runs
     before = [(t.id, t.index, t.value) for t in Study.load(path).trials]
     again = transfer_flow("command", [*TINY_COMMAND, "bo.trials=3"], until="bo")
