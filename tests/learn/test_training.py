@@ -137,3 +137,32 @@ def test_diverged_trial_is_a_clean_failure(tiny):
     run = client().get_run(out["mlflow_run_id"])
     assert run.info.status == "FAILED"
     assert run.data.tags["error"].startswith("TrainingDiverged")
+
+
+class ZeroPolicy(torch.nn.Module):
+    """Zero actions: the reference pose plus the gravity offset, held under PD."""
+
+    def forward(self, obs):
+        return torch.zeros(obs["policy"].shape[0], 12)
+
+
+def test_the_evaluation_reports_every_clip_against_its_command(tiangou_spec):
+    from tiangou.sim.reference import synthetic_trot_clip
+
+    stand = synthetic_trot_clip(tiangou_spec, seconds=1.5, fps=50.0, speed=0.0)
+    trot = synthetic_trot_clip(tiangou_spec, seconds=1.5, fps=50.0, speed=0.6)
+    env = EnvConfig(episode_seconds=0.6)
+    result = evaluate_policy(ZeroPolicy(), [stand, trot], env, episodes=5, seed=0)
+    assert result.clip == ["trot (0)", "trot (1)", "trot (0)", "trot (1)", "trot (0)"]  # round robin over clips
+    per = result.per_clip()
+    assert per["trot (0)"]["episodes"] == 3 and per["trot (1)"]["episodes"] == 2
+    assert per["trot (0)"]["command_forward_mps"] == pytest.approx(0.0, abs=0.02)
+    assert per["trot (1)"]["command_forward_mps"] == pytest.approx(0.6, abs=0.05)
+    assert per["trot (1)"]["forward_mps"] > per["trot (0)"]["forward_mps"] + 0.2  # RSI at speed, then held
+    metrics = result.metrics()
+    assert metrics["clip.trot__1_.command_forward_mps"] == pytest.approx(per["trot (1)"]["command_forward_mps"])
+    from tiangou.learn.evaluate import per_clip_from_metrics
+
+    assert per_clip_from_metrics(metrics)["trot__1_"]["survival"] == per["trot (1)"]["survival"]
+    # one average over clips is what the paired comparison (BO's y) still reads
+    assert metrics["average_return"] == pytest.approx(float(np.mean(result.returns)))

@@ -203,7 +203,8 @@ class MotionTable:
         #: each clip's mean command over its loop (C, 3): what the robot agent selects a clip by
         self.clip_command = np.array([p["command"][: int(p["loop"])].mean(axis=0) for p in parts])
         #: each clip's name: its gait label, else its first frame's gait
-        self.names = [str(c.meta.get("gait") or (c.gaits[0] if len(c) else f"clip {n}")) for n, c in enumerate(clips)]
+        names = [str(c.meta.get("gait") or (c.gaits[0] if len(c) else f"clip {n}")) for n, c in enumerate(clips)]
+        self.names = [f"{x} ({n})" if names.count(x) > 1 else x for n, x in enumerate(names)]  # unique
         #: each clip's own duration [s] (before any unrolling)
         self.durations = np.array([(len(p["q"]) - 1) * dt for p in parts])
         if loop == "wrap" and unroll_frames is not None:
