@@ -2,16 +2,19 @@
 
 Usage::
 
-    python tools/bundle_checkpoint.py CHECKPOINT --clip a.parquet --clip b.parquet --out DIR [--set k=v ...]
+    python tools/bundle_checkpoint.py CHECKPOINT --clip a.parquet --clip b.parquet --out DIR \
+        [--preset command] [--ppo-file conf/ppo/command_hstar.yaml] [--set k=v ...]
 
 Writes ``DIR/policy.pt``, ``DIR/policy.onnx``, ``DIR/policy.json`` and ``DIR/deploy_bundle.zip``, for the
-``ppo`` and ``env`` sections the checkpoint was trained with (pass the same ``--set`` overrides).
+``ppo`` and ``env`` sections the checkpoint was trained with (pass the same preset, ppo file and ``--set``
+overrides as the training).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 from tiangou.config import load_config
 from tiangou.deploy.bundle import build_bundle
@@ -25,9 +28,16 @@ def main() -> None:
     ap.add_argument("checkpoint")
     ap.add_argument("--clip", action="append", default=[])
     ap.add_argument("--out", required=True)
+    ap.add_argument("--preset", default=None)
+    ap.add_argument("--ppo-file", default=None, help="a ppo section YAML, as `tiangou train --ppo-file`")
     ap.add_argument("--set", action="append", default=[], dest="overrides")
     args = ap.parse_args()
-    cfg = load_config(overrides=args.overrides)
+    overrides = list(args.overrides)
+    if args.ppo_file:
+        from flows.commands.train import ppo_file_overrides
+
+        overrides = ppo_file_overrides(Path(args.ppo_file)) + overrides
+    cfg = load_config(args.preset, overrides)
     result = export_checkpoint(args.checkpoint, cfg.ppo, args.out)
     bundle = build_bundle(f"{args.out}/deploy_bundle.zip", result.torchscript, reference_clips(args.clip, cfg.env.robot),
                           cfg.env, load_robot(cfg.env.robot), onnx=result.onnx)

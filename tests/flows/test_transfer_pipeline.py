@@ -14,7 +14,8 @@ STUDY = "pipeline-test"
 #: the command preset at its smallest: one short gait, tiny networks and trainings, 2 BO trials of 128 env steps
 #: on one worker, no retarget video; the final training as small as the transfer flow's tests make it
 TINY_COMMAND = [
-    "transfer.train_gaits=[Trot]",
+    "transfer.train_gaits=[Stand, Trot]",   # the preset's Stand starts need a Stand clip
+    "env.backend=pybullet",                  # the final training here, the trials on bo.env's MuJoCo
     "transfer.retarget_video.enabled=false",
     "gaits.seconds=1.5",
     "gaits.physics.log_hz=50",
