@@ -11,7 +11,7 @@ iteration, then ``--iterations`` timed ones; each phase is timed by wrapping the
   pipe) and the main process's share of it (concatenation, tensors); ``alg.act`` (actor and critic
   inference, sampling); ``alg.process_env_step`` (storage); the rest (NaN checks, episode bookkeeping);
 - update: GAE (``compute_returns``), then ``alg.update`` split into the mini-batch gather, forward and loss,
-  ``backward``, the optimizer (zero_grad, gradient clipping, Adam step) and the normaliser update;
+  ``backward``, ``zero_grad`` with the gradient clipping, the Adam step and the normaliser update;
 - other: the rest of the iteration (rsl-rl's logger).
 
 Figures are medians over iterations, as seconds per iteration and shares of it, and env steps per wall
@@ -58,7 +58,8 @@ ROWS = [
     ("minibatch", "  mini-batch gather", "update"),
     ("forward", "  forward + loss", "update"),
     ("backward", "  backward", "update"),
-    ("optimizer", "  optimizer (zero, clip, Adam)", "update"),
+    ("clip", "  zero_grad + gradient clip", "update"),
+    ("adam", "  Adam step", "update"),
     ("normaliser", "  normaliser update", "update"),
     ("other", "other", None),
     ("iteration", "iteration", None),
@@ -117,7 +118,7 @@ def _patch_globals() -> None:
             CLOCK.acc["backward"] += time.perf_counter() - t
 
     torch.Tensor.backward = timed_backward
-    CLOCK.wrap(torch.nn.utils, "clip_grad_norm_", "optimizer")
+    CLOCK.wrap(torch.nn.utils, "clip_grad_norm_", "clip")
 
 
 class Profiled:
@@ -140,8 +141,8 @@ class Profiled:
         CLOCK.wrap(alg, "compute_returns", "gae")
         CLOCK.wrap(alg, "update", "update_call")
         CLOCK.wrap_generator(alg.storage, "mini_batch_generator", "minibatch")
-        for name in ("step", "zero_grad"):
-            CLOCK.wrap(alg.optimizer, name, "optimizer")
+        CLOCK.wrap(alg.optimizer, "zero_grad", "clip")
+        CLOCK.wrap(alg.optimizer, "step", "adam")
         for model in (alg.actor, alg.critic):
             CLOCK.wrap(model, "update_normalization", "normaliser")
 
@@ -155,14 +156,14 @@ class Profiled:
         if not record:
             return
         a = self.acc
-        in_update = a["minibatch"] + a["backward"] + a["optimizer"] + a["normaliser"]
+        in_update = a["minibatch"] + a["backward"] + a["clip"] + a["adam"] + a["normaliser"]
         row = {
             "iteration": wall, "rollout": stats.collect_s, "update": stats.learn_s,
             "other": wall - stats.collect_s - stats.learn_s,
             "workers": a["workers"], "env_main": a["env_step"] - a["workers"], "act": a["act"],
             "storage": a["storage"], "rollout_other": stats.collect_s - a["env_step"] - a["act"] - a["storage"],
             "gae": a["gae"], "minibatch": a["minibatch"], "forward": a["update_call"] - in_update,
-            "backward": a["backward"], "optimizer": a["optimizer"], "normaliser": a["normaliser"],
+            "backward": a["backward"], "clip": a["clip"], "adam": a["adam"], "normaliser": a["normaliser"],
             "worker_cpu": cpu, "steps_per_s": stats.batch / wall,
         }
         if self.env._pool is None:  # stepping in-process: all of env.step is the main process's

@@ -102,6 +102,14 @@ class TrainConfig(Section):
         "torch intra-op threads (0: torch's default). The simulator steps in the same process; on a "
         "few cores torch's spinning worker threads take CPU from it (2.3x slower rollouts on 2 cores)."))
     workers: int = Field(1, ge=1, description="Subprocess workers of the vectorised env.")
+    update_threads: int | None = Field(None, ge=1, description=(
+        "torch intra-op threads during the PPO update only (GAE, the epochs of mini-batches, the normaliser); "
+        "the rollout keeps torch_threads. None: as torch_threads left them. With workers > 1 their "
+        "simulators idle during the update, so 2 may pay on cores nothing else uses; on a loaded 2-core machine "
+        "2 threads made the update 8x slower (README, Training speed). 1 and 2 trained bitwise alike in our checks."))
+    fused_adam: bool = Field(True, description=(
+        "Adam's fused kernel (one pass over the parameters per step, ~4x faster on the CPU than torch's "
+        "per-tensor loop): the same update up to float rounding; false gives the loop's numerics bit for bit."))
     save_interval: int = Field(50, ge=1, description="Checkpoint every this many iterations.")
     eval_episodes: int = Field(8, ge=1, description="M deterministic episodes of the evaluation (Algorithm 2).")
     eval_max_steps: int | None = Field(None, ge=1, description="Step cap per eval episode (None: env limit).")
@@ -113,6 +121,11 @@ class TrainConfig(Section):
     def batch_per_iteration(self) -> int:
         """Env steps collected per iteration (num_envs × num_steps_per_env)."""
         return self.num_envs * self.num_steps_per_env
+
+    @property
+    def effective_update_threads(self) -> int:
+        """The torch threads of the PPO update (``update_threads`` resolved; 0: as torch_threads left them)."""
+        return self.torch_threads if self.update_threads is None else self.update_threads
 
     @property
     def iterations(self) -> int:

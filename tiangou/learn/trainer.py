@@ -17,6 +17,10 @@ written atomically (:func:`~tiangou.paths.atomic_write`: a reader such as the ev
 MLflow upload never sees half a checkpoint), and it is read with ``weights_only=True``
 (:func:`~tiangou.learn.checkpoint.read_checkpoint`: a resumed checkpoint may come from a user or
 an MLflow store, and rsl-rl's own ``load`` unpickles freely).
+
+Speed (``bench/bench_train_profile.py``): Adam runs its fused kernel (``train.fused_adam``; at h*'s
+sizes the per-tensor loop was 40 % of an iteration), and the update may take other torch threads
+than the rollout (``train.update_threads``; the rollout keeps ``train.torch_threads``).
 """
 
 from __future__ import annotations
@@ -63,6 +67,34 @@ class IterationStats:
 
 
 @contextlib.contextmanager
+def torch_threads(n: int):
+    """torch's intra-op threads set to ``n`` inside the block (0: left as they are), then restored."""
+    before = torch.get_num_threads()
+    if n and n != before:
+        torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        if torch.get_num_threads() != before:
+            torch.set_num_threads(before)
+
+
+def use_fused_adam(optimizer: torch.optim.Optimizer, fused: bool) -> None:
+    """Switch an Adam between its fused kernel and torch's default (per-tensor loop on the CPU).
+
+    Set on the parameter groups, so it holds for an optimizer built by rsl-rl (which passes only the
+    learning rate) and again after ``load_state_dict`` (which takes the groups' flags from the file).
+    The state (step, moments) is the same for both.
+    """
+    if not isinstance(optimizer, torch.optim.Adam):
+        return
+    for group in optimizer.param_groups:
+        group["fused"] = True if fused else None
+        if fused:
+            group["foreach"] = None
+
+
+@contextlib.contextmanager
 def _quiet(enabled: bool):
     """rsl-rl prints a report block per iteration; swallow it unless verbose."""
     if not enabled:
@@ -94,6 +126,8 @@ class PolicyTrainer:
             os.makedirs(log_dir, exist_ok=True)
         with _quiet(self.quiet):
             self.runner = OnPolicyRunner(env, self.cfg, log_dir=log_dir, device=train.device)
+        use_fused_adam(self.runner.alg.optimizer, train.fused_adam)
+        self.update_threads = train.effective_update_threads
         self.log_dir = log_dir
         self.iteration = 0  # completed iterations
         self.env_steps = 0
@@ -149,6 +183,7 @@ class PolicyTrainer:
         except (RuntimeError, KeyError, ValueError) as exc:  # state dicts of another network
             raise DataError(f"{path}: does not fit this run's networks or optimizer "
                             f"(other ppo sizes or activation?): {str(exc).splitlines()[0]}") from None
+        use_fused_adam(self.runner.alg.optimizer, self.train.fused_adam)  # the file's groups carry its own flag
         infos = loaded.get("infos") or {}
         self.iteration = int(self.runner.current_learning_iteration)
         self.env_steps = int(infos.get("env_steps", self.iteration * self.plan.rollout))
@@ -180,9 +215,12 @@ class PolicyTrainer:
                     reward_sum += float(rewards.sum())
                     finished += self._book_episodes(rewards, dones)
                 collect_s = time.perf_counter() - t0
-                t1 = time.perf_counter()
-                alg.compute_returns(obs)
-            losses = alg.update()
+            t1 = time.perf_counter()
+            # the workers' simulators (train.workers > 1) idle during the update: it may take their cores
+            with torch_threads(self.update_threads):
+                with torch.inference_mode():
+                    alg.compute_returns(obs)
+                losses = alg.update()
             check_losses(losses, it)
             learn_s = time.perf_counter() - t1
             self.iteration = it + 1
