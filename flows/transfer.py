@@ -322,6 +322,13 @@ def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
         out.metrics = {"return": round(result["trained"]["average_return"], 3)}
         if result["untrained"]:
             out.metrics["untrained"] = round(result["untrained"]["average_return"], 3)
+        from tiangou.learn.clip_metrics import per_clip_from_metrics
+
+        clips = per_clip_from_metrics(result["trained"])
+        if len(clips) > 1:  # one average over clips hides the one that fails
+            out.metrics.update({f"clip {name}": f"survival {f['survival']:.2f}, v {f['forward_mps']:+.2f}/"
+                                f"{f['command_forward_mps']:+.2f} m/s, yaw {f['yaw_radps']:+.2f}/"
+                                f"{f['command_yaw_radps']:+.2f} rad/s" for name, f in clips.items()})
         if policy:
             key, cmp = policy["candidate"]["key"], policy["comparison"]
             out.metrics.update({"survival": round(key["survival"], 3), "tracking_error": round(key["tracking_error"], 3),

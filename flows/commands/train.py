@@ -44,7 +44,7 @@ def register(app: typer.Typer) -> None:
         TorchScript and ONNX and register it in MLflow as tiangou-policy."""
         from flows.train import train_flow
         from tiangou.config import load_config
-        from tiangou.learn.evaluate import per_clip_from_metrics
+        from tiangou.learn.clip_metrics import per_clip_from_metrics
 
         overrides = (ppo_file_overrides(ppo_file) if ppo_file else []) + overrides_of(set_)
         total = load_config(preset, overrides).train.iterations

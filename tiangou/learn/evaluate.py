@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from tiangou.learn.clip_metrics import metric_key, per_clip_from_metrics  # noqa: F401  (re-exported)
 from tiangou.motion.clip import MotionClip
 from tiangou.sim.history import ObsHistory
 from tiangou.sim.reward import TERM_NAMES, orientation_error
@@ -86,21 +87,6 @@ class EvalResult:
 
     def to_dict(self) -> dict[str, Any]:
         return {"metrics": self.metrics(), "episodes": asdict(self)}
-
-
-def metric_key(name: str) -> str:
-    """A clip name as an MLflow metric-name part: lower case, spaces to underscores."""
-    return "".join(ch if ch.isalnum() else "_" for ch in name.strip().lower())
-
-
-def per_clip_from_metrics(metrics: dict[str, float]) -> dict[str, dict[str, float]]:
-    """The ``clip.<name>.<figure>`` entries of :meth:`EvalResult.metrics`, back as {name: {figure: value}}."""
-    out: dict[str, dict[str, float]] = {}
-    for key, value in metrics.items():
-        if key.startswith("clip.") and key.count(".") >= 2:
-            name, figure = key[5:].rsplit(".", 1)
-            out.setdefault(name, {})[figure] = value
-    return out
 
 
 def _forward_speed(lin_vel: np.ndarray, quat: np.ndarray) -> np.ndarray:
