@@ -10,6 +10,7 @@ Lockstep over ``memq://`` (:class:`tiangou.deploy.lockstep.Lockstep`), the agent
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 
 import numpy as np
 
@@ -31,14 +32,24 @@ def main() -> None:
     assert ls.push(open(args.bundle, "rb").read()).accepted
     w = ls.sim.worlds
     ls.run(2.5)
-    print(f"{'segment':<14} {'clip':<14} {'dx [m]':>7} {'dy [m]':>7} {'dyaw [rad]':>10}  fallen")
+    print(f"{'segment':<14} {'clip':<14} {'dx [m]':>7} {'dy [m]':>7} {'dyaw [rad]':>10}  fallen   "
+          f"(dx, dy: in the heading at the segment's start; dyaw unwrapped)")
     for seg in parse_script(args.script):
         w.read_state()
         p0, y0 = w.pos[0].copy(), float(yaw_of(w.quat[0]))
-        ls.run(seg.seconds, [seg])
-        w.read_state()
-        d, dyaw = w.pos[0] - p0, float(yaw_of(w.quat[0])) - y0
-        print(f"{seg.seconds:g} s {seg.action:<9} {ls.agent.player.current.name:<14} {d[0]:7.3f} {d[1]:7.3f} "
+        dyaw, last, left = 0.0, y0, seg.seconds
+        while left > 1e-9:  # in 0.1 s steps, so a turn past ±π is counted whole
+            step = min(0.1, left)
+            ls.run(step, [replace(seg, seconds=step)])
+            left -= step
+            w.read_state()
+            now = float(yaw_of(w.quat[0]))
+            dyaw += (now - last + np.pi) % (2 * np.pi) - np.pi
+            last = now
+        d = w.pos[0] - p0
+        c, s_ = np.cos(y0), np.sin(y0)
+        dx, dy = c * d[0] + s_ * d[1], -s_ * d[0] + c * d[1]
+        print(f"{seg.seconds:g} s {seg.action:<9} {ls.agent.player.current.name:<14} {dx:7.3f} {dy:7.3f} "
               f"{dyaw:10.3f}  {ls.sim.fallen()}")
     ls.close()
 
