@@ -429,8 +429,8 @@ def bench_throughput(trials: int, work_s: float) -> None:
     configure_environment()
     from prefect_dask import DaskTaskRunner
 
-    from flows.bo import bo_flow, shared_prefect_api
-    from flows.runners import worker_env
+    from flows.bo import bo_flow
+    from flows.runners import shared_prefect_api, worker_env
 
     shared_prefect_api()
     print(f"== trial throughput: {trials} synthetic trials burning {work_s} s CPU each ==")

@@ -23,7 +23,6 @@ configuration, the top of the posterior table) is the study run's description.
 from __future__ import annotations
 
 import json
-import os
 import re
 import tempfile
 import traceback
@@ -341,63 +340,15 @@ def retrain_overrides(ppo: dict[str, Any]) -> list[str]:
     return out
 
 
-#: where a trial's results go: a worker that has its own value must have the flow's (no silent mix-up)
-WORKER_ENV_MUST_MATCH = ("TIANGOU_HOME", "MLFLOW_TRACKING_URI", "PREFECT_API_URL", "PREFECT_LOCAL_STORAGE_PATH")
-
-
-def _env_of(keys: list[str]) -> dict[str, str | None]:
-    return {k: os.environ.get(k) for k in keys}
-
-
-def _set_missing(env: dict[str, str]) -> None:
-    for k, v in env.items():
-        os.environ.setdefault(k, v)
-
-
-def existing_cluster_workers(address: str) -> int:
-    """The worker count of the scheduler at ``address``, after checking its workers' environment.
-
-    A worker that already has a value of :data:`WORKER_ENV_MUST_MATCH` (the stack's workers do) must have
-    this flow's: other values are refused, not overwritten, since shared workers serve other flows too.
-    What a worker lacks is set from this flow's environment (a bare ``dask worker``).
-    """
-    from distributed import Client
-
-    from flows.runners import check_worker_code, worker_env
-
-    mine = worker_env()
-    check_worker_code(address)
-    with Client(address, timeout=30) as client:
-        theirs = client.run(_env_of, sorted(mine))
-        for worker, env in sorted(theirs.items()):
-            for key in WORKER_ENV_MUST_MATCH:
-                if env.get(key) and mine.get(key) and env[key] != mine[key]:
-                    raise ConfigError(
-                        f"the Dask worker {worker} of {address} runs with {key}={env[key]}, this flow with "
-                        f"{key}={mine[key]}: trials would be recorded elsewhere. Start the flow in the stack's "
-                        f"environment (eval \"$(tiangou services env)\", the same TIANGOU_HOME) or use workers of "
-                        f"your own (bo.dask_address=null, bo.workers=N)")
-        client.run(_set_missing, mine)
-        return max(1, len(client.scheduler_info().get("workers", {})))
-
-
-def shared_prefect_api() -> None:
-    """Start Prefect's ephemeral API once in this process and point ``PREFECT_API_URL`` at it, so Dask
-    worker processes report to it instead of each starting a server of their own."""
-    if os.environ.get("PREFECT_API_URL"):
-        return
-    from prefect.server.api.server import SubprocessASGIServer
-
-    server = SubprocessASGIServer()
-    # generous: on a loaded 2-core machine the server's first start (SQLite migrations) can take a minute
-    server.start(timeout=int(os.environ.get("PREFECT_SERVER_EPHEMERAL_STARTUP_TIMEOUT_SECONDS", "180")))
-    os.environ["PREFECT_API_URL"] = server.api_url
-
-
 def run_bo(preset: str | None = None, overrides: Sequence[str] = (), experiment: str | None = None,
            parent_run_id: str | None = None) -> dict[str, Any]:
     """``bo_flow`` on the task runner that ``bo.workers`` / ``bo.dask_address`` ask for."""
-    from flows.runners import default_dask_address, make_task_runner
+    from flows.runners import (
+        default_dask_address,
+        existing_cluster_workers,
+        make_task_runner,
+        shared_prefect_api,
+    )
 
     cfg = load_config(preset, overrides)
     address = default_dask_address(cfg.bo.dask_address, cfg.bo.workers)  # $TIANGOU_DASK_ADDRESS on the stack

@@ -18,6 +18,8 @@ import os
 import time
 from typing import Any
 
+from tiangou.errors import ConfigError
+
 FORWARDED_ENV = ("PREFECT_API_URL", "MLFLOW_TRACKING_URI", "PREFECT_HOME", "TIANGOU_HOME", "TIANGOU_CONF",
                  "PREFECT_LOCAL_STORAGE_PATH", "PREFECT_RESULTS_PERSIST_BY_DEFAULT", "PREFECT_LOGGING_LEVEL",
                  "MLFLOW_HTTP_REQUEST_MAX_RETRIES", "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR",
@@ -93,3 +95,54 @@ def check_worker_code(address: str) -> None:
         raise ConfigError(f"the Dask workers at {address} run platform code edited since they started ({worker}: "
                           f"{', '.join(mods[:5])}{' ...' if len(mods) > 5 else ''}): restart them "
                           f"(`tiangou services down --only dask-workers`, then `tiangou services up`)")
+
+
+#: where a trial's results go: a worker that has its own value must have the flow's (no silent mix-up)
+WORKER_ENV_MUST_MATCH = ("TIANGOU_HOME", "MLFLOW_TRACKING_URI", "PREFECT_API_URL", "PREFECT_LOCAL_STORAGE_PATH")
+
+
+def _env_of(keys: list[str]) -> dict[str, str | None]:
+    return {k: os.environ.get(k) for k in keys}
+
+
+def _set_missing(env: dict[str, str]) -> None:
+    for k, v in env.items():
+        os.environ.setdefault(k, v)
+
+
+def existing_cluster_workers(address: str) -> int:
+    """The worker count of the scheduler at ``address``, after checking its workers' environment.
+
+    A worker that already has a value of :data:`WORKER_ENV_MUST_MATCH` (the stack's workers do) must have
+    this flow's: other values are refused, not overwritten, since shared workers serve other flows too.
+    What a worker lacks is set from this flow's environment (a bare ``dask worker``).
+    """
+    from distributed import Client
+
+    mine = worker_env()
+    check_worker_code(address)
+    with Client(address, timeout=30) as client:
+        theirs = client.run(_env_of, sorted(mine))
+        for worker, env in sorted(theirs.items()):
+            for key in WORKER_ENV_MUST_MATCH:
+                if env.get(key) and mine.get(key) and env[key] != mine[key]:
+                    raise ConfigError(
+                        f"the Dask worker {worker} of {address} runs with {key}={env[key]}, this flow with "
+                        f"{key}={mine[key]}: trials would be recorded elsewhere. Start the flow in the stack's "
+                        f"environment (eval \"$(tiangou services env)\", the same TIANGOU_HOME) or use workers of "
+                        f"your own (bo.dask_address=null, bo.workers=N)")
+        client.run(_set_missing, mine)
+        return max(1, len(client.scheduler_info().get("workers", {})))
+
+
+def shared_prefect_api() -> None:
+    """Start Prefect's ephemeral API once in this process and point ``PREFECT_API_URL`` at it, so Dask
+    worker processes report to it instead of each starting a server of their own."""
+    if os.environ.get("PREFECT_API_URL"):
+        return
+    from prefect.server.api.server import SubprocessASGIServer
+
+    server = SubprocessASGIServer()
+    # generous: on a loaded 2-core machine the server's first start (SQLite migrations) can take a minute
+    server.start(timeout=int(os.environ.get("PREFECT_SERVER_EPHEMERAL_STARTUP_TIMEOUT_SECONDS", "180")))
+    os.environ["PREFECT_API_URL"] = server.api_url

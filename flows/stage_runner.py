@@ -18,6 +18,7 @@ from typing import Any
 
 from tasks.caching import task_key
 from tasks.stage_store import LOCKS, check_record, storage_path
+from tasks.tracking import markdown_table
 from tiangou.errors import ConfigError
 
 
@@ -74,3 +75,16 @@ def record_cached(outcome: StageOutcome, experiment: str, parent_run_id: str, so
                      tags={**outcome.tags, "stage": outcome.name, "cached": "true",
                            "cached_from": ",".join(source_run_ids)}) as run:
         run.log_dict({"stage": outcome.name, "cached_from": source_run_ids, "metrics": outcome.metrics}, "cached.json")
+
+
+def close_stage(stage: Any, out: StageOutcome, description: str | None = None, record: Any = None,
+                 record_name: str = "stage.json") -> StageOutcome:
+    """Mark a stage that made its own run: cached when all its cells were; ``record`` (default: the stage's
+    figures) as ``record_name``; ``description`` (default: its figures as a table) as the run's description."""
+    stage.set_tags({"cached": str(out.cached).lower()})
+    stage.log_dict(record if record is not None else
+                   {"stage": out.name, "cached": out.cached, "seconds": out.seconds, "metrics": out.metrics}, record_name)
+    stage.set_description(description or f"### {out.name}\n\n" + markdown_table(
+        [{"figure": k, "value": v} for k, v in out.metrics.items()]))
+    out.own_run = True
+    return out

@@ -23,9 +23,10 @@ from typing import Any
 
 from prefect import flow
 
-from flows.stage_runner import StageOutcome, record_cached, run_stage
+from flows.stage_runner import StageOutcome, close_stage, record_cached, run_stage
+from flows.transfer_bo import bo_stage, source_tags, source_text
 from tasks.robots import robot_card
-from tasks.tracking import flow_experiment, markdown_table, stage_run, stage_summary_markdown, tracked_run
+from tasks.tracking import flow_experiment, stage_run, stage_summary_markdown, tracked_run
 from tiangou.config import Config, load_config
 from tiangou.errors import ConfigError
 from tiangou.robots.spec import robot_yaml
@@ -85,19 +86,6 @@ def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, 
             for g, v in pairs]
 
 
-def _close_stage(stage: Any, out: StageOutcome, description: str | None = None, record: Any = None,
-                 record_name: str = "stage.json") -> StageOutcome:
-    """Mark a stage that made its own run: cached when all its cells were; ``record`` (default: the stage's
-    figures) as ``record_name``; ``description`` (default: its figures as a table) as the run's description."""
-    stage.set_tags({"cached": str(out.cached).lower()})
-    stage.log_dict(record if record is not None else
-                   {"stage": out.name, "cached": out.cached, "seconds": out.seconds, "metrics": out.metrics}, record_name)
-    stage.set_description(description or f"### {out.name}\n\n" + markdown_table(
-        [{"figure": k, "value": v} for k, v in out.metrics.items()]))
-    out.own_run = True
-    return out
-
-
 def _retarget(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
     tr = cfg.transfer
     with stage_run(ctx["experiment"], "retarget", ctx["parent_run_id"]) as stage:
@@ -117,7 +105,7 @@ def _retarget(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
         out.metrics = {r["gait"]: f"{tr.variant}, EE vs Eq. 3 {r['ee_pos_l2_raw']:.3f} m, slip {r['foot_slip']:.2f} m, "
                                   f"joint vel {r['joint_vel_l2']:.1f} rad/s" + _dynamic_text(r, dynamic[r["gait"]])
                        for r in rows}
-        return _close_stage(stage, out)
+        return close_stage(stage, out)
 
 
 def _dynamic_text(row: dict[str, Any], failed: list[str]) -> str:
@@ -159,102 +147,7 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
         out = _combine("ablation", outs, report)
         out.metrics = {"cells": len(outs), "table": "ablation/ablation.csv"}
         summary = report.get("summary") if isinstance(report, dict) else None
-        return _close_stage(stage, out, summary_markdown(summary, len(outs)) if summary else None)
-
-
-def source_tags(source: str, best: dict[str, Any] | None = None) -> dict[str, Any]:
-    """MLflow tags saying which PPO configuration trained the policy and where it came from.
-
-    ``ppo.source``: ``baseline`` (the ppo section), ``bo`` (the study this flow ran or resumed) or ``study``
-    (a study read by ``transfer.ppo_from: study:<ref>``); with a study, its name and file, the trial that
-    observed h* and its value and average return, h*'s posterior mean, the trial counts, and h* itself
-    (``hstar.<ppo field>``).
-    """
-    tags: dict[str, Any] = {"ppo.source": source}
-    if best:
-        none = "none (h* was not run)"
-        tags |= {"ppo.source.study": best["study"], "ppo.source.file": best["file"],
-                 "ppo.source.trial": none if best["trial"] is None else best["trial"],
-                 "ppo.source.return": none if best["average_return"] is None else best["average_return"],
-                 "ppo.source.value": none if best["value"] is None else best["value"],
-                 "ppo.source.posterior_mean": best["posterior_mean"],
-                 "ppo.source.trials": f"{best['complete']} complete, {best['failed']} failed of {best['trials']}"}
-        tags |= {f"hstar.{k}": v for k, v in best["ppo"].items()}
-    return tags
-
-
-def source_text(source: str, best: dict[str, Any] | None) -> str:
-    """The source in a line of the stage table."""
-    if not best:
-        return source
-    trial = "h* not run" if best["trial"] is None else f"trial {best['trial']}, return {best['average_return']:.3f}"
-    return f"{source}: study {best['study']} ({best['file'].rsplit('/', 1)[-1]}), {trial}"
-
-
-def hstar_text(ppo: dict[str, Any]) -> str:
-    return ", ".join(f"{k} {v}" for k, v in ppo.items())
-
-
-def _bo(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
-    """The PPO configuration of the final training (``transfer.ppo_from``): the baseline, the best of the study
-    this stage runs or resumes (``bo``), or the best of a study already run (``study:<ref>``)."""
-    import time
-    from pathlib import Path
-
-    from flows.bo import configured_study, find_study, retrain_overrides, run_bo, study_best
-    from tasks.tracking import TrackedRun
-
-    tr = cfg.transfer
-    source = tr.ppo_source
-    parent = TrackedRun(ctx["parent_run_id"])
-    if source == "baseline":
-        ctx["ppo_source"] = source_tags("baseline")
-        parent.set_tags(ctx["ppo_source"])
-        return StageOutcome("bo", {"overrides": [], "source": "baseline"}, False, 0.0,
-                            {"skipped": "transfer.ppo_from=baseline (the ppo section as it is)",
-                             "ppo.source": "baseline"}, skipped=True)
-    if tr.optimise and source == "study":
-        raise ConfigError(f"transfer.optimise=true and transfer.ppo_from={tr.ppo_from} contradict each other: "
-                          f"set one (ppo_from: bo runs the study, study:<ref> reads one)")
-    start = time.perf_counter()
-    clips = "[" + ", ".join(ctx["retarget"]["clips"]) + "]"
-    bo_overrides = [*ctx["overrides"], f"train.clips={clips}", "bo.retrain_best=false"]
-    summary: dict[str, Any] | None = None
-    if source == "study":
-        path = find_study(str(tr.study_ref))
-    elif mode["require_cached"]:  # `tiangou stage <later stage>`: read the study, run no trial
-        path = configured_study(ctx["preset"], bo_overrides)
-        if not path.is_file():
-            raise ConfigError(f"stage 'bo' has no study for this configuration ({path}): run `tiangou run transfer` "
-                              f"(same --preset/--set) or `tiangou stage bo` first")
-    else:
-        summary = run_bo(ctx["preset"], bo_overrides, experiment=ctx["experiment"], parent_run_id=ctx["parent_run_id"])
-        path = Path(summary["study_path"])
-    try:
-        best = study_best(path)
-    except ConfigError as exc:
-        hint = (" (every trial failed or none ran: see the study's MLflow run)" if source == "bo" else
-                "; run it first (tiangou bo with its configuration, or transfer.ppo_from=bo)")
-        raise ConfigError(f"transfer.ppo_from={tr.ppo_from}: {exc}{hint}") from None
-    sets = retrain_overrides(best["ppo"])
-    ctx["ppo_source"] = source_tags(source, best)
-    parent.set_tags(ctx["ppo_source"])
-    if summary is not None:  # the study's run is this stage's run
-        TrackedRun(summary["parent_run_id"]).set_tags(ctx["ppo_source"])
-    out = StageOutcome("bo", {"overrides": sets, "summary": summary, "source": source, "best": best}, False,
-                       time.perf_counter() - start)
-    out.metrics = {"ppo.source": source_text(source, best), "trials": best["trials"], "complete": best["complete"],
-                   "h*": hstar_text(best["ppo"])}
-    if best["complete"]:
-        out.metrics["posterior_mean"] = round(best["posterior_mean"], 3)
-    if summary is None:
-        out.metrics["ran"] = "no trial (read the study file)"
-        with stage_run(ctx["experiment"], "bo", ctx["parent_run_id"], tags=ctx["ppo_source"]) as stage:
-            stage.log_dict(best, "best_config.json")
-            _close_stage(stage, out)
-    else:
-        out.metrics["best_observed"] = round(summary.get("best_observed", float("nan")), 3)
-    return out
+        return close_stage(stage, out, summary_markdown(summary, len(outs)) if summary else None)
 
 
 def _train_sections(cfg: Config, ctx: dict[str, Any]) -> tuple[dict, dict, dict, list[str]]:
@@ -337,7 +230,7 @@ def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
             out.metrics["policy"] = "skipped (transfer.evaluate_policy=false)"
         else:
             out.metrics["policy"] = "skipped (no registered policy)"
-        return _close_stage(stage, out, record=result, record_name="evaluate.json")
+        return close_stage(stage, out, record=result, record_name="evaluate.json")
 
 
 def _register(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
@@ -373,7 +266,7 @@ def _deploy(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOut
     return out
 
 
-STAGE_FUNCS = {"robots": _robots, "source": _source, "retarget": _retarget, "ablation": _ablation, "bo": _bo,
+STAGE_FUNCS = {"robots": _robots, "source": _source, "retarget": _retarget, "ablation": _ablation, "bo": bo_stage,
                "train": _train, "evaluate": _evaluate, "register": _register, "deploy": _deploy}
 
 

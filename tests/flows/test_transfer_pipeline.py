@@ -134,7 +134,7 @@ def test_command_pipeline_trains_the_studys_best_and_records_its_source():
 
 def test_a_study_that_is_missing_or_unfinished_is_a_clear_error():
     from flows.bo import find_study, study_best
-    from flows.transfer import _bo
+    from flows.transfer_bo import bo_stage as _bo
     from tasks.tracking import tracked_run
     from tiangou.bo import SearchSpace, Study
     from tiangou.config import load_config

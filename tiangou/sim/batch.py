@@ -200,8 +200,7 @@ class ImitationBatch:
     # -- the reference transform -------------------------------------------------------------------
     def _to_world(self, xy: np.ndarray, ids: np.ndarray | slice = slice(None)) -> np.ndarray:
         """Table positions (B, 2) of worlds ``ids`` through their reference transforms."""
-        c, s = np.cos(self.ref_yaw[ids]), np.sin(self.ref_yaw[ids])
-        return np.stack([c * xy[:, 0] - s * xy[:, 1], s * xy[:, 0] + c * xy[:, 1]], axis=1) + self.ref_xy[ids]
+        return to_heading(xy, -self.ref_yaw[ids]) + self.ref_xy[ids]  # rotated by +yaw, then moved
 
     def _reference(self, rows: np.ndarray) -> np.ndarray:
         """Reference state rows (n, 37) of each world's reference: the table's, moved by its transform."""
