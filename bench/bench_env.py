@@ -37,6 +37,13 @@ from tiangou.sim.config import EnvConfig
 from tiangou.sim.reference import synthetic_trot_clip
 
 
+def _pd(spec, cfg: EnvConfig) -> tuple[float, float, np.ndarray]:
+    """The env's kp, kd and torque clamp (12,), the robot's where the env leaves them null."""
+    kp = cfg.kp or spec.kp
+    kd = cfg.kd if cfg.kd is not None else spec.kd
+    return kp, kd, np.broadcast_to(cfg.torque_limit if cfg.torque_limit is not None else spec.torque_limits, (12,))
+
+
 def raw_loop(spec, cfg: EnvConfig, steps: int) -> float:
     """Control steps per second of the bare simulator loop (see module docstring)."""
     client = new_client(timestep=cfg.sim_dt)
@@ -47,7 +54,8 @@ def raw_loop(spec, cfg: EnvConfig, steps: int) -> float:
     robot.enable_torque_control()
     mass = sum(pb.getDynamicsInfo(robot.id, j, physicsClientId=client)[0] for j in range(-1, 22))
     target = hold_targets(spec, mass)[None, :]
-    rid, joints, lim = robot.id, robot.joints.tolist(), np.full(12, cfg.torque_limit)
+    kp, kd, lim = _pd(spec, cfg)
+    rid, joints = robot.id, robot.joints.tolist()
     q, dq, tau = np.zeros((1, 12)), np.zeros((1, 12)), np.zeros((1, 12))
     start = time.process_time()
     for _ in range(steps):
@@ -55,7 +63,7 @@ def raw_loop(spec, cfg: EnvConfig, steps: int) -> float:
             st = pb.getJointStates(rid, joints, physicsClientId=client)
             q[0] = [s[0] for s in st]
             dq[0] = [s[1] for s in st]
-            np.clip(cfg.kp * (target - q) - cfg.kd * dq, -lim, lim, out=tau)
+            np.clip(kp * (target - q) - kd * dq, -lim, lim, out=tau)
             pb.setJointMotorControlArray(rid, joints, pb.TORQUE_CONTROL, forces=tau[0].tolist(), physicsClientId=client)
             pb.stepSimulation(physicsClientId=client)
         st = pb.getJointStates(rid, joints, physicsClientId=client)
@@ -75,7 +83,8 @@ def raw_mujoco_loop(spec, cfg: EnvConfig, steps: int) -> float:
 
     from tiangou.sim.mujoco_worlds import build_model
 
-    m = build_model(spec, cfg.sim_dt, cfg.kp, cfg.kd, np.full(12, cfg.torque_limit), cfg.mujoco)
+    kp, kd, lim = _pd(spec, cfg)
+    m = build_model(spec, cfg.sim_dt, kp, kd, lim, cfg.mujoco)
     d = mujoco.MjData(m)
     height = Kinematics(spec).standing_height()
     qadr = [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in spec.joint_names]

@@ -16,8 +16,8 @@ agent:
   wake_s: 0.002
   damping_kd: 2.0
   ramp_s: 2.0
-  max_target_rate: 30.0         # rad/s: 0.6 rad per tick (a trot's reference alone moves ~10 rad/s)
-  torque_limit: 57.5            # N·m: kp * |q_des - q| within this
+  max_target_rate: null         # rad/s; null: the robot's (safety in conf/robots/<robot>.yaml)
+  torque_limit: null            # N·m: kp * |q_des - q| within this; null: the robot's
   kp: null                      # null: the policy's training gains (300 / 10)
   kd: null
   payload_kg: 0.0

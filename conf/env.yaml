@@ -11,9 +11,9 @@ mujoco:                # the MuJoCo backends only (tiangou/sim/mujoco_worlds.py,
   warp_device: cuda          # mujoco_warp only
 sim_dt: 0.002          # physics at 500 Hz
 control_dt: 0.02       # policy at 50 Hz (10 physics steps per action)
-kp: 300.0              # PD, computed in Python at every physics step in torque mode
-kd: 10.0
-torque_limit: 57.5     # N·m, the servo's peak torque
+kp: null               # PD, computed in Python at every physics step in torque mode; null: the robot's pd.kp
+kd: null               # null: the robot's pd.kd
+torque_limit: null     # PD torque clamp [N·m]; null: the robot's peak joint torques (conf/robots/<robot>.yaml)
 action_mode: offset    # target = reference pose + action_scale * a (+ gravity offset); or "absolute"
 action_scale: 0.25
 action_clip: 4.0
@@ -75,5 +75,5 @@ randomization:
   push: {enabled: false, interval_s: [3.0, 6.0], max_velocity: 0.3}   # base velocity kicks [m/s per planar axis]
 safety_clamp:          # the robot agent's target limits during training too (tiangou.sim.actions.safe_target_window)
   enabled: false
-  torque_limit: 57.5   # Kp * |target - q| within this [N m]
-  max_target_rate: 30.0
+  torque_limit: null   # Kp * |target - q| within this [N m]; null: the robot's (safety in conf/robots/<robot>.yaml)
+  max_target_rate: null  # [rad/s]; null: the robot's

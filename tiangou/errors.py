@@ -76,3 +76,12 @@ class Fell(TiangouError):
 
 class DeployError(TiangouError):
     """A policy push failed or was rejected, or a deploy input (key, bundle, registry entry) is wrong."""
+
+
+class BundleLayoutError(DeployError):
+    """A deploy bundle's policy layout is malformed or incomplete; the message names the field."""
+
+
+class SafetyLimitsMismatch(DeployError):
+    """A policy was trained under other command limits (:class:`tiangou.robots.safety.SafetyLimits`) than the
+    robot agent enforces; the message names both values of each limit that differs."""

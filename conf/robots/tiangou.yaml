@@ -1,6 +1,6 @@
 # Tiangou, the heavy wheel-legged robot of the paper, built parametrically.
 # Paper figures carried exactly: 80 kg in all (the trunk takes what the rest leaves), 4 legs of
-# 3 revolute joints with 57.5 N·m peak torque, 2 undriven hub-motor wheels and 2 casters on single
+# 3 revolute joints with the paper's peak torque (torque_limits), 2 undriven hub-motor wheels and 2 casters on single
 # trailing (sprung) arms that extend the body length by more than 0.4 m in legged mode,
 # body/leg ratio 1.10 / (0.30 + 0.30) = 1.83, standing height 0.50 m, PD Kp=300, Kd=10.
 name: tiangou
@@ -34,8 +34,11 @@ default_pose: [0.0, 0.67079, -1.34157]  # feet under the thigh joints, base 0.50
 joint_limits:
   lower: [-0.8, -1.5, -2.6]
   upper: [0.8, 3.0, -0.5]
-torque_limits: [57.5, 57.5, 57.5]
-pd: {kp: 300.0, kd: 10.0}
+torque_limits: [57.5, 57.5, 57.5]  # the servo's peak torque [N·m]: the PD clamp in the env and the simulated robot
+pd: {kp: 300.0, kd: 10.0}   # the env's and the agent's gains unless env.kp / env.kd are set
+safety:                     # the command limits (tiangou.robots.safety): env.safety_clamp, the robot agent, the bundle
+  torque_limit: null        # kp |q_des - q| within this [N·m]; null: the peak joint torque above
+  max_target_rate: 30.0     # [rad/s]: 0.6 rad per 50 Hz tick (a trot's reference alone moves ~10 rad/s)
 foot_radius: 0.03
 markers:
   centre: [0.0, 0.0, 0.0]

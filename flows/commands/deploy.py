@@ -41,6 +41,12 @@ def _write_report(path: Path | None, data: dict) -> None:
             tmp.write_text(json.dumps(data, indent=1))
 
 
+def _newton_metres(limits) -> str:
+    """A torque clamp per joint as text: one figure when all joints share it."""
+    values = sorted({float(v) for v in limits})
+    return f"{values[0]:g} N·m" if len(values) == 1 else f"{'/'.join(f'{v:g}' for v in values)} N·m"
+
+
 def register(app: typer.Typer) -> None:
     @app.command("deploy")
     def deploy_cmd(
@@ -97,6 +103,8 @@ def register(app: typer.Typer) -> None:
         agent = RobotAgent(open_lcm(url), cfg, key, state_dir=folder)
         running = agent.running()
         console.print(f"robot agent on {url}; policy: {running[0] or 'none yet'}; state in {folder}")
+        lim = agent.limits
+        console.print(f"limits ({agent.spec.name}): torque {lim.torque_limit:g} N·m, target rate {lim.max_target_rate:g} rad/s")
         modes: dict[str, int] = {}
         last = {"mode": None}
 
@@ -132,7 +140,8 @@ def register(app: typer.Typer) -> None:
         set_: Overrides = None,
     ) -> None:
         """Simulated Tiangou at 500 Hz behind the bridge's wire (PyBullet, or env.backend=mujoco): publishes
-        leg_control_data and state_estimator_data, applies pd_plustau_targets (clamped at 57.5 N·m)."""
+        leg_control_data and state_estimator_data, applies pd_plustau_targets (clamped at the robot's peak joint
+        torques, conf/robots/<robot>.yaml, or env.torque_limit)."""
         from tiangou.config import load_config
         from tiangou.deploy.sim_robot import SimRobot, SimRobotConfig
         from tiangou.deploy.wire import JointMap
@@ -142,12 +151,13 @@ def register(app: typer.Typer) -> None:
         url = lcm_url or cfg.deploy.lcm_url
         env = cfg.env
         sim = SimRobot(open_lcm(url), load_robot(cfg.deploy.agent.robot),
-                       SimRobotConfig(sim_dt=env.sim_dt, torque_limit=env.torque_limit or 57.5, friction=env.friction,
+                       SimRobotConfig(sim_dt=env.sim_dt, torque_limit=env.torque_limit, friction=env.friction,
                                       payload_kg=payload, backend=_cpu_backend(env.backend)),
                        JointMap.from_config(cfg.deploy.wire))
         if log is not None:
             sim.record(str(log))
-        console.print(f"simulated {sim.spec.name} ({env.backend}) on {url}, payload {payload:g} kg, {seconds:g} s")
+        console.print(f"simulated {sim.spec.name} ({env.backend}) on {url}, payload {payload:g} kg, {seconds:g} s, "
+                      f"torque clamp {_newton_metres(sim.torque_limit)}")
         flag = _stop_on_signals()
         try:
             sim.run(seconds, should_stop=lambda: flag["stop"])

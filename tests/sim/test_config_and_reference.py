@@ -14,7 +14,7 @@ from tiangou.sim.motion_table import MotionTable
 def test_env_section_loads_with_paper_defaults():
     cfg = load_config().env
     assert isinstance(cfg, EnvConfig)
-    assert (cfg.kp, cfg.kd, cfg.torque_limit, cfg.sim_dt, cfg.control_dt) == (300.0, 10.0, 57.5, 0.002, 0.02)
+    assert (cfg.kp, cfg.kd, cfg.torque_limit, cfg.sim_dt, cfg.control_dt) == (None, None, None, 0.002, 0.02)  # the robot's
     r = cfg.reward
     assert (r.w_pose, r.w_velocity, r.w_root_pose, r.w_root_velocity) == (0.6, 0.1, 0.15, 0.15)
     assert cfg.substeps == 10 and cfg.max_episode_length == 500

@@ -36,8 +36,9 @@ from typing import Any
 
 import numpy as np
 
-from tiangou.deploy.bundle import Bundle, policy_history, read_bundle
+from tiangou.deploy.bundle import Bundle, read_bundle
 from tiangou.deploy.config import DeployConfig
+from tiangou.deploy.layout import PolicyLayout
 from tiangou.deploy.lcm_types import (
     leg_control_data_lcmt,
     policy_chunk_lcmt,
@@ -60,7 +61,7 @@ from tiangou.deploy.wire import (
     apply_state_estimator,
     pd_message,
 )
-from tiangou.errors import DeployError
+from tiangou.errors import DeployError, SafetyLimitsMismatch
 from tiangou.paths import atomic_write
 from tiangou.robots.spec import RobotSpec, load_robot
 from tiangou.sim.actions import action_targets
@@ -83,6 +84,8 @@ class RobotAgent:
         self.joints = JointMap.from_config(cfg.wire)
         self.state = RobotState()
         self.dt = 1.0 / self.acfg.control_hz
+        #: the command limits this agent enforces: the robot's (conf/robots/<robot>.yaml, safety), or deploy.agent's
+        self.limits = self.acfg.limits(self.spec)
         self.safety = self._safety(self.acfg.kp or self.spec.kp,
                                    self.acfg.kd if self.acfg.kd is not None else self.spec.kd)
         self.bundle: Bundle | None = None
@@ -129,31 +132,48 @@ class RobotAgent:
 
     # -- configuration -----------------------------------------------------------------------------
     def _safety(self, kp: float, kd: float) -> SafetyLayer:
-        a = self.acfg
-        return SafetyLayer(self.spec.q_lower, self.spec.q_upper, kp, kd, a.torque_limit, a.max_target_rate,
+        a, lim = self.acfg, self.limits
+        return SafetyLayer(self.spec.q_lower, self.spec.q_upper, kp, kd, lim.torque_limit, lim.max_target_rate,
                            self.dt, a.damping_kd)
 
-    def check_layout(self, layout: dict) -> str | None:
+    def check_limits(self, layout: PolicyLayout) -> None:
+        """Refuse a policy trained under other command limits than this agent enforces
+        (:class:`SafetyLimitsMismatch`, naming both values). A bundle from before the limits were recorded
+        (no ``safety``) is judged by its ``torque_limit`` (its training PD clamp, then also the torque window)
+        alone: it did not record a rate limit (:mod:`tiangou.deploy.layout`)."""
+        mine = self.limits
+        if layout.safety is not None:
+            diffs = layout.safety.differences(mine)
+            note = ""
+        else:
+            diffs = mine.overridden(torque_limit=layout.torque_limit).differences(mine)
+            note = " (its PD torque clamp: the bundle predates recorded safety limits)"
+        if diffs:
+            raise SafetyLimitsMismatch("; ".join(
+                f"bundle trained under {name} {theirs:g} {unit}{note}, this agent enforces {enforced:g} {unit}"
+                for name, unit, theirs, enforced in diffs))
+
+    def check_layout(self, layout: dict | PolicyLayout) -> str | None:
         """Why a policy's layout does not fit this robot (None when it does)."""
         try:
-            if layout.get("robot") != self.spec.name:
-                return f"robot {layout.get('robot')!r}, this agent drives {self.spec.name!r}"
-            if list(layout["joints"]) != list(self.spec.joint_names):
-                return f"joints {layout['joints']} differ from this robot's {self.spec.joint_names}"
-            if int(layout["num_actions"]) != 12:
-                return f"{layout['num_actions']} actions, this robot has 12 joints"
-            horizon = [int(h) for h in layout["ref_horizon"]]
-            expected = [list(b) for b in policy_layout(horizon)]
-            if [list(b) for b in layout["obs_layout"]] != expected or int(layout["obs_dim"]) != policy_size(len(horizon)):
-                return f"observation layout {layout['obs_layout']} (dim {layout['obs_dim']}), this agent builds {expected}"
-            if abs(float(layout["control_dt"]) - self.dt) > 1e-9:
-                return f"control_dt {layout['control_dt']} s, this agent runs at {self.acfg.control_hz:g} Hz"
-            if layout["action_mode"] not in ("offset", "absolute"):
-                return f"unknown action_mode {layout['action_mode']!r}"
-            if not 1 <= policy_history(layout) <= MAX_HISTORY:
-                return f"observation history {layout['history']}, expected 1 to {MAX_HISTORY} observations"
-        except (KeyError, TypeError, ValueError) as exc:
-            return f"incomplete layout ({exc!r})"
+            lay = PolicyLayout.parse(layout, "layout")
+            if lay.robot != self.spec.name:
+                return f"robot {lay.robot!r}, this agent drives {self.spec.name!r}"
+            if lay.joints != list(self.spec.joint_names):
+                return f"joints {lay.joints} differ from this robot's {self.spec.joint_names}"
+            if lay.num_actions != 12:
+                return f"{lay.num_actions} actions, this robot has 12 joints"
+            expected = [tuple(b) for b in policy_layout(lay.ref_horizon)]
+            if lay.obs_layout != expected or lay.obs_dim != policy_size(len(lay.ref_horizon)):
+                return (f"observation layout {[list(b) for b in lay.obs_layout]} (dim {lay.obs_dim}), this agent "
+                        f"builds {[list(b) for b in expected]}")
+            if abs(lay.control_dt - self.dt) > 1e-9:
+                return f"control_dt {lay.control_dt} s, this agent runs at {self.acfg.control_hz:g} Hz"
+            if not 1 <= lay.history <= MAX_HISTORY:
+                return f"observation history {lay.history}, expected 1 to {MAX_HISTORY} observations"
+            self.check_limits(lay)
+        except DeployError as exc:  # a malformed layout (naming the field) or other safety limits
+            return str(exc)
         return None
 
     def running(self) -> tuple[str, int]:
@@ -165,7 +185,7 @@ class RobotAgent:
             bundle = read_bundle(data, self.cfg.runtime, where=f"push {m.policy_id}")
         except DeployError as exc:
             return str(exc)
-        if json.loads(m.layout_json) != bundle.layout:
+        if json.loads(m.layout_json) != bundle.info["layout"]:
             return "the bundle's deploy.json layout differs from the manifest's"
         self._next = (bundle, m)
         if persist and self.state_dir is not None:
@@ -218,13 +238,13 @@ class RobotAgent:
         self._next = None
         self.fault = ""
         lay = self.bundle.layout
-        self.safety = self._safety(self.acfg.kp or lay["kp"], self.acfg.kd if self.acfg.kd is not None else lay["kd"])
-        self.player = ReferencePlayer(self.bundle.clips, lay["ref_horizon"], self.acfg.yaw_weight,
+        self.safety = self._safety(self.acfg.kp or lay.kp, self.acfg.kd if self.acfg.kd is not None else lay.kd)
+        self.player = ReferencePlayer(self.bundle.clips, lay.ref_horizon, self.acfg.yaw_weight,
                                       self.acfg.root_leash_m, self.acfg.yaw_leash_rad)
-        self._obs = np.zeros((1, critic_size(len(lay["ref_horizon"]))), dtype=np.float32)
+        self._obs = np.zeros((1, critic_size(len(lay.ref_horizon))), dtype=np.float32)
         self._prev_action = np.zeros(12)
-        window = policy_history(lay)
-        self._history = ObsHistory(1, int(lay["obs_dim"]), window) if window > 1 else None
+        window = lay.history
+        self._history = ObsHistory(1, lay.obs_dim, window) if window > 1 else None
         self._last_policy_tick = -2
         self.gravity_offset = self._offset()
 
@@ -244,7 +264,7 @@ class RobotAgent:
             mass = parse_urdf(self.spec.urdf_path).total_mass + self.acfg.payload_kg
             return static_stand_torque(self.spec, mass) / self.safety.kp
         info = self.bundle.info
-        if not info["layout"]["gravity_offset"]:
+        if not self.bundle.layout.gravity_offset:
             return np.zeros(12)
         return np.asarray(info["unit_offset"]) * (info["mass_kg"] + self.acfg.payload_kg)
 
@@ -297,7 +317,7 @@ class RobotAgent:
             t0, q0 = self._ramp
             s = min(1.0, (now - t0) / self.acfg.ramp_s)
             # the gravity offset from the first tick, as the env adds it to every target: a ramp that only
-            # reached it at the end would let 80 kg sag into a crouch the 57.5 N·m joints cannot lift
+            # reached it at the end would let 80 kg sag into a crouch the knees cannot lift
             cmd = self.safety.command(q0 + (self._stand_q() - q0) * s + offset, st.q, st.dq)
             if cmd.mode == "damping":
                 return self._damp(now, cmd.reason)
@@ -325,15 +345,15 @@ class RobotAgent:
         fixed, future = player.rows(st.pos, float(yaw_of(st.quat)), cmd_obs)
         fill_observations(self._obs, st.as_row()[None], quat_to_matrix(st.quat)[None],
                           (st.contact > 0.5)[None].astype(float), self._prev_action[None], fixed[None], future[None])
-        obs = self._obs[:, :int(lay["obs_dim"])]
+        obs = self._obs[:, :lay.obs_dim]
         if self._history is not None:  # the window restarts whenever the policy (re)takes over, as an episode does
             fresh = self._last_policy_tick != self._ticks - 1
             obs = self._history.reset(obs) if fresh else self._history.push(obs)
         self._last_policy_tick = self._ticks
         action = self.bundle.policy(obs[0])
         player.advance()
-        a, target = action_targets(action, player.q_target(), lay["action_mode"], lay["action_scale"],
-                                   lay["action_clip"], self.spec.q_lower, self.spec.q_upper, self.gravity_offset)
+        a, target = action_targets(action, player.q_target(), lay.action_mode, lay.action_scale,
+                                   lay.action_clip, self.spec.q_lower, self.spec.q_upper, self.gravity_offset)
         self._prev_action = a if np.all(np.isfinite(a)) else np.zeros(12)
         return self.safety.command(target, st.q, st.dq)
 

@@ -8,9 +8,10 @@ Members (read into memory, never extracted to disk by name, so a crafted zip can
 - ``policy.onnx`` — the same in ONNX (optional);
 - ``reference.npz`` — per clip ``i``: ``q_i`` (K, 12), ``root_pos_i`` (K, 3), ``root_quat_i`` (K, 4),
   ``phase_command_i`` (K, 5), at the control rate (the training env's :class:`~tiangou.sim.motion_table.MotionTable`);
-- ``deploy.json`` — ``layout`` (:func:`policy_layout_of`: robot, joints, observation blocks, action
-  parametrisation, control rate, PD gains), ``clips`` (name, frames, loop frame), ``unit_offset``
-  (12,) [rad per kg] and ``mass_kg`` (the gravity offset τ_static/Kp = unit_offset · mass).
+- ``deploy.json`` — ``layout`` (:class:`~tiangou.deploy.layout.PolicyLayout`, from :func:`policy_layout_of`:
+  robot, joints, observation blocks, action parametrisation, control rate, PD gains, the PD torque clamp
+  and ``safety``, the command limits the policy was trained under), ``clips`` (name, frames, loop frame),
+  ``unit_offset`` (12,) [rad per kg] and ``mass_kg`` (the gravity offset τ_static/Kp = unit_offset · mass).
 
 The zip is written with fixed timestamps, so the same policy and clips give the same SHA-256.
 """
@@ -28,8 +29,9 @@ from typing import Any
 import numpy as np
 
 from tiangou.config import canonical_json
+from tiangou.deploy.layout import PolicyLayout
 from tiangou.deploy.reference import ReferenceClip, loop_frame
-from tiangou.errors import DeployError
+from tiangou.errors import DeployError, RobotSpecError
 from tiangou.paths import atomic_write
 
 #: the deploy bundle's file name, in an export folder and among a registered model's extra files
@@ -39,31 +41,38 @@ MAX_MEMBER_BYTES = 512 * 2**20
 _FIXED_TIME = (2020, 1, 1, 0, 0, 0)
 
 
-def policy_layout_of(env_cfg: Any, spec: Any, history: int = 1) -> dict[str, Any]:
+def policy_layout_of(env_cfg: Any, spec: Any, history: int = 1) -> PolicyLayout:
     """The observation/action contract of a policy trained in env ``env_cfg`` on robot ``spec``.
 
     history: policy observations per policy input (the Transformer's window H; 1 otherwise).
+    ``safety``: the window the env's safety clamp applies (the robot's limits unless
+    ``env.safety_clamp`` sets them), left out for a robot that declares none.
     """
     from tiangou.sim.observations import policy_layout, policy_size
 
     horizon = [int(h) for h in env_cfg.ref_horizon]
-    return {
-        "robot": spec.name,
-        "joints": list(spec.joint_names),
-        "obs_dim": policy_size(len(horizon)),
-        "obs_layout": [list(b) for b in policy_layout(horizon)],
-        "ref_horizon": horizon,
-        "history": int(history),
-        "num_actions": 12,
-        "action_mode": env_cfg.action_mode,
-        "action_scale": float(env_cfg.action_scale),
-        "action_clip": float(env_cfg.action_clip),
-        "gravity_offset": bool(env_cfg.gravity_offset),
-        "control_dt": float(env_cfg.control_dt),
-        "kp": float(env_cfg.kp or spec.kp),
-        "kd": float(env_cfg.kd if env_cfg.kd is not None else spec.kd),
-        "torque_limit": float(env_cfg.torque_limit if env_cfg.torque_limit is not None else max(spec.torque_limits)),
-    }
+    try:
+        safety = env_cfg.safety_clamp.limits(spec)
+    except RobotSpecError:  # the robot declares no command limits: nothing to record
+        safety = None
+    return PolicyLayout(
+        robot=spec.name,
+        joints=list(spec.joint_names),
+        obs_dim=policy_size(len(horizon)),
+        obs_layout=[tuple(b) for b in policy_layout(horizon)],
+        ref_horizon=horizon,
+        history=int(history),
+        num_actions=12,
+        action_mode=env_cfg.action_mode,
+        action_scale=float(env_cfg.action_scale),
+        action_clip=float(env_cfg.action_clip),
+        gravity_offset=bool(env_cfg.gravity_offset),
+        control_dt=float(env_cfg.control_dt),
+        kp=float(env_cfg.kp or spec.kp),
+        kd=float(env_cfg.kd if env_cfg.kd is not None else spec.kd),
+        torque_limit=float(env_cfg.torque_limit if env_cfg.torque_limit is not None else max(spec.torque_limits)),
+        safety=safety,
+    )
 
 
 def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg: Any, spec: Any,
@@ -77,7 +86,7 @@ def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg:
     from tiangou.robots.urdf_model import parse_urdf
     from tiangou.sim.motion_table import MotionTable
 
-    layout = policy_layout_of(env_cfg, spec, history)
+    layout = policy_layout_of(env_cfg, spec, history).to_json()
     table = MotionTable.for_env(clips, env_cfg, spec.name)
     arrays: dict[str, np.ndarray] = {}
     meta = []
@@ -131,15 +140,13 @@ class Policy:
 
 @dataclass
 class Bundle:
-    """A verified bundle in memory: its info (``deploy.json``), clips and policy."""
+    """A verified bundle in memory: its info (``deploy.json``, the layout as written), clips and policy,
+    and the layout read (:class:`~tiangou.deploy.layout.PolicyLayout`)."""
 
     info: dict[str, Any]
     clips: list[ReferenceClip]
     policy: Policy
-
-    @property
-    def layout(self) -> dict[str, Any]:
-        return self.info["layout"]
+    layout: PolicyLayout
 
 
 class _Members:
@@ -171,8 +178,10 @@ class _Members:
         return info
 
 
-def policy_history(layout: dict[str, Any]) -> int:
+def policy_history(layout: dict[str, Any] | PolicyLayout) -> int:
     """The layout's observation window (bundles from before the Transformer have none: 1)."""
+    if isinstance(layout, PolicyLayout):
+        return layout.history
     return int(layout.get("history", 1))
 
 
@@ -185,7 +194,7 @@ def read_bundle(data: bytes, runtime: str = "torchscript", where: str = "bundle"
     """Parse and load a bundle from bytes; a malformed one raises :class:`DeployError` naming the member."""
     member = _Members(data, where)
     info = member.info()
-    layout, metas = info["layout"], info["clips"]
+    layout, metas = PolicyLayout.parse(info["layout"], f"{where}: deploy.json layout"), info["clips"]
     try:
         npz = np.load(io.BytesIO(member["reference.npz"]), allow_pickle=False)
         clips = [ReferenceClip(m["name"], npz[f"q_{i}"], npz[f"root_pos_{i}"], npz[f"root_quat_{i}"],
@@ -204,13 +213,13 @@ def read_bundle(data: bytes, runtime: str = "torchscript", where: str = "bundle"
         except RuntimeError as exc:
             raise DeployError(f"{where}: policy.pt is not a TorchScript module ({exc})") from None
     policy = Policy(runtime, model)
-    inputs = int(layout["obs_dim"]) * policy_history(layout)
+    inputs = layout.obs_dim * layout.history
     try:
         probe = policy(np.zeros(inputs))
     except Exception as exc:  # a policy of another input size: TorchScript and onnxruntime raise their own errors
-        raise DeployError(f"{where}: the policy does not take {inputs} inputs ({layout['obs_dim']} observations × "
-                          f"history {policy_history(layout)}, as the layout says): {str(exc).splitlines()[0]}") from None
-    if probe.shape != (int(layout["num_actions"]),):
+        raise DeployError(f"{where}: the policy does not take {inputs} inputs ({layout.obs_dim} observations × "
+                          f"history {layout.history}, as the layout says): {str(exc).splitlines()[0]}") from None
+    if probe.shape != (layout.num_actions,):
         raise DeployError(f"{where}: the policy maps {inputs} inputs to shape {probe.shape}, "
-                          f"the layout says {layout['num_actions']} actions")
-    return Bundle(info, clips, policy)
+                          f"the layout says {layout.num_actions} actions")
+    return Bundle(info, clips, policy, layout)

@@ -1,17 +1,23 @@
 """The ``deploy`` section (``conf/deploy.yaml``): the LCM link, the policy push and the robot-side agent.
 
 Units: seconds, radians, N·m. The agent's safety limits are checked on every command it sends
-(:mod:`tiangou.deploy.safety`); the PD gains it sends are the training env's (``env.kp``/``env.kd``)
-unless ``kp``/``kd`` are set here.
+(:mod:`tiangou.deploy.safety`); they are the robot's (``safety`` in ``conf/robots/<robot>.yaml``,
+:class:`tiangou.robots.safety.SafetyLimits`) unless ``torque_limit``/``max_target_rate`` are set here,
+and the agent refuses a bundle trained under other limits. The PD gains it sends are the training
+env's (``env.kp``/``env.kd``) unless ``kp``/``kd`` are set here.
 """
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field, model_validator
 
 from tiangou.config import Section
+from tiangou.robots.safety import SafetyLimits, resolve_limits
+
+if TYPE_CHECKING:
+    from tiangou.robots.spec import RobotSpec
 
 #: LCM's UDP multicast on the default group and port, kept on this host (ttl=0)
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
@@ -38,9 +44,9 @@ class AgentConfig(Section):
     wake_s: float = Field(0.002, gt=0, description="Main loop wake period [s] (LCM handling, watchdog).")
     damping_kd: float = Field(2.0, ge=0, description="Damping command: kp 0 and this kd [N·m·s/rad].")
     ramp_s: float = Field(2.0, ge=0, description="Start-up ramp from the measured pose to the default pose [s].")
-    max_target_rate: float = Field(30.0, gt=0, description="Rate limit on joint target changes [rad/s] (0.6 rad per "
-                                                           "50 Hz tick; a trot's reference alone moves ~10 rad/s).")
-    torque_limit: float = Field(57.5, gt=0, description="kp |q_des - q| kept within this [N·m].")
+    max_target_rate: float | None = Field(None, gt=0, description="Rate limit on joint target changes [rad/s] (null: "
+                                                                  "the robot's, safety in conf/robots/<robot>.yaml).")
+    torque_limit: float | None = Field(None, gt=0, description="kp |q_des - q| kept within this [N·m] (null: the robot's).")
     kp: float | None = Field(None, gt=0, description="PD Kp sent to the bridge (null: the policy's training Kp).")
     kd: float | None = Field(None, ge=0, description="PD Kd sent to the bridge (null: the policy's training Kd).")
     payload_kg: float = Field(0.0, ge=0, description="Load carried [kg]: added to the gravity offset's mass.")
@@ -57,6 +63,10 @@ class AgentConfig(Section):
     key_env: str = Field("TIANGOU_DEPLOY_KEY", description="Environment variable holding the shared HMAC key (hex).")
     key_file: str | None = Field(None, description="A file holding the key (hex), used when the variable is unset.")
     joystick: JoystickConfig = Field(default_factory=JoystickConfig)
+
+    def limits(self, spec: RobotSpec) -> SafetyLimits:
+        """The limits this agent enforces on robot ``spec``: the robot's, with this section's in place."""
+        return resolve_limits(spec, self.torque_limit, self.max_target_rate)
 
 
 class WireConfig(Section):

@@ -6,14 +6,16 @@ A command is either **active** (PD gains kp, kd towards ``q_des``) or **damping*
 
 1. joint limits: ``lower ≤ q_des ≤ upper``;
 2. torque: ``kp |q_des − q| ≤ torque_limit`` — the torque the PD's position term could command, kept
-   within 57.5 N·m by limiting the target error to 57.5 / kp (0.19 rad at kp 300). The damping term
+   within the limit by limiting the target error to torque_limit / kp (0.19 rad for Tiangou's peak torque
+   at kp 300). The damping term
    ``−kd qd`` only opposes motion, so it is not part of the bound (a bound on ``kp e − kd qd`` would
    shift the allowed targets by ``kd qd / kp``, 0.3 rad at 10 rad/s, and fight every fast stride);
 3. rate: ``|q_des − prev| ≤ max_target_rate · dt``.
 
-The three are intervals per joint; the target is clipped into their intersection. Where they do not
-intersect (a joint far outside its limits, or a state that jumped), no active command is safe and the
-layer damps. It also damps on a NaN or inf anywhere in the state or the target, when the state is
+The limits are the robot's (:class:`tiangou.robots.safety.SafetyLimits`, ``safety`` in
+``conf/robots/<robot>.yaml``), as the robot agent resolves them. The three are intervals per joint;
+the target is clipped into their intersection. Where they do not intersect (a joint far outside its
+limits, or a state that jumped), no active command is safe and the layer damps. It also damps on a NaN or inf anywhere in the state or the target, when the state is
 stale (the watchdog) and when stopped; after damping, the rate limit restarts from the measured pose.
 """
 

@@ -5,7 +5,11 @@ torque-mode joints), or MuJoCo with ``backend="mujoco"`` (the same robot through
 :mod:`tiangou.sim.backends`, joints driven by motors: a sim-to-sim check of the whole robot link). Every physics step applies the latest ``pd_plustau_targets`` command as the
 bridge does on hardware,
 
-    τ = clip(kp (q_des − q) + kd (qd_des − qd) + tau_ff, ±torque_limit)   (57.5 N·m),
+    τ = clip(kp (q_des − q) + kd (qd_des − qd) + tau_ff, ±torque_limit)
+
+(``torque_limit``: the robot's peak joint torques, ``torque_limits`` in ``conf/robots/<robot>.yaml``, unless
+:class:`SimRobotConfig` sets one; the robot's command limits, :attr:`~tiangou.robots.spec.RobotSpec.safety`,
+derive from the same figures),
 
 and every ``publish_every`` steps it publishes ``leg_control_data`` (q, qd, tau_est in the wire's joint
 order) and ``state_estimator_data`` (the simulator's base pose and velocities, contacts). Until the first
@@ -32,7 +36,7 @@ from tiangou.transforms import rpy_of, yaw_of
 @dataclass
 class SimRobotConfig:
     sim_dt: float = 0.002
-    torque_limit: float = 57.5
+    torque_limit: float | None = None  # the servos' clamp [N·m]; None: the robot's peak joint torques
     friction: float = 1.0
     payload_kg: float = 0.0
     publish_every: int = 1          # physics steps per state message (1: 500 Hz, as the bridge)
@@ -67,7 +71,10 @@ class SimRobot:
 
         self.spec = self.spec or load_robot("tiangou")
         c = self.cfg
-        self.worlds = make_worlds(c.backend, self.spec, 1, c.sim_dt, 0.0, 0.0, np.full(12, c.torque_limit))
+        #: the clamp on every joint's torque [N·m] (12,): the bridge's, at the robot's peak torques
+        self.torque_limit = np.broadcast_to(self.spec.torque_limits if c.torque_limit is None
+                                            else np.asarray(c.torque_limit, dtype=float), (12,)).copy()
+        self.worlds = make_worlds(c.backend, self.spec, 1, c.sim_dt, 0.0, 0.0, self.torque_limit)
         self.worlds.set_dynamics(0, c.friction, self.worlds.base_mass0 + c.payload_kg)
         z = Kinematics(self.spec).standing_height() + 0.002
         q0 = self.spec.default_q

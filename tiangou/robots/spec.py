@@ -26,6 +26,7 @@ from tiangou.config import Section, describe_validation_error, read_yaml
 from tiangou.errors import RobotSpecError
 from tiangou.paths import atomic_write, conf_dir, state_dir
 from tiangou.robots.geometry import QuadrupedGeometry
+from tiangou.robots.safety import RobotSafety, SafetyLimits
 from tiangou.transforms import matrix_to_quat, quat_to_matrix, rpy_to_matrix
 
 LEG_ORDER: tuple[str, ...] = ("FR", "FL", "RR", "RL")
@@ -89,6 +90,10 @@ class RobotSpecFile(Section):
         "torque_limits x transmission. 1.0 (direct drive) is the paper as printed: it gives one figure, 57.5 N·m, "
         "and does not say whether a joint is geared. See docs/feasibility.md."))
     pd: PDSpec
+    safety: RobotSafety | None = Field(None, description=(
+        "The command limits every PD target is kept within (tiangou.robots.safety): the env's safety clamp, "
+        "the robot agent and the deploy bundle read them from here; null: none declared (the agent refuses "
+        "to run this robot)."))
     markers: BodyMarkers
     foot_radius: float = Field(gt=0, description="Foot sphere radius [m].")
     base_rotation: tuple[float, ...] | None = Field(
@@ -239,6 +244,16 @@ class RobotSpec:
         if m.joint_offsets == (0.0, 0.0, 0.0) and m.joint_directions == (1.0, 1.0, 1.0):
             return q
         return q * np.tile(np.asarray(m.joint_directions), 4) + np.tile(np.asarray(m.joint_offsets), 4)
+
+    @cached_property
+    def safety(self) -> SafetyLimits:
+        """The robot's command limits (the YAML's ``safety`` block; a null torque limit: the peak joint torque)."""
+        block = self.model.safety
+        if block is None:
+            raise RobotSpecError(f"{self.source}: safety: the robot declares no command limits (add a 'safety' "
+                                 f"block with max_target_rate [rad/s] and optionally torque_limit [N·m])")
+        torque = block.torque_limit if block.torque_limit is not None else float(np.max(self.torque_limits))
+        return SafetyLimits(torque_limit=torque, max_target_rate=block.max_target_rate)
 
     @property
     def kp(self) -> float:

@@ -82,6 +82,8 @@ class ImitationBatch:
         self.kd = cfg.kd if cfg.kd is not None else self.spec.kd
         limit = cfg.torque_limit if cfg.torque_limit is not None else self.spec.torque_limits
         self.worlds = worlds_for(cfg, self.spec, n, self.kp, self.kd, limit)
+        #: the agent's window the safety clamp applies (the robot's limits unless env.safety_clamp sets them)
+        self.safety = cfg.safety_clamp.limits(self.spec) if cfg.safety_clamp.enabled else None
         if seed is None or isinstance(seed, (int, np.integer)):
             self.rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
         else:
@@ -293,8 +295,8 @@ class ImitationBatch:
         previous = self.target
         a, self.target = action_targets(actions, ref[:, :12], cfg.action_mode, cfg.action_scale, cfg.action_clip,
                                         self._q_lower, self._q_upper, self.offset)
-        sc = cfg.safety_clamp
-        if sc.enabled:  # the deployed agent's limits (tiangou.deploy.safety), measured q of this step
+        sc = self.safety
+        if sc is not None:  # the deployed agent's limits (tiangou.deploy.safety), measured q of this step
             lo, hi = safe_target_window(w.q, previous, self._q_lower, self._q_upper, sc.torque_limit / self.kp,
                                         sc.max_target_rate * cfg.control_dt)
             hi = np.maximum(lo, hi)  # where the windows miss (the agent would damp), the lower bound wins

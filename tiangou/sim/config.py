@@ -6,11 +6,15 @@ GenLoco-style kernel scales), early termination, payload and domain randomisatio
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from pydantic import Field, model_validator
 
 from tiangou.config import Section
+from tiangou.robots.safety import SafetyLimits, resolve_limits
+
+if TYPE_CHECKING:
+    from tiangou.robots.spec import RobotSpec
 
 
 class CommandRewardConfig(Section):
@@ -160,15 +164,21 @@ class RandomizationConfig(Section):
 class SafetyClampConfig(Section):
     """The robot-side agent's target limits, applied in training too (off by default).
 
-    A policy trained without them leans on torque saturation (PD targets far beyond 57.5 N·m / Kp
-    from the joint); the agent's safety layer then cuts those targets and the gait changes. With
-    this on, every PD target is clipped into :func:`tiangou.sim.actions.safe_target_window` at each
-    control step, as the agent does (use the agent's numbers: ``deploy.agent``).
+    A policy trained without them leans on torque saturation (PD targets far beyond the torque
+    window / Kp from the joint); the agent's safety layer then cuts those targets and the gait
+    changes. With this on, every PD target is clipped into :func:`tiangou.sim.actions.safe_target_window`
+    at each control step, as the agent does. The limits are the robot's (``safety`` in
+    ``conf/robots/<robot>.yaml``, :class:`tiangou.robots.safety.SafetyLimits`) unless set here; the
+    deploy bundle records them and the agent refuses a bundle trained under limits other than its own.
     """
 
     enabled: bool = False
-    torque_limit: float = Field(57.5, gt=0, description="Kp · |target − q| within this [N·m].")
-    max_target_rate: float = Field(30.0, gt=0, description="Target change rate limit [rad/s].")
+    torque_limit: float | None = Field(None, gt=0, description="Kp · |target − q| within this [N·m] (null: the robot's).")
+    max_target_rate: float | None = Field(None, gt=0, description="Target change rate limit [rad/s] (null: the robot's).")
+
+    def limits(self, spec: RobotSpec) -> SafetyLimits:
+        """The window this clamp applies on robot ``spec``: the robot's limits with this section's in place."""
+        return resolve_limits(spec, self.torque_limit, self.max_target_rate)
 
 
 class LoopConfig(Section):
@@ -218,9 +228,10 @@ class EnvConfig(Section):
     mujoco: MujocoConfig = Field(default_factory=MujocoConfig)
     sim_dt: float = Field(0.002, gt=0, description="Physics step [s] (500 Hz).")
     control_dt: float = Field(0.02, gt=0, description="Policy step [s] (50 Hz); a multiple of sim_dt.")
-    kp: float | None = Field(300.0, gt=0, description="PD Kp [N·m/rad] (null: the robot's).")
-    kd: float | None = Field(10.0, ge=0, description="PD Kd [N·m·s/rad] (null: the robot's).")
-    torque_limit: float | None = Field(57.5, gt=0, description="PD torque clamp [N·m] (null: the robot's).")
+    kp: float | None = Field(None, gt=0, description="PD Kp [N·m/rad] (null: the robot's pd.kp).")
+    kd: float | None = Field(None, ge=0, description="PD Kd [N·m·s/rad] (null: the robot's pd.kd).")
+    torque_limit: float | None = Field(None, gt=0, description="PD torque clamp [N·m] (null: the robot's peak joint "
+                                                               "torques, torque_limits × transmission).")
     action_mode: Literal["offset", "absolute"] = Field(
         "offset", description="offset: target = reference pose + action_scale·a; absolute: target = a [rad].")
     action_scale: float = Field(0.25, gt=0, description="Offset mode: radians per unit action.")
