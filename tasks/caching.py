@@ -331,10 +331,14 @@ def store_cache_key_fn(context: Any, parameters: dict[str, Any]) -> str:
     return stage_key(getattr(task, "name", "task"), parameters, tracking_uri(), fn=_task_fn(task))
 
 
+def stage_key_fn_of(task_obj: Any) -> Any:
+    """The platform key function behind ``task_obj``'s cache policy (None for an uncached task)."""
+    fn = getattr(getattr(task_obj, "cache_policy", None), "cache_key_fn", None) or getattr(task_obj, "cache_key_fn", None)
+    return getattr(fn, "__wrapped__", fn)
+
+
 def task_key(task: Any, parameters: dict[str, Any]) -> str:
     """The key ``task`` (a stage task, :func:`tasks.stage_store.stage_task`) gets for ``parameters``."""
-    from tasks.stage_store import stage_key_fn_of
-
     store = None
     if stage_key_fn_of(task) is store_cache_key_fn:
         from tasks.tracking import tracking_uri

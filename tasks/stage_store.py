@@ -41,6 +41,7 @@ from prefect.serializers import Serializer
 from prefect.transactions import IsolationLevel
 from pydantic import Field
 
+from tasks.caching import stage_cache_key_fn, store_cache_key_fn
 from tiangou.errors import TiangouError
 
 SERIALIZER_TYPE = "tiangou-json"
@@ -266,8 +267,6 @@ def stage_cache_policy(key_fn: Any) -> CacheKeyFnPolicy:
 def stage_task(name: str, *, store_bound: bool = False, **options: Any) -> Any:
     """The Prefect ``@task`` of a cached stage (module docstring); ``store_bound`` for results naming an
     entry of the tracking store (:func:`tasks.caching.store_cache_key_fn`)."""
-    from tasks.caching import stage_cache_key_fn, store_cache_key_fn
-
     key_fn = store_cache_key_fn if store_bound else stage_cache_key_fn
     serializer = StageJSONSerializer()
 
@@ -281,9 +280,3 @@ def stage_task(name: str, *, store_bound: bool = False, **options: Any) -> Any:
                     result_serializer=serializer, **options)(as_stored)
 
     return decorate
-
-
-def stage_key_fn_of(task_obj: Any) -> Any:
-    """The platform key function behind ``task_obj``'s cache policy (None for an uncached task)."""
-    fn = getattr(getattr(task_obj, "cache_policy", None), "cache_key_fn", None) or getattr(task_obj, "cache_key_fn", None)
-    return getattr(fn, "__wrapped__", fn)

@@ -20,16 +20,31 @@ study, so a resumed study continues in the same phase with the same candidates.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from collections.abc import Sequence
+from typing import Any, Protocol
 
 import numpy as np
 
 from tiangou.bo.config import HierarchicalConfig
+from tiangou.bo.gp import GridGP
 from tiangou.bo.space import SearchSpace
 from tiangou.errors import ConfigError
 
-if TYPE_CHECKING:
-    from tiangou.bo.study import Study
+
+class _Tried(Protocol):
+    @property
+    def index(self) -> int: ...
+
+
+class StudyView(Protocol):
+    """What the schedule reads of a study (:class:`tiangou.bo.study.Study`, which holds the schedule): its GP
+    and its trials, each with the grid index it tried."""
+
+    @property
+    def gp(self) -> GridGP: ...
+
+    @property
+    def trials(self) -> Sequence[_Tried]: ...
 
 PHASES = ("arch", "ppo", "pool")
 
@@ -64,7 +79,7 @@ class HierarchicalSchedule:
     def _levels_fixed(self, levels: np.ndarray, axes: list[int]) -> dict[str, int]:
         return {self.space.factors[a].name: int(levels[a]) for a in axes}
 
-    def _make(self, phase: str, study: Study) -> np.ndarray:
+    def _make(self, phase: str, study: StudyView) -> np.ndarray:
         sp = self.space
         if phase == "arch":
             return sp.subgrid(self.phase1_levels())
@@ -87,7 +102,7 @@ class HierarchicalSchedule:
                 pool.append(sp.index(lv))
         return np.asarray(pool, dtype=np.int64)
 
-    def phase(self, study: Study, q: int) -> tuple[str, np.ndarray, bool, int]:
+    def phase(self, study: StudyView, q: int) -> tuple[str, np.ndarray, bool, int]:
         """(phase name, candidates, repeats allowed, how many of ``q`` fit in this phase)."""
         started = len(study.trials)
         ends = (self.cfg.arch_trials, self.cfg.arch_trials + self.cfg.ppo_trials)
@@ -102,7 +117,7 @@ class HierarchicalSchedule:
             self.candidates[name] = self._make(name, study)
         return name, self.candidates[name], name == "pool", min(q, room)
 
-    def region(self, study: Study) -> np.ndarray:
+    def region(self, study: StudyView) -> np.ndarray:
         """Candidates h* is chosen from: the pool once it exists, else every phase explored so far."""
         if "pool" in self.candidates:
             return self.candidates["pool"]

@@ -20,149 +20,36 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from pydantic import Field, ValidationError, field_validator, model_validator
+from pydantic import ValidationError
 
-from tiangou.config import Section, describe_validation_error, read_yaml
+from tiangou.config import describe_validation_error, read_yaml
 from tiangou.errors import RobotSpecError
 from tiangou.paths import atomic_write, conf_dir, state_dir
-from tiangou.robots.geometry import QuadrupedGeometry
+from tiangou.robots.description import (  # noqa: F401 - the schema's names, importable from here as before
+    JOINT_KINDS,
+    LEG_ORDER,
+    BodyMarkers,
+    LegSpec,
+    LimitsSpec,
+    PDSpec,
+    RobotSpecFile,
+    Triplet,
+    Vec3,
+)
+from tiangou.robots.urdf_builder import build_urdf
+from tiangou.robots.urdf_model import parse_urdf
 from tiangou.transforms import matrix_to_quat, quat_to_matrix, rpy_to_matrix
-
-LEG_ORDER: tuple[str, ...] = ("FR", "FL", "RR", "RL")
-JOINT_KINDS: tuple[str, ...] = ("abduction", "thigh", "calf")
-
-Vec3 = tuple[float, float, float]
-Triplet = tuple[float, float, float]
-
-
-class LegSpec(Section):
-    """One leg: its three joints (abduction, thigh, calf), its foot link and its hip link."""
-
-    joints: tuple[str, str, str] = Field(description="Joint names: abduction/extension, thigh, calf.")
-    foot: str = Field(description="Foot (toe) link name; its frame origin is the contact point's centre.")
-    hip_link: str = Field(description="Hip link (child of the abduction joint).")
-
-
-class LimitsSpec(Section):
-    """Joint position limits [rad] per joint kind (abduction, thigh, calf), the same on every leg."""
-
-    lower: Triplet
-    upper: Triplet
-
-    @model_validator(mode="after")
-    def _ordered(self) -> LimitsSpec:
-        for kind, lo, hi in zip(JOINT_KINDS, self.lower, self.upper, strict=True):
-            if lo >= hi:
-                raise ValueError(f"{kind}: lower limit {lo} must be below upper limit {hi}")
-        return self
-
-
-class PDSpec(Section):
-    """Joint PD gains: kp [N·m/rad], kd [N·m·s/rad]."""
-
-    kp: float = Field(gt=0)
-    kd: float = Field(ge=0)
-
-
-class BodyMarkers(Section):
-    """Body markers in the base frame [m]: centre, head and tail (paper §III-B)."""
-
-    centre: Vec3 = (0.0, 0.0, 0.0)
-    head: Vec3
-    tail: Vec3
-
-
-class RobotSpecFile(Section):
-    """Schema of ``conf/robots/<name>.yaml``."""
-
-    name: str
-    description: str = ""
-    urdf: str | None = Field(None, description="URDF path relative to the YAML file, or package:path for a file shipped in an installed Python package (or use build:).")
-    build: QuadrupedGeometry | None = Field(None, description="Parametric model written into a URDF.")
-    base_link: str
-    legs: dict[str, LegSpec]
-    default_pose: Triplet | tuple[float, ...] = Field(description="Per-leg triplet or all 12 angles [rad].")
-    joint_limits: LimitsSpec
-    torque_limits: Triplet = Field(description="Peak torque of the actuator (servo) per joint kind [N·m].")
-    transmission: Triplet = Field((1.0, 1.0, 1.0), description=(
-        "Gear ratio between servo and joint per joint kind (abduction, thigh, calf): the joint's peak torque is "
-        "torque_limits x transmission. 1.0 (direct drive) is the paper as printed: it gives one figure, 57.5 N·m, "
-        "and does not say whether a joint is geared. See docs/feasibility.md."))
-    pd: PDSpec
-    markers: BodyMarkers
-    foot_radius: float = Field(gt=0, description="Foot sphere radius [m].")
-    base_rotation: tuple[float, ...] | None = Field(
-        None, description="Orientation of the URDF base link when the robot stands x-forward, z-up "
-                          "(motion_imitation's INIT_ROT): roll, pitch, yaw [rad] (URDF rpy, "
-                          "R = Rz(yaw) Ry(pitch) Rx(roll)) or a quaternion x, y, z, w (normalised); "
-                          "default none (identity).")
-    joint_offsets: Triplet = Field((0.0, 0.0, 0.0), description=(
-        "Zero offset per joint kind [rad] added to a recorded motion's angles (after joint_directions) to get the "
-        "URDF's: q_urdf = direction · q_log + offset. Applied where another robot's motion is read "
-        "(motion_imitation JSON); a source whose stance feet float or sink may need it."))
-    joint_directions: Triplet = Field((1.0, 1.0, 1.0), description=(
-        "Sign per joint kind (+1 or -1) of a recorded motion's angles relative to the URDF's joint axes."))
-    reference_figures: dict[str, float] = Field(default_factory=dict, description="Figures quoted in the paper.")
-
-    @field_validator("transmission")
-    @classmethod
-    def _positive_ratio(cls, ratio: Triplet) -> Triplet:
-        if any(not np.isfinite(r) or r <= 0 for r in ratio):
-            raise ValueError(f"expected 3 positive gear ratios (abduction, thigh, calf), got {list(ratio)}")
-        return ratio
-
-    @field_validator("joint_directions")
-    @classmethod
-    def _signs(cls, signs: Triplet) -> Triplet:
-        if any(v not in (1.0, -1.0) for v in signs):
-            raise ValueError(f"expected +1 or -1 per joint kind (abduction, thigh, calf), got {list(signs)}")
-        return signs
-
-    @field_validator("legs")
-    @classmethod
-    def _four_legs(cls, legs: dict[str, LegSpec]) -> dict[str, LegSpec]:
-        if set(legs) != set(LEG_ORDER):
-            raise ValueError(f"expected legs {list(LEG_ORDER)}, got {sorted(legs)}")
-        return legs
-
-    @field_validator("default_pose")
-    @classmethod
-    def _pose_len(cls, pose: tuple[float, ...]) -> tuple[float, ...]:
-        if len(pose) not in (3, 12):
-            raise ValueError(f"expected 3 (per leg) or 12 angles, got {len(pose)}")
-        return pose
-
-    @field_validator("base_rotation")
-    @classmethod
-    def _rotation(cls, rot: tuple[float, ...] | None) -> tuple[float, ...] | None:
-        if rot is None:
-            return None
-        if len(rot) not in (3, 4):
-            raise ValueError(f"expected 3 numbers (roll, pitch, yaw [rad]) or 4 (quaternion x, y, z, w), got {len(rot)}")
-        arr = np.asarray(rot, dtype=float)
-        if not np.all(np.isfinite(arr)):
-            raise ValueError("values must be finite numbers")
-        if len(rot) == 4:
-            norm = float(np.linalg.norm(arr))
-            if norm < 1e-9:
-                raise ValueError("quaternion (x, y, z, w) must not be zero")
-            return tuple(float(v) for v in arr / norm)
-        return tuple(float(v) for v in arr)
-
-    @model_validator(mode="after")
-    def _one_source(self) -> RobotSpecFile:
-        if (self.urdf is None) == (self.build is None):
-            raise ValueError("give exactly one of 'urdf' (a file) or 'build' (a parametric model)")
-        return self
 
 
 class RobotSpec:
     """A loaded robot description with its numbers as arrays (see module docstring for the order)."""
 
-    def __init__(self, model: RobotSpecFile, source: Path):
+    def __init__(self, model: RobotSpecFile, source: Path, urdf_path: Path):
         self.model = model
         self.source = source
         self.name = model.name
+        #: the URDF on disk (a parametric robot's is written by :func:`load_robot`)
+        self.urdf_path = urdf_path
 
     # -- names -----------------------------------------------------------------------------------
     @property
@@ -229,7 +116,7 @@ class RobotSpec:
             model = RobotSpecFile.model_validate({**self.model.model_dump(), "transmission": tuple(ratio)})
         except ValidationError as exc:
             raise RobotSpecError(describe_validation_error(exc, "", str(self.source))) from None
-        return RobotSpec(model, self.source)
+        return RobotSpec(model, self.source, self.urdf_path)  # the URDF holds servo limits only: unchanged
 
     def joints_from_log(self, q: np.ndarray) -> np.ndarray:
         """A recorded motion's joint angles (..., 12) in the URDF's convention (``joint_directions``,
@@ -287,23 +174,6 @@ class RobotSpec:
             return np.asarray(rot, dtype=float)
         return matrix_to_quat(self.base_rotation)
 
-    # -- files -----------------------------------------------------------------------------------
-    @cached_property
-    def urdf_path(self) -> Path:
-        """The URDF on disk; a parametric robot is written under the state folder on first use."""
-        if self.model.urdf is not None:
-            return resolve_urdf(self.model.urdf, self.source)
-        from tiangou.robots.urdf_builder import build_urdf
-
-        assert self.model.build is not None
-        text = build_urdf(self.name, self.model.build, self)
-        out = state_dir() / "robots" / f"{self.name}.urdf"
-        out.parent.mkdir(parents=True, exist_ok=True)
-        if not out.exists() or out.read_text() != text:
-            with atomic_write(out) as tmp:
-                tmp.write_text(text)
-        return out
-
     def __repr__(self) -> str:
         return f"RobotSpec({self.name!r}, source={str(self.source)!r})"
 
@@ -349,17 +219,51 @@ def robot_yaml(name_or_path: str | Path) -> Path:
     return candidate
 
 
+def write_urdf(model: RobotSpecFile) -> Path:
+    """The URDF of a parametric robot (``build:``), written under the state folder when it differs."""
+    assert model.build is not None
+    text = build_urdf(model.name, model.build, model)
+    out = state_dir() / "robots" / f"{model.name}.urdf"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if not out.exists() or out.read_text() != text:
+        with atomic_write(out) as tmp:
+            tmp.write_text(text)
+    return out
+
+
+def check_names(spec: RobotSpec) -> None:
+    """Every joint and link the robot YAML names must exist in its URDF, with the right kind."""
+    urdf = parse_urdf(spec.urdf_path)
+    src = spec.source
+    if spec.model.base_link not in urdf.links:
+        raise RobotSpecError(f"{src}: base_link: link {spec.model.base_link!r} not in {urdf.path.name}")
+    for leg, legspec in spec.model.legs.items():
+        for kind, jname in zip(JOINT_KINDS, legspec.joints, strict=True):
+            j = urdf.joints.get(jname)
+            if j is None:
+                raise RobotSpecError(f"{src}: legs.{leg}.joints: {kind} joint {jname!r} not in {urdf.path.name}")
+            if j.kind not in ("revolute", "continuous"):
+                raise RobotSpecError(f"{src}: legs.{leg}.joints: joint {jname!r} is {j.kind}, expected revolute")
+        for fieldname in ("foot", "hip_link"):
+            link = getattr(legspec, fieldname)
+            if link not in urdf.links:
+                raise RobotSpecError(f"{src}: legs.{leg}.{fieldname}: link {link!r} not in {urdf.path.name}")
+
+
 def load_robot(name_or_path: str | Path) -> RobotSpec:
-    """Load and validate a robot description; errors name the file and the field."""
+    """Load and validate a robot description; errors name the file and the field.
+
+    A URDF file the YAML names is checked against the YAML's joint and link names; a parametric robot's
+    URDF is written here (:func:`write_urdf`), so the loaded spec's ``urdf_path`` is a plain file.
+    """
     path = robot_yaml(name_or_path)
     data = read_yaml(path)
     try:
         model = RobotSpecFile.model_validate(data)
     except ValidationError as exc:
         raise RobotSpecError(describe_validation_error(exc, "", str(path))) from None
-    spec = RobotSpec(model, path)
-    if model.urdf is not None:
-        from tiangou.robots.urdf_model import check_names
-
-        check_names(spec)
+    if model.urdf is None:
+        return RobotSpec(model, path, write_urdf(model))
+    spec = RobotSpec(model, path, resolve_urdf(model.urdf, path))
+    check_names(spec)
     return spec

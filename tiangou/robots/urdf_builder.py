@@ -1,4 +1,4 @@
-"""Write a URDF from a :class:`QuadrupedGeometry` and its :class:`RobotSpec` (names, limits).
+"""Write a URDF from a :class:`QuadrupedGeometry` and its robot description (:class:`RobotSpecFile`: names, limits).
 
 Collision and visual shapes are primitives (box trunk, cylinder segments, sphere feet, cylinder
 wheels); every inertia follows from its shape and mass, so the model is physically consistent.
@@ -11,12 +11,9 @@ the simulator (stiffness and damping are in the geometry).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
+from tiangou.robots.description import RobotSpecFile
 from tiangou.robots.geometry import QuadrupedGeometry
-
-if TYPE_CHECKING:
-    from tiangou.robots.spec import RobotSpec
 
 LEG_SIGNS = {"FR": (1, -1), "FL": (1, 1), "RR": (-1, -1), "RL": (-1, 1)}
 SIDE_SIGNS = {"R": -1, "L": 1}
@@ -83,13 +80,13 @@ def _joint(name: str, kind: str, parent: str, child: str, xyz: tuple[float, floa
     return out + "  </joint>\n"
 
 
-def _leg(leg: str, g: QuadrupedGeometry, spec: RobotSpec, base: str) -> str:
+def _leg(leg: str, g: QuadrupedGeometry, spec: RobotSpecFile, base: str) -> str:
     sx, sy = LEG_SIGNS[leg]
-    names = spec.model.legs[leg]
+    names = spec.legs[leg]
     abd, thigh_j, calf_j = names.joints
     hip_link, foot_link = names.hip_link, names.foot
     thigh_link, calf_link = f"{leg}_thigh", f"{leg}_calf"
-    lo, hi, eff = spec.model.joint_limits.lower, spec.model.joint_limits.upper, spec.model.torque_limits
+    lo, hi, eff = spec.joint_limits.lower, spec.joint_limits.upper, spec.torque_limits
     vel = (30.0, 30.0, 20.0)
     hx, hy, hz = g.hip_offset
     hip_xyz = (sx * abs(hx), sy * abs(hy), hz)
@@ -146,9 +143,9 @@ def _wheels(g: QuadrupedGeometry, base: str) -> str:
     return out
 
 
-def build_urdf(name: str, g: QuadrupedGeometry, spec: RobotSpec) -> str:
+def build_urdf(name: str, g: QuadrupedGeometry, spec: RobotSpecFile) -> str:
     """The URDF text of robot ``name``."""
-    base = spec.model.base_link
+    base = spec.base_link
     sx, sy, sz = g.trunk.size
     m = g.trunk_mass()
     trunk = _link(base, m, (0, 0, 0), box_inertia(m, sx, sy, sz),

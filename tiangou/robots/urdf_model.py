@@ -10,15 +10,11 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from tiangou.errors import RobotSpecError
 from tiangou.transforms import rpy_to_matrix
-
-if TYPE_CHECKING:
-    from tiangou.robots.spec import RobotSpec
 
 
 @dataclass(frozen=True)
@@ -108,22 +104,3 @@ def parse_urdf(path: str | Path) -> UrdfModel:
     if not p.exists():
         raise RobotSpecError(f"{p}: URDF file does not exist")
     return _parse_cached(str(p), p.stat().st_mtime)
-
-
-def check_names(spec: RobotSpec) -> None:
-    """Every joint and link the robot YAML names must exist in its URDF, with the right kind."""
-    urdf = parse_urdf(spec.urdf_path)
-    src = spec.source
-    if spec.model.base_link not in urdf.links:
-        raise RobotSpecError(f"{src}: base_link: link {spec.model.base_link!r} not in {urdf.path.name}")
-    for leg, legspec in spec.model.legs.items():
-        for kind, jname in zip(("abduction", "thigh", "calf"), legspec.joints, strict=True):
-            j = urdf.joints.get(jname)
-            if j is None:
-                raise RobotSpecError(f"{src}: legs.{leg}.joints: {kind} joint {jname!r} not in {urdf.path.name}")
-            if j.kind not in ("revolute", "continuous"):
-                raise RobotSpecError(f"{src}: legs.{leg}.joints: joint {jname!r} is {j.kind}, expected revolute")
-        for fieldname in ("foot", "hip_link"):
-            link = getattr(legspec, fieldname)
-            if link not in urdf.links:
-                raise RobotSpecError(f"{src}: legs.{leg}.{fieldname}: link {link!r} not in {urdf.path.name}")
