@@ -70,7 +70,7 @@ test-latest:
 	$(LATEST_VENV)/bin/python tools/lock_drift.py $(LOCK)
 	TIANGOU_LATEST=1 $(LATEST_VENV)/bin/python -m pytest -q
 
-# The lab's service stack on this machine (flows/services.py): MLflow and Prefect servers on PostgreSQL, a Prefect
+# The lab's service stack on this machine (tasks/services.py): MLflow and Prefect servers on PostgreSQL, a Prefect
 # worker, a Dask scheduler and two workers, on 127.0.0.1; `eval "$$(.venv/bin/tiangou services env)"` to use it.
 services: $(STAMP)
 	$(BIN)/tiangou services up

@@ -26,9 +26,12 @@ import time
 
 import torch
 
+from flows.sections import register_flow_sections
 from tiangou.config import load_config
 from tiangou.learn import PolicyTrainer, make_env, reference_clips
 from tiangou.learn.compare import variant_ppo
+
+register_flow_sections()  # the compare section
 
 
 def measure(cfg, ppo, iterations: int, repeats: int = 50) -> dict:

@@ -430,7 +430,7 @@ def bench_throughput(trials: int, work_s: float) -> None:
     from prefect_dask import DaskTaskRunner
 
     from flows.bo import bo_flow
-    from flows.runners import shared_prefect_api, worker_env
+    from tasks.dask_setup import shared_prefect_api, worker_env
 
     shared_prefect_api()
     print(f"== trial throughput: {trials} synthetic trials burning {work_s} s CPU each ==")

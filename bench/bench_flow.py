@@ -145,7 +145,7 @@ def deploy_part(project: Path, env: dict[str, str], state: Path, repeat: int, ti
 
 
 def stack_part(project: Path, env: dict[str, str], repeat: int, timings: Path, postgres: str) -> None:
-    from flows.services import StackConfig, down, drop_database, postgres_reachable, up
+    from tasks.services import StackConfig, down, drop_database, postgres_reachable, up
 
     why = postgres_reachable(postgres)
     if why:

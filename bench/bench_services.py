@@ -75,7 +75,7 @@ def main() -> None:
     ap.add_argument("--flow-on", default="stack,embedded", help="where the quick flow runs (comma list)")
     args = ap.parse_args()
 
-    from flows.services import StackConfig, down, drop_database, postgres_reachable, up
+    from tasks.services import StackConfig, down, drop_database, postgres_reachable, up
 
     why = postgres_reachable(args.postgres)
     if why:

@@ -121,7 +121,7 @@ def run_ablation(preset: str | None = None, overrides: Sequence[str] = (), gaits
                  dask_address: str | None = None, readings: Sequence[str] | None = None,
                  rates: Sequence[float] | None = None) -> dict[str, Any]:
     """``ablation_flow`` with its cells on Dask when ``workers > 1`` or ``dask_address`` is given."""
-    from flows.runners import make_task_runner
+    from tasks.dask_setup import make_task_runner
 
     runner = make_task_runner(workers, dask_address)
     args = (preset, list(overrides), list(gaits or []) or None, list(variants or []) or None, out_dir)

@@ -343,7 +343,7 @@ def retrain_overrides(ppo: dict[str, Any]) -> list[str]:
 def run_bo(preset: str | None = None, overrides: Sequence[str] = (), experiment: str | None = None,
            parent_run_id: str | None = None) -> dict[str, Any]:
     """``bo_flow`` on the task runner that ``bo.workers`` / ``bo.dask_address`` ask for."""
-    from flows.runners import (
+    from tasks.dask_setup import (
         default_dask_address,
         existing_cluster_workers,
         make_task_runner,

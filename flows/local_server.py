@@ -33,17 +33,13 @@ import urllib.request
 from pathlib import Path
 from typing import Any
 
-from flows.services import alive as _alive
-from tiangou.errors import TiangouError
+from tasks.services import alive as _alive
+from tiangou.errors import LocalServerError
 
 IDLE_ENV = "TIANGOU_PREFECT_SERVER_IDLE_S"
 MODE_ENV = "TIANGOU_PREFECT_SERVER"
 DEFAULT_IDLE_S = 600.0
 START_TIMEOUT_S = 180.0
-
-
-class LocalServerError(TiangouError):
-    """The local Prefect server did not come up (its log is named)."""
 
 
 def folder() -> Path:

@@ -6,7 +6,7 @@ from typing import Any
 
 from prefect import flow
 
-from flows.runners import make_task_runner
+from tasks.dask_setup import make_task_runner
 from tasks.robots import robot_card
 from tasks.tracking import flow_experiment, tracked_run
 from tiangou.config import load_config
@@ -33,7 +33,7 @@ def robots_flow(preset: str | None = None, overrides: list[str] | None = None, r
                 dask_address: str | None = None) -> list[dict[str, Any]]:
     """Build every configured robot, compute its model card and log cards and URDFs.
 
-    ``workers > 1`` or ``dask_address`` runs the cards on Dask (see :mod:`flows.runners`).
+    ``workers > 1`` or ``dask_address`` runs the cards on Dask (see :mod:`tasks.dask_setup`).
     """
     runner = make_task_runner(workers, dask_address)
     f = _robots_flow.with_options(task_runner=runner) if runner is not None else _robots_flow

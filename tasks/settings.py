@@ -13,11 +13,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from tiangou.paths import state_dir
+from tiangou.paths import state_dir, state_path
 
 
 def default_tracking_uri() -> str:
-    return f"sqlite:///{state_dir() / 'mlflow.db'}"
+    return f"sqlite:///{state_path() / 'mlflow.db'}"
 
 
 def artifact_root() -> Path:
@@ -27,8 +27,8 @@ def artifact_root() -> Path:
 
 
 def configure_environment() -> None:
-    """Set the defaults above where the user has not set them."""
-    state = state_dir()
+    """Set the defaults above where the user has not set them (names only: no folder is made here)."""
+    state = state_path()
     os.environ.setdefault("PREFECT_HOME", str(state / "prefect"))
     os.environ.setdefault("MLFLOW_TRACKING_URI", default_tracking_uri())
     os.environ.setdefault("PREFECT_LOGGING_LEVEL", "WARNING")
@@ -48,6 +48,14 @@ def configure_environment() -> None:
     os.environ.setdefault("MLFLOW_SUPPRESS_PRINTING_URL_TO_STDOUT", "true")
     # mlflow's sqlite store logs alembic migrations at INFO on first use; keep the CLI quiet
     os.environ.setdefault("MLFLOW_LOGGING_LEVEL", "WARNING")
+
+
+def prepare_state() -> None:
+    """Make the state folder and Prefect's home: Prefect makes its home when it is imported (without parents),
+    the embedded MLflow store its database file in the state folder. Called by :mod:`flows` before its flows
+    import Prefect; a process that imports only :mod:`tasks` writes nothing until a stage writes."""
+    state_dir()
+    Path(os.environ.get("PREFECT_HOME", str(state_path() / "prefect"))).mkdir(parents=True, exist_ok=True)
 
 
 def _stores_record() -> dict[str, str]:

@@ -42,14 +42,10 @@ from prefect.transactions import IsolationLevel
 from pydantic import Field
 
 from tasks.caching import stage_cache_key_fn, store_cache_key_fn
-from tiangou.errors import TiangouError
+from tiangou.errors import UnsafeRecord
 
 SERIALIZER_TYPE = "tiangou-json"
 _POLL_S = 0.1
-
-
-class UnsafeRecord(TiangouError):
-    """A cached stage record was not written by the platform's JSON serializer."""
 
 
 def _plain(obj: Any) -> Any:

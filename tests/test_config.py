@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from flows.sections import register_flow_sections
 from tiangou.config import load_config, parse_override, stable_hash
 from tiangou.errors import ConfigError
+
+register_flow_sections()  # run, transfer, sweep, compare: what every entry point of flows/ loads
 
 
 def test_override_changes_value_and_hash():

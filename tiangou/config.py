@@ -34,12 +34,11 @@ class Section(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
 
 
-#: section name -> "module:Class" of its model; each stage adds its own line.
+#: section name -> "module:Class" of its model; each stage of the library adds its own line, a layer above
+#: (the flows' ``run``, ``transfer``, ``sweep`` and ``compare``: flows/sections.py) its own through
+#: :func:`register_section`.
 SECTIONS: dict[str, str] = {
-    "run": "tiangou.run_config:RunConfig",
     "robots": "tiangou.robots.config:RobotsConfig",
-    "transfer": "tiangou.transfer_config:TransferConfig",
-    "sweep": "tiangou.sweep:SweepConfig",
     "env": "tiangou.sim.config:EnvConfig",
     "bo": "tiangou.bo.config:BOConfig",
     "retarget": "tiangou.retarget.config:RetargetConfig",
@@ -48,13 +47,35 @@ SECTIONS: dict[str, str] = {
     "train": "tiangou.learn.config:TrainConfig",
     "deploy": "tiangou.deploy.config:DeployConfig",
     "evaluate": "tiangou.evaluate.config:EvaluateConfig",
-    "compare": "tiangou.learn.compare:CompareConfig",
 }
 
 #: section name -> its YAML file under conf/ (default: "<name>.yaml").
 SECTION_FILES: dict[str, str] = {
     "ppo": "ppo/baseline.yaml",
 }
+
+
+#: the registered section whose ``seed``, when set, seeds every section with a top-level ``seed``
+#: (:func:`register_section` with ``seeds_sections``; the flows' ``run``)
+_SEED_SECTION: list[str] = []
+
+
+def register_section(name: str, target: str, *, file: str | None = None, seeds_sections: bool = False) -> None:
+    """Add section ``name`` (model ``"module:Class"``, YAML ``conf/<file>``, default ``<name>.yaml``) to the loader.
+
+    Registering the same model again is a no-op; another model under a known name is an error.
+    ``seeds_sections``: this section's ``seed`` seeds the others (see :meth:`Config._run_seed`).
+    """
+    known = SECTIONS.get(name)
+    if known is not None and known != target:
+        raise ConfigError(f"configuration section {name!r} is {known} already; cannot register {target}")
+    SECTIONS[name] = target
+    if file is not None:
+        SECTION_FILES[name] = file
+    if seeds_sections and name not in _SEED_SECTION:
+        if _SEED_SECTION:
+            raise ConfigError(f"section {_SEED_SECTION[0]!r} seeds the sections already; cannot make {name!r} do it")
+        _SEED_SECTION.append(name)
 
 
 def section_model(name: str) -> type[Section]:
@@ -158,10 +179,11 @@ class Config:
             section, keys, value = parse_override(text)
             section_model(section)  # unknown section -> error naming it
             self._override_data[section] = deep_merge(self._override_data.get(section, {}), _nested(keys, value))
-        for name in self._preset_data:
-            section_model(name)
+        # a preset's section that no loaded layer registered (the flows' ``transfer`` when only the library is
+        # imported) is read when it is registered; every entry point of flows/ registers them before it loads
+        preset_known = {name for name in self._preset_data if name in SECTIONS}
         # validate every section that the preset or the overrides touch, so typos fail early
-        for name in set(self._override_data) | set(self._preset_data):
+        for name in set(self._override_data) | preset_known:
             self.section(name)
 
     def _read_preset(self) -> dict[str, dict[str, Any]]:
@@ -207,14 +229,15 @@ class Config:
     def _run_seed(self, name: str, model: type[Section]) -> int | None:
         """``run.seed`` when set: the seed of every section with a top-level ``seed`` (train, bo).
 
-        A section's own ``--set <section>.seed=…`` wins over it; ``run.seed: null`` leaves every
-        section's seed as its file says.
+        ``run`` is the section registered with ``seeds_sections`` (:func:`register_section`; none: no
+        seeding). A section's own ``--set <section>.seed=…`` wins over it; ``run.seed: null`` leaves
+        every section's seed as its file says.
         """
-        if name == "run" or "seed" not in model.model_fields:
+        if not _SEED_SECTION or name == _SEED_SECTION[0] or "seed" not in model.model_fields:
             return None
         if "seed" in self._override_data.get(name, {}):
             return None
-        return getattr(self.section("run"), "seed", None)
+        return getattr(self.section(_SEED_SECTION[0]), "seed", None)
 
     def __getattr__(self, name: str) -> Any:
         if name.startswith("_") or name not in SECTIONS:

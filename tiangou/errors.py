@@ -35,6 +35,10 @@ class UnsafeCheckpoint(DataError):
     """
 
 
+class UnsafeRecord(TiangouError):
+    """A cached stage record was not written by the platform's JSON serializer (:mod:`tasks.stage_store`)."""
+
+
 class InUseError(TiangouError):
     """A state file (a BO study) is held by another writer; the message names the file and the holder."""
 
@@ -76,3 +80,24 @@ class Fell(TiangouError):
 
 class DeployError(TiangouError):
     """A policy push failed or was rejected, or a deploy input (key, bundle, registry entry) is wrong."""
+
+
+class EncodeError(TiangouError):
+    """A video could not be encoded (the message says which file and why)."""
+
+
+class RenderUnavailable(TiangouError):
+    """The machine cannot render with this simulator (its message says what to install)."""
+
+
+class ServiceError(TiangouError):
+    """A service of the stack did not come up, or its database is unreachable (:mod:`tasks.services`)."""
+
+
+class LocalServerError(TiangouError):
+    """The local Prefect server did not come up (its log is named; :mod:`flows.local_server`)."""
+
+
+class ExportMismatch(RuntimeError):
+    """An exported policy disagrees with the PyTorch actor beyond the tolerance (a bug, not bad input: so not
+    a :class:`TiangouError`)."""

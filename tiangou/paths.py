@@ -24,9 +24,14 @@ def conf_dir() -> Path:
     return Path(os.environ.get("TIANGOU_CONF", PROJECT_ROOT / "conf")).resolve()
 
 
+def state_path() -> Path:
+    """Where the generated-state folder is (``$TIANGOU_HOME`` overrides), without creating it."""
+    return Path(os.environ.get("TIANGOU_HOME", PROJECT_ROOT / ".tiangou")).resolve()
+
+
 def state_dir() -> Path:
-    """The generated-state folder, created on first use (``$TIANGOU_HOME`` overrides)."""
-    path = Path(os.environ.get("TIANGOU_HOME", PROJECT_ROOT / ".tiangou")).resolve()
+    """The generated-state folder, created on first use (``$TIANGOU_HOME`` overrides): for writers."""
+    path = state_path()
     path.mkdir(parents=True, exist_ok=True)
     return path
 

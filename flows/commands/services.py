@@ -1,4 +1,4 @@
-"""``tiangou services up|down|status|env``: the lab's service stack on this machine (:mod:`flows.services`)."""
+"""``tiangou services up|down|status|env``: the lab's service stack on this machine (:mod:`tasks.services`)."""
 
 from __future__ import annotations
 
@@ -30,8 +30,8 @@ def register(app: typer.Typer) -> None:
         only: Only = None,
     ) -> None:
         """Start the stack (what is already running is left as it is) and print how to use it."""
-        from flows.services import StackConfig
-        from flows.services import up as start
+        from tasks.services import StackConfig
+        from tasks.services import up as start
 
         cfg = StackConfig(postgres=postgres, mlflow_port=mlflow_port, prefect_port=prefect_port, dask_port=dask_port,
                           dask_dashboard_port=dask_port + 1, dask_workers=dask_workers, mlflow_db=mlflow_db,
@@ -44,16 +44,16 @@ def register(app: typer.Typer) -> None:
     @services.command("down")
     def down(only: Only = None) -> None:
         """Stop the services `tiangou services up` started."""
-        from flows.services import Stack, StackConfig
-        from flows.services import down as stop
+        from tasks.services import Stack, StackConfig
+        from tasks.services import down as stop
 
         stop(Stack.load(StackConfig()).config, only, echo=lambda m: console.print(m, highlight=False))
 
     @services.command("status")
     def status(as_json: Annotated[bool, typer.Option("--json", help="Machine-readable.")] = False) -> None:
         """Which services run, with their PIDs."""
-        from flows.services import StackConfig
-        from flows.services import status as stack_status
+        from tasks.services import StackConfig
+        from tasks.services import status as stack_status
 
         info = stack_status(StackConfig())
         if as_json:
@@ -66,7 +66,7 @@ def register(app: typer.Typer) -> None:
     @services.command("env")
     def env() -> None:
         """`export` lines pointing flows at the stack: eval "$(tiangou services env)"."""
-        from flows.services import Stack, StackConfig
+        from tasks.services import Stack, StackConfig
 
         for k, v in Stack.load(StackConfig()).config.env().items():
             print(f"export {k}={v}")

@@ -233,7 +233,7 @@ def test_a_pickle_in_the_shared_folder_is_refused_not_unpickled(prefect_home):
     from prefect import flow
 
     from flows.stage_runner import run_stage
-    from tasks.stage_store import UnsafeRecord
+    from tiangou.errors import UnsafeRecord
 
     stage = _make_stage()
     marker = prefect_home / "computations.txt"

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from flows.services import StackConfig, down, drop_database, postgres_reachable, up
+from tasks.services import StackConfig, down, drop_database, postgres_reachable, up
 
 BIN = Path(sys.executable).parent
 POSTGRES = os.environ.get("TIANGOU_TEST_POSTGRES", "postgresql://postgres@127.0.0.1:5432")

@@ -10,7 +10,7 @@ from collections import Counter
 
 import pytest
 
-from flows.services import alive, status, up
+from tasks.services import alive, status, up
 from tests.flows.conftest import TINY_TRANSFER
 from tests.services.conftest import rest, runs_of, stack_env, tiangou
 
@@ -142,7 +142,7 @@ def test_a_worker_killed_mid_trial_loses_nothing(stack):
 
 def test_the_mlflow_server_restarted_mid_flow(stack):
     """The MLflow server stopped for a few seconds in the middle of a flow: its tracking calls retry, it finishes."""
-    from flows.services import Stack, stop_pid
+    from tasks.services import Stack, stop_pid
 
     cfg = stack["config"]
     env = stack_env(stack)
@@ -180,7 +180,7 @@ def test_workers_running_edited_code_are_refused(stack):
 
     from distributed import Client
 
-    from flows.runners import check_worker_code
+    from tasks.dask_setup import check_worker_code
     from tiangou.errors import ConfigError
     from tiangou.paths import PROJECT_ROOT
 

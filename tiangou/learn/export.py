@@ -24,11 +24,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from tiangou.errors import ExportMismatch
 from tiangou.paths import atomic_write
-
-
-class ExportMismatch(RuntimeError):
-    """An exported policy disagrees with the PyTorch actor beyond the tolerance."""
 
 
 @dataclass

@@ -20,7 +20,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from tiangou.errors import TiangouError
+from tiangou.errors import RenderUnavailable
 from tiangou.render.camera import View
 from tiangou.render.floor import TILE_M
 
@@ -44,10 +44,6 @@ _STAGE = """
   </worldbody>
 </mujoco>
 """
-
-
-class RenderUnavailable(TiangouError):
-    """The machine cannot render with this simulator (its message says what to install)."""
 
 
 def _robot_model(spec: Any) -> tuple[Any, np.ndarray, np.ndarray]:

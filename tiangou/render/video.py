@@ -16,14 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from tiangou.errors import ConfigError, TiangouError
+from tiangou.errors import ConfigError, EncodeError
 
 FORMATS = ("webm", "mp4")
 _CODECS = {"webm": ("libvpx-vp9", "libvpx"), "mp4": ("libx264", "libopenh264", "h264")}
-
-
-class EncodeError(TiangouError):
-    """A video could not be encoded (the message says which file and why)."""
 
 
 @dataclass(frozen=True)

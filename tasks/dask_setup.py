@@ -62,8 +62,9 @@ def stale_modules() -> list[str]:
     import sys
     from pathlib import Path
 
-    from tasks import IMPORTED_AT
+    from tasks.import_times import IMPORTED_AT, install
 
+    install()  # a worker started without the preload records its imports from its first check on
     with open("/proc/self/stat") as fh:  # modules imported before the record began: the process's start
         start_ticks = int(fh.read().rsplit(")", 1)[1].split()[19])
     with open("/proc/uptime") as fh:

@@ -28,16 +28,12 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from tiangou.errors import ConfigError, TiangouError
+from tiangou.errors import ConfigError, ServiceError
 from tiangou.paths import PROJECT_ROOT, state_dir
 
 SERVICES = ("mlflow", "prefect-server", "prefect-worker", "dask-scheduler", "dask-workers")
 DEFAULT_POSTGRES = "postgresql://postgres@127.0.0.1:5432"
 HOST = "127.0.0.1"
-
-
-class ServiceError(TiangouError):
-    """A service of the stack did not come up, or its database is unreachable."""
 
 
 @dataclass
@@ -302,7 +298,8 @@ def _commands(cfg: StackConfig) -> dict[str, tuple[list[str], dict[str, str], An
                   "--dashboard-address", f"{HOST}:{cfg.dask_dashboard_port}"], {},
                  lambda: not _port_free(cfg.dask_port), 60.0)
     workers = ([_bin("dask"), "worker", cfg.dask_address, "--host", HOST, "--nworkers", str(cfg.dask_workers),
-                "--nthreads", "1", "--no-dashboard", "--local-directory", str(folder / "dask-worker-space")],
+                "--nthreads", "1", "--no-dashboard", "--local-directory", str(folder / "dask-worker-space"),
+                "--preload", "tasks.import_times"],  # the record stale_modules reads, from the worker's start
                {**flow_env, "OMP_NUM_THREADS": "1"}, lambda: _dask_workers(cfg.dask_address) >= cfg.dask_workers,
                120.0)
     return {"mlflow": mlflow, "prefect-server": prefect_server, "prefect-worker": worker,

@@ -1,11 +1,26 @@
-"""The ``transfer`` section: what the end-to-end flow runs, and on what."""
+"""The flow-level configuration sections: ``run`` (every flow run), ``transfer`` (the end-to-end flow), and
+the registration of those and of ``sweep`` and ``compare`` (models in the library, read by the flows only).
+
+The library's loader (:mod:`tiangou.config`) knows only the stage sections; :func:`register_flow_sections`
+adds these, and ``flows/__init__.py`` calls it, so any import of :mod:`flows` (the CLI, a flow) can load them.
+"""
 
 from __future__ import annotations
 
 from pydantic import Field, field_validator
 
-from tiangou.config import Section
+from tiangou.config import Section, register_section
 from tiangou.render.settings import VideoSettings
+
+
+class RunConfig(Section):
+    """Settings shared by every stage of a flow run."""
+
+    seed: int | None = Field(
+        None, description="When set, the seed of every stage that has one (train.seed, bo.seed), unless that "
+                          "section's own seed is given with --set; null: each section's seed as configured.")
+    experiment_prefix: str = Field("tiangou", description="MLflow experiments are named '<prefix>-<flow>'.")
+    log_artifacts: bool = Field(True, description="Log every artifact (clips, tables, plots, URDFs) to MLflow.")
 
 
 class TransferConfig(Section):
@@ -50,3 +65,18 @@ class TransferConfig(Section):
     def study_ref(self) -> str | None:
         """The study name or path of ``ppo_from: study:<ref>`` (None otherwise)."""
         return self.ppo_from[len("study:"):].strip() if self.ppo_from.startswith("study:") else None
+
+
+#: section name -> "module:Class" of its model (the YAML file is conf/<name>.yaml); ``run.seed`` seeds the others
+FLOW_SECTIONS: dict[str, str] = {
+    "run": "flows.sections:RunConfig",
+    "transfer": "flows.sections:TransferConfig",
+    "sweep": "tiangou.sweep:SweepConfig",
+    "compare": "tiangou.learn.compare:CompareConfig",
+}
+
+
+def register_flow_sections() -> None:
+    """Add the flow-level sections to the configuration loader (idempotent)."""
+    for name, target in FLOW_SECTIONS.items():
+        register_section(name, target, seeds_sections=name == "run")
