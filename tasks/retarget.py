@@ -115,6 +115,10 @@ def ablation_report(rows: list[dict[str, Any]], out_dir: str, _experiment: str, 
     from tasks.caching import code_hash, dependency_versions
     from tasks.tracking import TrackedRun
 
+    # A cache of its own beside Prefect's, on purpose: every call must copy the files into its ``out_dir`` and log
+    # them to its flow's run (``_run_id``), which a Prefect cache hit would skip, while the costly part (the
+    # table and figures) depends on the cells' content only. Keyed by that content and this module's code, it is
+    # built once into a folder renamed into place whole, so it needs no lock and no record of its own.
     cells = [{k: v for k, v in r.items() if k not in ("checks", "clip", "mlflow_run_id")} for r in rows]
     built = state_dir() / "ablation" / "built" / stable_hash([cells, code_hash(__name__), dependency_versions()], 24)
     if not (built / "complete").exists():

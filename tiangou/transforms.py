@@ -1,12 +1,19 @@
 """Rotations and rigid transforms in numpy, batched over leading axes.
 
-Quaternions are (x, y, z, w) everywhere inside the platform (PyBullet's order); Unitree logs use
-(w, x, y, z) and are converted at the boundary (:func:`wxyz_to_xyzw`).
+Quaternions are (x, y, z, w) everywhere inside the platform (PyBullet's order, and scipy's); Unitree logs
+use (w, x, y, z) and are converted at the boundary (:func:`wxyz_to_xyzw`).
+
+The conversion scipy does no faster (a rotation matrix to a quaternion) goes through
+:class:`scipy.spatial.transform.Rotation`; the rest are written out in numpy because they sit on the
+simulator's and the retargeting's per-step paths (a few elementwise operations over any leading axes,
+without building a ``Rotation``), and ``tests/test_transforms.py`` checks each against scipy on random
+inputs.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 
 def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
@@ -40,27 +47,13 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
 
 
 def matrix_to_quat(m: np.ndarray) -> np.ndarray:
-    """Unit quaternions (..., 4) in (x, y, z, w) order, w >= 0, of rotation matrices (..., 3, 3)."""
+    """Unit quaternions (..., 4) in (x, y, z, w) order, w >= 0, of rotation matrices (..., 3, 3) (scipy's)."""
     m = np.asarray(m, dtype=float)
     batch = m.shape[:-2]
-    m = m.reshape(-1, 3, 3)
-    q = np.empty((m.shape[0], 4))
-    tr = np.trace(m, axis1=1, axis2=2)
-    for i in range(m.shape[0]):
-        r = m[i]
-        if tr[i] > 0:
-            s = np.sqrt(tr[i] + 1.0) * 2
-            q[i] = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s]
-        elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
-            s = np.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2]) * 2
-            q[i] = [0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s, (r[2, 1] - r[1, 2]) / s]
-        elif r[1, 1] > r[2, 2]:
-            s = np.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2]) * 2
-            q[i] = [(r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s, (r[0, 2] - r[2, 0]) / s]
-        else:
-            s = np.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1]) * 2
-            q[i] = [(r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s, (r[1, 0] - r[0, 1]) / s]
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    flat = m.reshape(-1, 3, 3)
+    if flat.shape[0] == 0:
+        return np.empty(batch + (4,))
+    q = Rotation.from_matrix(flat).as_quat()  # (x, y, z, w), unit
     q[q[:, 3] < 0] *= -1
     return q.reshape(batch + (4,))
 

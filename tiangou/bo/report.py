@@ -6,15 +6,12 @@ import csv
 from collections import Counter
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure  # files only, through Agg: no pyplot, no backend chosen for the process
+from matplotlib.ticker import MaxNLocator
 
-matplotlib.use("Agg")  # files only; never a display (flows run headless and on Dask workers)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
-
-from tiangou.bo.study import Study  # noqa: E402
-from tiangou.paths import atomic_write  # noqa: E402
+from tiangou.bo.study import Study
+from tiangou.paths import atomic_write
 
 
 def convergence_plot(study: Study, path: str | Path) -> Path:
@@ -25,7 +22,8 @@ def convergence_plot(study: Study, path: str | Path) -> Path:
     done = [t for t in study.trials if t.status != "pending"]
     x = np.array([t.id + 1 for t in done if t.status == "complete"])
     y = np.array([t.value for t in done if t.status == "complete"])
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = Figure(figsize=(7, 4))
+    ax = fig.subplots()
     if len(y):
         ax.plot(x, y, "o-", color="tab:blue", lw=1.2, ms=4, label="per-trial score")
         ax.plot(x, np.maximum.accumulate(y), "--", color="tab:red", lw=1.8, label="best so far")
@@ -47,13 +45,10 @@ def convergence_plot(study: Study, path: str | Path) -> Path:
     return path
 
 
-def _save_png(fig, path: Path) -> None:
+def _save_png(fig: Figure, path: Path) -> None:
     """Write ``fig`` to ``path`` whole or not at all (the format is named: the temp file's suffix is not .png)."""
-    try:
-        with atomic_write(path) as tmp:
-            fig.savefig(tmp, format="png", dpi=120)
-    finally:
-        plt.close(fig)
+    with atomic_write(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=120)
 
 
 #: Fig. 8's axes in the paper's space: rows (learning rate, clip, batch size), columns (activation)
@@ -103,7 +98,8 @@ def sampling_heatmap(study: Study, path: str | Path) -> Path:
     labels = [" ".join(f"{n}={_value(levels[n].values[lv])}" for n, lv in zip(row_names, r, strict=True))
               for r in row_keys]
     M = np.array([[counts.get((r, c), 0) for c in cols] for r in row_keys]) if row_keys else np.zeros((1, len(cols)))
-    fig, ax = plt.subplots(figsize=(5.5, max(3.0, 0.28 * len(row_keys) + 1.5)))
+    fig = Figure(figsize=(5.5, max(3.0, 0.28 * len(row_keys) + 1.5)))
+    ax = fig.subplots()
     im = ax.imshow(M, aspect="auto", cmap="YlOrRd")
     ax.set_xticks(range(len(cols)), cols, rotation=30 if len(cols) > 4 else 0)
     ax.set_yticks(range(len(labels)), labels, fontsize=7)
