@@ -41,14 +41,11 @@ from prefect.serializers import Serializer
 from prefect.transactions import IsolationLevel
 from pydantic import Field
 
-from tiangou.errors import TiangouError
+from tasks.caching import stage_cache_key_fn, store_cache_key_fn
+from tiangou.errors import UnsafeRecord
 
 SERIALIZER_TYPE = "tiangou-json"
 _POLL_S = 0.1
-
-
-class UnsafeRecord(TiangouError):
-    """A cached stage record was not written by the platform's JSON serializer."""
 
 
 def _plain(obj: Any) -> Any:
@@ -266,8 +263,6 @@ def stage_cache_policy(key_fn: Any) -> CacheKeyFnPolicy:
 def stage_task(name: str, *, store_bound: bool = False, **options: Any) -> Any:
     """The Prefect ``@task`` of a cached stage (module docstring); ``store_bound`` for results naming an
     entry of the tracking store (:func:`tasks.caching.store_cache_key_fn`)."""
-    from tasks.caching import stage_cache_key_fn, store_cache_key_fn
-
     key_fn = store_cache_key_fn if store_bound else stage_cache_key_fn
     serializer = StageJSONSerializer()
 
@@ -281,9 +276,3 @@ def stage_task(name: str, *, store_bound: bool = False, **options: Any) -> Any:
                     result_serializer=serializer, **options)(as_stored)
 
     return decorate
-
-
-def stage_key_fn_of(task_obj: Any) -> Any:
-    """The platform key function behind ``task_obj``'s cache policy (None for an uncached task)."""
-    fn = getattr(getattr(task_obj, "cache_policy", None), "cache_key_fn", None) or getattr(task_obj, "cache_key_fn", None)
-    return getattr(fn, "__wrapped__", fn)
