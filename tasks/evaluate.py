@@ -17,13 +17,16 @@ from __future__ import annotations
 
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
 from tasks.stage_store import stage_task
 from tasks.tracking import client, markdown_table, registry_write, tracked_run
 from tiangou.errors import ConfigError
+
+if TYPE_CHECKING:
+    from tiangou.evaluate.suite import EvaluationSections
 
 
 def learning_curves(runs: dict[str, str]) -> dict[str, pd.DataFrame]:
@@ -118,13 +121,16 @@ def run_bundle_evaluation(bundle: bytes, config: dict, label: str, name: str, ve
                 "video_wall_s": ev.meta.get("video_wall_s", 0.0)}
 
 
-def _config_of(config: dict) -> Any:
+def _config_of(config: dict[str, Any]) -> EvaluationSections:
     """The sections an evaluation reads (``evaluate``, ``deploy``, ``gaits``), validated from plain data."""
-    from types import SimpleNamespace
+    from tiangou.deploy.config import DeployConfig
+    from tiangou.evaluate.config import EvaluateConfig
+    from tiangou.evaluate.suite import EvaluationSections
+    from tiangou.go1.config import GaitsConfig
 
-    from tiangou.config import section_model
-
-    return SimpleNamespace(**{name: section_model(name).model_validate(data) for name, data in config.items()})
+    return EvaluationSections(evaluate=EvaluateConfig.model_validate(config["evaluate"]),
+                              deploy=DeployConfig.model_validate(config["deploy"]),
+                              gaits=GaitsConfig.model_validate(config["gaits"]))
 
 
 @stage_task("evaluate-bundle", store_bound=True)

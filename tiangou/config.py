@@ -19,13 +19,27 @@ import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from tiangou.errors import ConfigError
 from tiangou.paths import conf_dir
+
+if TYPE_CHECKING:  # the models of the known sections, for the attributes of Config (the checker's view)
+    from tiangou.bo.config import BOConfig
+    from tiangou.deploy.config import DeployConfig
+    from tiangou.evaluate.config import EvaluateConfig
+    from tiangou.go1.config import GaitsConfig
+    from tiangou.learn.compare import CompareConfig
+    from tiangou.learn.config import PPOConfig, TrainConfig
+    from tiangou.retarget.config import RetargetConfig
+    from tiangou.robots.config import RobotsConfig
+    from tiangou.run_config import RunConfig
+    from tiangou.sim.config import EnvConfig
+    from tiangou.sweep import SweepConfig
+    from tiangou.transfer_config import TransferConfig
 
 
 class Section(BaseModel):
@@ -216,7 +230,47 @@ class Config:
             return None
         return getattr(self.section("run"), "seed", None)
 
-    def __getattr__(self, name: str) -> Any:
+    if TYPE_CHECKING:  # what ``cfg.<section>`` gives through __getattr__, one per SECTIONS entry
+        @property
+        def run(self) -> RunConfig: ...
+
+        @property
+        def robots(self) -> RobotsConfig: ...
+
+        @property
+        def transfer(self) -> TransferConfig: ...
+
+        @property
+        def sweep(self) -> SweepConfig: ...
+
+        @property
+        def env(self) -> EnvConfig: ...
+
+        @property
+        def bo(self) -> BOConfig: ...
+
+        @property
+        def retarget(self) -> RetargetConfig: ...
+
+        @property
+        def gaits(self) -> GaitsConfig: ...
+
+        @property
+        def ppo(self) -> PPOConfig: ...
+
+        @property
+        def train(self) -> TrainConfig: ...
+
+        @property
+        def deploy(self) -> DeployConfig: ...
+
+        @property
+        def evaluate(self) -> EvaluateConfig: ...
+
+        @property
+        def compare(self) -> CompareConfig: ...
+
+    def __getattr__(self, name: str) -> Section:
         if name.startswith("_") or name not in SECTIONS:
             raise AttributeError(name)
         return self.section(name)

@@ -14,12 +14,15 @@ from __future__ import annotations
 
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 from tiangou.deploy.wire import RC_COMMAND, rc_message
 from tiangou.errors import ConfigError
+
+if TYPE_CHECKING:
+    from tiangou.deploy.lcm_types import rc_command_lcmt
 
 ACTIONS = ("forward", "backward", "left", "right", "stand", "stop")
 
@@ -30,7 +33,7 @@ class Segment:
     action: str
     stick: float = 1.0
 
-    def message(self, stop_switch: str = "left_upper_switch"):
+    def message(self, stop_switch: str = "left_upper_switch") -> rc_command_lcmt:
         s = self.stick
         forward = s if self.action == "forward" else -s if self.action == "backward" else 0.0
         turn = -s if self.action == "left" else s if self.action == "right" else 0.0
@@ -57,8 +60,20 @@ def parse_script(text: str) -> list[Segment]:
     return out
 
 
-def segment_at(segments: list[Segment], t: float) -> Segment | None:
-    """The segment playing ``t`` seconds into the script (None after its end)."""
+class Timed(Protocol):
+    """A segment of a timed sequence: this script's :class:`Segment`, or the evaluation's command segment
+    (:class:`tiangou.evaluate.config.CommandSegment`)."""
+
+    @property
+    def seconds(self) -> float: ...
+
+
+T = TypeVar("T", bound=Timed)
+
+
+def segment_at(segments: Sequence[T], t: float) -> T | None:
+    """The segment playing ``t`` seconds into ``segments`` (None after their end); the segments are
+    of one kind, and the one returned is of that kind."""
     for seg in segments:
         if t < seg.seconds:
             return seg

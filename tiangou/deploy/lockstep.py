@@ -9,7 +9,8 @@ load, so tests and evaluations are repeatable. A push runs over the same instanc
 
 from __future__ import annotations
 
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import lcm
 
@@ -20,12 +21,15 @@ from tiangou.deploy.sim_robot import SimRobot, SimRobotConfig
 from tiangou.deploy.wire import RC_COMMAND, JointMap, drain
 from tiangou.robots.spec import RobotSpec
 
+if TYPE_CHECKING:
+    from tiangou.deploy.push import PushResult
+
 
 class Lockstep:
     """``sim`` and ``agent`` on one ``memq://`` LCM (module docstring)."""
 
     def __init__(self, cfg: DeployConfig, key: bytes, spec: RobotSpec | None = None,
-                 sim_cfg: SimRobotConfig | None = None, state_dir: Any = None):
+                 sim_cfg: SimRobotConfig | None = None, state_dir: str | Path | None = None):
         self.lc = lcm.LCM("memq://")
         joints = JointMap.from_config(cfg.wire)
         self.sim = SimRobot(self.lc, spec, sim_cfg or SimRobotConfig(), joints)
@@ -33,7 +37,7 @@ class Lockstep:
         self.stop_switch = cfg.agent.joystick.stop_switch
         self.cfg, self.key = cfg, key
 
-    def push(self, data: bytes, name: str | None = None, version: int = 1) -> Any:
+    def push(self, data: bytes, name: str | None = None, version: int = 1) -> PushResult:
         """Push bundle ``data`` to the agent over this instance (as ``name``/``version`` of the registry); the
         :class:`~tiangou.deploy.push.PushResult`."""
         from tiangou.deploy.bundle import bundle_info

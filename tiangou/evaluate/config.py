@@ -22,8 +22,12 @@ from pydantic import Field, model_validator
 from tiangou.config import Section
 from tiangou.render.settings import VideoSettings
 
+#: the simulators an evaluation walks in (``evaluate.backend``, ``evaluate.cross_check``)
+EvalBackend = Literal["pybullet", "mujoco"]
+EVAL_BACKENDS: tuple[EvalBackend, ...] = ("pybullet", "mujoco")
 #: the walks the evaluation can film (``evaluate.video.walks``)
-FILMED_WALKS = ("sequence", "load_mid_walk", "push", "cross_check")
+FilmedWalk = Literal["sequence", "load_mid_walk", "push", "cross_check"]
+FILMED_WALKS: tuple[FilmedWalk, ...] = ("sequence", "load_mid_walk", "push", "cross_check")
 
 
 class CommandSegment(Section):
@@ -90,7 +94,7 @@ class EvaluationVideos(VideoSettings):
     MPC), ``load_mid_walk`` (the load put on), ``push`` (the strongest push of ``robustness``),
     ``cross_check`` (the sequence again, filmed in each cross-check simulator)."""
 
-    walks: list[Literal["sequence", "load_mid_walk", "push", "cross_check"]] = Field(
+    walks: list[FilmedWalk] = Field(
         default_factory=lambda: list(FILMED_WALKS), description="Which walks are filmed ([]: none).")
 
 
@@ -119,10 +123,10 @@ class EvaluateConfig(Section):
     transport: Literal["lockstep", "lcm"] = Field(
         "lockstep", description="lockstep: agent and simulated robot in one process over memq:// (repeatable); "
                                 "lcm: the same two programs over the deploy section's lcm_url, in real time.")
-    backend: Literal["pybullet", "mujoco"] = Field(
+    backend: EvalBackend = Field(
         "pybullet", description="The simulator every walk runs in (tiangou.sim.backends): pybullet, the reference, or mujoco.")
-    cross_check: list[Literal["pybullet", "mujoco"]] = Field(
-        default_factory=lambda: ["pybullet", "mujoco"],
+    cross_check: list[EvalBackend] = Field(
+        default_factory=lambda: list(EVAL_BACKENDS),
         description="Sim-to-sim: the joystick sequence is walked again in each of these simulators other than `backend`, "
                     "and the report sets them side by side (a policy that only walks in one simulator is caught "
                     "before a robot); [] for none.")

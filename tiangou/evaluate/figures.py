@@ -7,10 +7,14 @@ writes those whose data exist and returns name → path.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
+
+if TYPE_CHECKING:
+    from tiangou.evaluate.config import EvaluateConfig
+    from tiangou.evaluate.suite import Evaluation
 
 COLORS = {"tiangou": "#c0392b", "go1": "#2471a3", "command": "#555555"}
 
@@ -24,7 +28,7 @@ def _plt():
     return plt
 
 
-def _tracking(ev: Any, quantity: str, command: str, ylabel: str, title: str):
+def _tracking(ev: Evaluation, quantity: str, command: str, ylabel: str, title: str):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 3.2))
     seq = ev.traces["sequence"]
@@ -44,15 +48,15 @@ def _tracking(ev: Any, quantity: str, command: str, ylabel: str, title: str):
     return fig
 
 
-def fig12(ev: Any):
+def fig12(ev: Evaluation):
     return _tracking(ev, "vx", "cmd_vx", "forward speed [m/s]", "Fig. 12: forward/backward command tracking")
 
 
-def fig13(ev: Any):
+def fig13(ev: Evaluation):
     return _tracking(ev, "yaw_rate", "cmd_yaw_rate", "yaw rate [rad/s]", "Fig. 13: turning command tracking")
 
 
-def _both(ev: Any, columns: list[tuple[str, str]], title: str):
+def _both(ev: Evaluation, columns: list[tuple[str, str]], title: str):
     plt = _plt()
     fig, axes = plt.subplots(len(columns), 1, figsize=(8, 2.2 * len(columns)), sharex=True)
     for ax, (col, label) in zip(np.atleast_1d(axes), columns, strict=True):
@@ -71,17 +75,17 @@ def _both(ev: Any, columns: list[tuple[str, str]], title: str):
     return fig
 
 
-def fig14(ev: Any):
+def fig14(ev: Evaluation):
     return _both(ev, [("joint_tau", "torque [N·m]"), ("joint_q", "angle [rad]"), ("joint_dq", "velocity [rad/s]")],
                  "Fig. 14: FR-hip joint during the sequence")
 
 
-def fig15(ev: Any):
+def fig15(ev: Evaluation):
     return _both(ev, [("roll", "roll [rad]"), ("pitch", "pitch [rad]"), ("yaw", "yaw [rad]")],
                  "Fig. 15: body orientation during the sequence")
 
 
-def fig16(ev: Any):
+def fig16(ev: Evaluation):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 3.2))
     for name, label, color in (("mobility_no_load", "no load", "#1e8449"), ("mobility_load", "with load", "#b9770e")):
@@ -98,7 +102,7 @@ def fig16(ev: Any):
     return fig
 
 
-def fig17(ev: Any, load_at_s: float):
+def fig17(ev: Evaluation, load_at_s: float):
     plt = _plt()
     fig, (a, b) = plt.subplots(2, 1, figsize=(8, 5))
     if "load_mid_walk" in ev.traces:
@@ -124,7 +128,7 @@ def fig17(ev: Any, load_at_s: float):
     return fig
 
 
-def fig_robustness(ev: Any):
+def fig_robustness(ev: Evaluation):
     plt = _plt()
     rob = ev.tables["robustness"]
     fig, ax = plt.subplots(figsize=(8, 3.2))
@@ -159,7 +163,7 @@ def fig9_10(learning: dict[str, pd.DataFrame]):
     return fig
 
 
-def write_figures(ev: Any, cfg: Any, out: Path) -> dict[str, Path]:
+def write_figures(ev: Evaluation, cfg: EvaluateConfig, out: Path) -> dict[str, Path]:
     """Every figure whose data exist, as ``<name>.png`` in ``out``; returns name → path."""
     from tiangou.paths import atomic_write
 

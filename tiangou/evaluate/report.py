@@ -11,9 +11,14 @@ import base64
 import html
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
+
+if TYPE_CHECKING:
+    from tiangou.evaluate.config import EvaluateConfig
+    from tiangou.evaluate.suite import Evaluation
+    from tiangou.render.film import Film
 
 _CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,sans-serif;margin:2em auto;max-width:1100px;color:#222}
@@ -55,7 +60,7 @@ def _img(path: Path, alt: str) -> str:
     return f'<figure><img alt="{html.escape(alt)}" src="data:image/png;base64,{data}"><figcaption>{html.escape(alt)}</figcaption></figure>'
 
 
-def _video(name: str, title: str, film: Any) -> str:
+def _video(name: str, title: str, film: Film) -> str:
     """A ``<video>`` with the file and its poster embedded (data URIs), so the report stays one file."""
     info = film.video
     mime = "video/webm" if info.path.suffix == ".webm" else "video/mp4"
@@ -70,8 +75,8 @@ def _video(name: str, title: str, film: Any) -> str:
             "</figcaption></figure>")
 
 
-def write_report(ev: Any, cfg: Any, figures: dict[str, Path], out: Path, title: str,
-                 comparison: dict[str, Any] | None = None, videos: dict[str, tuple[str, Any]] | None = None) -> Path:
+def write_report(ev: Evaluation, cfg: EvaluateConfig, figures: dict[str, Path], out: Path, title: str,
+                 comparison: dict[str, Any] | None = None, videos: dict[str, tuple[str, Film]] | None = None) -> Path:
     """Write the report to ``out`` (atomically) and return its path. ``videos``: name → (title,
     :class:`tiangou.render.film.Film`), shown after the summary."""
     from tiangou.paths import atomic_write

@@ -29,14 +29,23 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
-from tiangou.deploy.joystick import segment_at
+from tiangou.deploy.joystick import Segment, segment_at
 from tiangou.errors import ConfigError
 from tiangou.evaluate.config import CommandSegment
+
+if TYPE_CHECKING:
+    from tiangou.deploy.agent import RobotAgent
+    from tiangou.deploy.config import DeployConfig, JoystickConfig
+    from tiangou.deploy.push import PushResult
+    from tiangou.deploy.sim_robot import SimRobot, SimRobotConfig
+    from tiangou.go1.config import GaitsConfig, GaitSpec
+    from tiangou.render.track import PoseRecorder, Track
+    from tiangou.robots.spec import RobotSpec
 
 TRACE_COLUMNS = ["t", "segment", "cmd_vx", "cmd_yaw_rate", "vx", "vy", "yaw_rate", "roll", "pitch", "yaw",
                  "x", "y", "height", "joint_q", "joint_dq", "joint_tau", "fallen", "mode", "clip", "payload_kg"]
@@ -57,10 +66,8 @@ class Conditions:
     push_duration_s: float = 0.0
 
 
-def joystick_segments(segments: list[CommandSegment], joystick: Any) -> list:
+def joystick_segments(segments: list[CommandSegment], joystick: JoystickConfig) -> list[Segment]:
     """Each command segment as the joystick script segment that produces it through the agent's stick scaling."""
-    from tiangou.deploy.joystick import Segment
-
     out = []
     for s in segments:
         kind = s.kind
@@ -79,8 +86,9 @@ class _Recorder:
     """Trace rows from the simulated Tiangou's worlds, on the state its last step read (it reads the state
     each step it publishes, every step here)."""
 
-    def __init__(self, sim: Any, joint: int):
-        self.sim, self.joint, self.rows = sim, joint, []
+    def __init__(self, sim: SimRobot, joint: int):
+        self.sim, self.joint = sim, joint
+        self.rows: list[list[Any]] = []
         self._yaw_prev: float | None = None
         self._yaw_acc = 0.0
 
@@ -108,15 +116,16 @@ class _Recorder:
         return pd.DataFrame(self.rows, columns=TRACE_COLUMNS)
 
 
-def _joint_index(spec: Any, name: str) -> int:
+def _joint_index(spec: RobotSpec, name: str) -> int:
     if name not in spec.joint_names:
         raise ConfigError(f"evaluate.joints: robot {spec.name!r} has no joint {name!r} (joints: {', '.join(spec.joint_names)})")
     return spec.joint_names.index(name)
 
 
-def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], conditions: Conditions | None = None,
-                start_s: float = 3.0, joint: str = "FR_extension_joint", transport: str = "lockstep",
-                spec: Any = None, backend: str = "pybullet", poses: Any = None) -> pd.DataFrame:
+def run_tiangou(bundle: bytes, deploy_cfg: DeployConfig, segments: list[CommandSegment],
+                conditions: Conditions | None = None, start_s: float = 3.0, joint: str = "FR_extension_joint",
+                transport: str = "lockstep", spec: RobotSpec | None = None, backend: str = "pybullet",
+                poses: PoseRecorder | None = None) -> pd.DataFrame:
     """Push ``bundle`` to the agent and walk the simulated Tiangou through ``segments`` (module docstring).
 
     ``poses``: a :class:`tiangou.render.track.PoseRecorder` that samples the robot (and the agent's
@@ -157,7 +166,6 @@ def run_tiangou(bundle: bytes, deploy_cfg: Any, segments: list[CommandSegment], 
         steps = int(round(total / dt))
         payload_now = carried
         fell_at = None
-        from tiangou.deploy.joystick import Segment
         from tiangou.deploy.wire import RC_COMMAND
 
         messages = [s.message(stop_switch).encode() for s in script]
@@ -201,7 +209,7 @@ def _caption(seg: CommandSegment | None, payload: float, c: Conditions, t: float
     return text
 
 
-def _reference_pose(agent: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+def _reference_pose(agent: RobotAgent) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """The agent's reference now (base position [m], quaternion (x, y, z, w), joint angles [rad]): where its
     player has anchored the clip, at the clip's height, heading only; None before the policy runs."""
     player = getattr(agent, "player", None)
@@ -216,7 +224,7 @@ def _reference_pose(agent: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray] | N
 class _Link:
     """The agent and the simulated robot, on one memq:// LCM in lockstep or over the deploy lcm_url in real time."""
 
-    def __init__(self, cfg: Any, key: bytes, spec: Any, sim_cfg: Any, transport: str):
+    def __init__(self, cfg: DeployConfig, key: bytes, spec: RobotSpec, sim_cfg: SimRobotConfig, transport: str):
         self.transport, self.cfg, self.key = transport, cfg, key
         if transport == "lockstep":
             from tiangou.deploy.lockstep import Lockstep
@@ -241,7 +249,7 @@ class _Link:
         else:
             raise ConfigError(f"evaluate.transport must be 'lockstep' or 'lcm', got {transport!r}")
 
-    def push(self, data: bytes) -> Any:
+    def push(self, data: bytes) -> PushResult:
         from tiangou.deploy.bundle import bundle_info
         from tiangou.deploy.push import Pusher, make_manifest
         from tiangou.deploy.wire import drain
@@ -288,15 +296,15 @@ class _Link:
         self.sim.close()
 
 
-def _go1_gait(seg: CommandSegment, gaits: Any) -> Any:
+def _go1_gait(seg: CommandSegment, gaits: GaitsConfig) -> GaitSpec:
     base = {"forward": "Trot", "backward": "Backward Trot", "left": "Turn Left", "right": "Turn Right",
             "stand": "Stand"}[seg.kind]
     spec = gaits.gaits[base]
     return spec.model_copy(update={"vx": seg.vx, "yaw_rate": seg.yaw_rate, "seconds": seg.seconds})
 
 
-def run_go1(segments: list[CommandSegment], gaits_cfg: Any, joint: str = "FR_hip_joint",
-            poses: list | None = None) -> pd.DataFrame:
+def run_go1(segments: list[CommandSegment], gaits_cfg: GaitsConfig, joint: str = "FR_hip_joint",
+            poses: list[Track] | None = None) -> pd.DataFrame:
     """Go1 under the MPC through ``segments`` (module docstring); the same trace columns as :func:`run_tiangou`.
     ``poses``: a list the walk's :class:`tiangou.render.track.Track` is appended to (for a video).
 

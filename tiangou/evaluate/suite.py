@@ -21,10 +21,10 @@ self-contained HTML report.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
@@ -32,7 +32,24 @@ from tiangou.evaluate import metrics as M
 from tiangou.evaluate.config import CommandSegment, EvaluateConfig
 from tiangou.evaluate.simulate import Conditions, run_go1, run_tiangou
 
+if TYPE_CHECKING:
+    from tiangou.config import Config
+    from tiangou.deploy.config import DeployConfig
+    from tiangou.go1.config import GaitsConfig
+    from tiangou.render.film import Shot
+    from tiangou.render.track import Track
+
 Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True)
+class EvaluationSections:
+    """The sections an evaluation reads, without the rest of a configuration (what a task rebuilds from
+    plain data); a :class:`tiangou.config.Config` has the same attributes."""
+
+    evaluate: EvaluateConfig
+    deploy: DeployConfig
+    gaits: GaitsConfig
 
 
 @dataclass
@@ -42,7 +59,7 @@ class Evaluation:
     key: dict[str, float]
     learning: dict[str, pd.DataFrame] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
-    shots: list[Any] = field(default_factory=list)  #: :class:`tiangou.render.film.Shot` to film (evaluate.video)
+    shots: list[Shot] = field(default_factory=list)  #: what to film (evaluate.video)
 
 
 def _verdict(ok: bool | None) -> str:
@@ -81,8 +98,8 @@ def _summary(cfg: EvaluateConfig, ev: Evaluation) -> pd.DataFrame:
             r["achieved"], paper, f"within {tol:.0%} of {r['commanded']:g}", bool(r["tracked"]))
     if "joint" in ev.tables:
         for _, r in ev.tables["joint"].iterrows():
-            paper = p.fr_hip_peak_torque_nm[0 if r["robot"] == "tiangou" else 1]
-            add(f"FR-hip peak |torque| ({r['robot']})", "N·m", r["peak_abs_torque_nm"], f"{paper:g}", "—", None)
+            peak = p.fr_hip_peak_torque_nm[0 if r["robot"] == "tiangou" else 1]
+            add(f"FR-hip peak |torque| ({r['robot']})", "N·m", r["peak_abs_torque_nm"], f"{peak:g}", "—", None)
     mob = ev.tables.get("mobility")
     if mob is not None and len(mob):
         m = mob.set_index("walk")
@@ -136,7 +153,8 @@ def sim_to_sim_table(walks: dict[str, pd.DataFrame], ecfg: EvaluateConfig) -> pd
     return pd.DataFrame(rows)
 
 
-def _shots(ecfg: EvaluateConfig, tracks: dict[str, Any], traces: dict[str, pd.DataFrame], others: list[str]) -> list[Any]:
+def _shots(ecfg: EvaluateConfig, tracks: dict[str, Track], traces: dict[str, pd.DataFrame],
+           others: Sequence[str]) -> list[Shot]:
     """The videos of the filmed walks (``evaluate.video``): each spans its walk's planned length, from the
     standing start; after a fall the robot lies where it fell (the title says when)."""
     from tiangou.render.film import Shot
@@ -177,7 +195,7 @@ def _shots(ecfg: EvaluateConfig, tracks: dict[str, Any], traces: dict[str, pd.Da
     return out
 
 
-def evaluate_bundle(bundle: bytes, cfg: Any, progress: Progress | None = None,
+def evaluate_bundle(bundle: bytes, cfg: Config | EvaluationSections, progress: Progress | None = None,
                     learning: dict[str, pd.DataFrame] | None = None) -> Evaluation:
     """Run the evaluation (module docstring) of ``bundle`` under the full config ``cfg`` (its
     ``evaluate``, ``deploy`` and ``gaits`` sections). ``learning``: optional training curves per
@@ -190,7 +208,7 @@ def evaluate_bundle(bundle: bytes, cfg: Any, progress: Progress | None = None,
     traces: dict[str, pd.DataFrame] = {}
     vc = ecfg.video
     filmed = set(vc.walks) if vc.enabled else set()
-    tracks: dict[str, Any] = {}
+    tracks: dict[str, Track] = {}
 
     def walk(name: str, segments: list[CommandSegment], cond: Conditions | None = None,
              backend: str | None = None, film: bool = False) -> pd.DataFrame:
@@ -327,7 +345,8 @@ def write_outputs(ev: Evaluation, cfg: EvaluateConfig, out_dir: str | Path, titl
         ev.meta["video_wall_s"] = round(time.perf_counter() - wall0, 2)
         for name, film in videos.items():
             files[f"video:{name}"] = film.video.path
-            files[f"video:{name}:poster"] = film.poster
+            if film.poster is not None:  # none only for a film without frames
+                files[f"video:{name}:poster"] = film.poster
             if film.gif is not None:
                 files[f"video:{name}:gif"] = film.gif
     files["report"] = write_report(ev, cfg, figures, out / "report.html", title, comparison,

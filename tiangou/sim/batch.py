@@ -81,7 +81,7 @@ class ImitationBatch:
         self.kp = cfg.kp or self.spec.kp
         self.kd = cfg.kd if cfg.kd is not None else self.spec.kd
         limit = cfg.torque_limit if cfg.torque_limit is not None else self.spec.torque_limits
-        self.worlds = worlds_for(cfg, self.spec, n, self.kp, self.kd, limit)
+        self.worlds = worlds_for(cfg, self.spec, n, self.kp, self.kd, np.asarray(limit, dtype=float))
         if seed is None or isinstance(seed, (int, np.integer)):
             self.rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
         else:
@@ -311,7 +311,7 @@ class ImitationBatch:
         truncated = self.row >= self.last_row
         truncated |= self.steps >= cfg.max_episode_length if time_out is None else time_out
         self._observe(rows)
-        return terminated, np.greater(truncated, terminated)  # truncated and not terminated
+        return np.asarray(terminated), np.greater(truncated, terminated)  # truncated and not terminated
 
     def step_autoreset(self, actions: np.ndarray, time_out: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """:meth:`step`, then reset the finished episodes; what a vectorised env returns.

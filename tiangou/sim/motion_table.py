@@ -24,13 +24,16 @@ its own K frames (what a deploy bundle stores; the robot-side player wraps them 
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from tiangou.errors import DataError
 from tiangou.motion.clip import MotionClip
 from tiangou.transforms import quat_conjugate, quat_multiply, to_heading, yaw_of
+
+if TYPE_CHECKING:
+    from tiangou.sim.config import EnvConfig
 
 
 def _nlerp(q0: np.ndarray, q1: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -189,6 +192,15 @@ class MotionTable:
     """
 
     FIELDS = ("q", "dq", "root_pos", "root_quat", "lin_vel", "ang_vel", "command", "phase")
+    # the FIELDS, one row per frame of every clip (set from them in __init__)
+    q: np.ndarray
+    dq: np.ndarray
+    root_pos: np.ndarray
+    root_quat: np.ndarray
+    lin_vel: np.ndarray
+    ang_vel: np.ndarray
+    command: np.ndarray
+    phase: np.ndarray
 
     def __init__(self, clips: list[MotionClip], dt: float, robot: str | None = None, loop: str = "none",
                  min_fraction: float = 0.5, unroll_frames: int | None = None, trim_start_s: float = 0.0):
@@ -218,7 +230,7 @@ class MotionTable:
         self.phase_command = np.concatenate([self.phase, self.command], axis=1)
 
     @classmethod
-    def for_env(cls, clips: list[MotionClip], env_cfg: Any, robot: str, unroll_frames: int | None = None) -> MotionTable:
+    def for_env(cls, clips: list[MotionClip], env_cfg: EnvConfig, robot: str, unroll_frames: int | None = None) -> MotionTable:
         """The table of the env section ``env_cfg`` (its control rate and ``loop`` settings)."""
         lc = env_cfg.loop
         return cls(clips, env_cfg.control_dt, robot=robot, loop=lc.mode, min_fraction=lc.min_fraction,

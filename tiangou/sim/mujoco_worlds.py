@@ -41,7 +41,7 @@ import numpy as np
 
 from tiangou.errors import RobotSpecError
 from tiangou.robots.spec import RobotSpec
-from tiangou.sim.worlds import Worlds
+from tiangou.sim.worlds import WorldArrays
 from tiangou.transforms import quat_to_matrix
 
 _INTEGRATORS = {"implicitfast": "mjINT_IMPLICITFAST", "euler": "mjINT_EULER", "rk4": "mjINT_RK4"}
@@ -138,7 +138,7 @@ def free_base(quat, ang_vel=None) -> tuple[list[float], np.ndarray | None]:
     return [quat[3], quat[0], quat[1], quat[2]], local
 
 
-class MujocoModelWorlds(Worlds):
+class MujocoModelWorlds(WorldArrays):
     """What the CPU and GPU MuJoCo worlds share: the :func:`build_model` model, its indices, the masses."""
 
     def _init_model(self, spec: RobotSpec, n: int, sim_dt: float, kp: float, kd: float, torque_limit: np.ndarray,
@@ -230,12 +230,14 @@ class MujocoWorlds(MujocoModelWorlds):
             return
         models, datas, step = self.models, self.datas, mujoco.mj_step
         target = np.asarray(target, dtype=float)
+        assert delay is None or previous is not None, "a delay needs the previous target"
 
         def run(chunk: list[int]) -> None:
             for i in chunk:
                 d, m = datas[i], models[i]
                 k = 0 if delay is None else min(int(delay[i]), substeps)
                 if k:
+                    assert previous is not None
                     d.ctrl[:] = previous[i]
                     step(m, d, nstep=k)
                 if k < substeps:

@@ -53,7 +53,7 @@ def make_env(variant: str = "single", clips: Sequence[MotionClip] | None = None,
     from tiangou.robots.spec import load_robot
     from tiangou.sim.env import TiangouImitationEnv
 
-    cfg = cfg or load_config(preset, list(overrides)).section("env")
+    cfg = cfg or load_config(preset, list(overrides)).env
     if variant == "payload":
         kg = float(payload_kg) if payload_kg is not None else (cfg.payload_kg or 20.0)
         cfg = cfg.model_copy(update={"payload_kg": kg})

@@ -30,6 +30,7 @@ class RolloutSummary:
 def zero_action_rollout(env: TiangouImitationEnv, steps: int, seed: int | None = 0) -> RolloutSummary:
     """Step ``env`` ``steps`` times with zero actions, resetting when an episode ends."""
     env.reset(seed=seed)
+    assert env.action_space.shape is not None  # a Box always has one
     action = np.zeros(env.action_space.shape, dtype=np.float32)
     rewards, terms, lengths, length = [], [], [], 0
     endings = dict.fromkeys([*REASONS, "truncated"], 0)

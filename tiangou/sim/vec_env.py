@@ -84,6 +84,7 @@ class TiangouVecEnv(VecEnv):
             self._batch.reset()
             obs = self._batch.obs.copy()
         else:
+            assert self._pool is not None
             obs = np.concatenate(self._pool.reset())
         self.episode_length_buf.zero_()
         if self._history is not None:
@@ -99,6 +100,7 @@ class TiangouVecEnv(VecEnv):
         if self._batch is not None:
             r = self._batch.step_autoreset(a, time_out)
         else:
+            assert self._pool is not None
             parts = self._pool.step(a, time_out)
             r = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
         done = r["terminated"] | r["truncated"]

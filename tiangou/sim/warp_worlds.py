@@ -37,7 +37,7 @@ def warp_available(device: str = "cuda") -> tuple[bool, str]:
         import warp as wp
     except ImportError:
         return False, f"env.backend=mujoco_warp needs the mujoco-warp package: {INSTALL_HINT}"
-    wp.config.quiet = True
+    wp.config.quiet = True  # type: ignore[attr-defined]  # warp's stubs lack its config module's settings
     wp.init()
     names = [str(d) for d in wp.get_devices()]
     if device.startswith("cuda") and not wp.is_cuda_available():
@@ -169,6 +169,7 @@ class WarpWorlds(MujocoModelWorlds):
             self.d.ctrl.assign(target)
             self._steps(substeps)
         else:  # latency: each world aims at its previous target for its first delay[i] steps
+            assert previous is not None, "a delay needs the previous target"
             for k in range(substeps):
                 self.d.ctrl.assign(np.where((k < delay)[:, None], previous, target).astype(np.float32))
                 self._steps(1)

@@ -11,8 +11,10 @@ from __future__ import annotations
 import multiprocessing as mp
 import time
 from multiprocessing.connection import Connection
+from multiprocessing.context import SpawnContext
+from multiprocessing.process import BaseProcess
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -55,10 +57,10 @@ class WorkerPool:
 
     def __init__(self, clips: list[MotionClip], sizes: list[int], cfg_data: dict, robot: str | Path, seeds: list[list[int]],
                  start_method: str = "fork"):
-        ctx = mp.get_context(start_method)
+        ctx = cast(SpawnContext, mp.get_context(start_method))  # every start method's context has Process
         self.sizes = sizes
         self.conns: list[Connection] = []
-        self.procs = []
+        self.procs: list[BaseProcess] = []
         for n, seed in zip(sizes, seeds, strict=True):
             parent, child = ctx.Pipe()
             proc = ctx.Process(target=_serve, args=(child, clips, n, cfg_data, str(robot), seed), daemon=True)

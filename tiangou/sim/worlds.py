@@ -7,7 +7,7 @@ POSITION_CONTROL motors cost about 2.7× as much). The PD is vectorised over wor
 read with one batched call per quantity into preallocated arrays (no per-step allocation beyond
 what PyBullet's tuples force).
 
-The methods here are the simulation-backend seam (:mod:`tiangou.sim.backends`): the MuJoCo
+The methods here are the simulation-backend seam (:class:`tiangou.sim.backends.Worlds`): the MuJoCo
 backend (:class:`tiangou.sim.mujoco_worlds.MujocoWorlds`) has the same attributes and methods, so
 the imitation task, the evaluation and the simulated robot above it do not know which one runs.
 """
@@ -27,20 +27,18 @@ STATE_SLICES: dict[str, slice] = {"q": slice(0, 12), "dq": slice(12, 24), "pos":
 STATE_SIZE = 37
 
 
-class Worlds:
-    """What every backend's worlds hold (the seam of :mod:`tiangou.sim.backends`); arrays have a leading
-    axis of length n.
-
-    State after :meth:`read_state`: ``q``/``dq`` (n, 12) [rad, rad/s], ``pos`` (n, 3) [m],
-    ``quat`` (n, 4) (x, y, z, w), ``lin_vel``/``ang_vel`` (n, 3) world frame [m/s, rad/s],
-    ``foot_contact`` (n, 4) bool, ``other_contact`` (n,) bool (a non-foot link touches the ground),
-    ``rot`` (n, 3, 3) world-from-base rotation; ``state`` (n, 37) holds q, dq, pos, quat, lin_vel,
-    ang_vel side by side (:data:`STATE_SLICES`).
-    ``tau`` (n, 12) [N·m] is the torque applied at the last physics step; ``friction`` (n,) and
-    ``base_mass`` (n,) what :meth:`set_dynamics` last set.
-    """
+class WorldArrays:
+    """The arrays every backend's worlds hold and the code they share (what they mean:
+    :class:`tiangou.sim.backends.Worlds`, the protocol of the seam); arrays have a leading axis of length n."""
 
     backend = ""
+    # views into ``state`` (layout: STATE_SLICES), set by _init_arrays
+    q: np.ndarray
+    dq: np.ndarray
+    pos: np.ndarray
+    quat: np.ndarray
+    lin_vel: np.ndarray
+    ang_vel: np.ndarray
 
     def _init_arrays(self, spec: RobotSpec, n: int, kp: float, kd: float, torque_limit: np.ndarray) -> None:
         self.spec = spec
@@ -70,14 +68,23 @@ class Worlds:
     def _python_pd(self, target: np.ndarray, substeps: int, previous: np.ndarray | None,
                    delay: np.ndarray | None) -> None:
         """``substeps`` physics steps of the PD computed here at each one (joints read, torques applied)."""
+        held = target if previous is None else previous  # a delay needs the previous target
         for k in range(substeps):
             self.read_joints()
-            aim = target if delay is None else np.where((k < delay)[:, None], previous, target)
+            aim = target if delay is None else np.where((k < delay)[:, None], held, target)
             self.step_torque(self.kp * (aim - self.q) - self.kd * self.dq)
 
+    def read_joints(self) -> None:
+        """Refresh ``q`` and ``dq`` only (each backend has its own)."""
+        raise NotImplementedError
 
-class BulletWorlds(Worlds):
-    """``n`` PyBullet worlds (the attributes of :class:`Worlds`)."""
+    def step_torque(self, tau: np.ndarray) -> None:
+        """One physics step with joint torques ``tau`` (each backend has its own)."""
+        raise NotImplementedError
+
+
+class BulletWorlds(WorldArrays):
+    """``n`` PyBullet worlds (the attributes of :class:`tiangou.sim.backends.Worlds`)."""
 
     backend = "pybullet"
 
@@ -156,13 +163,14 @@ class BulletWorlds(Worlds):
         ids, clients, joints = self.ids, self.clients, self.joints
         get, setm, stepsim, torque = pb.getJointStates, pb.setJointMotorControlArray, pb.stepSimulation, pb.TORQUE_CONTROL
         aim = target
+        held = target if previous is None else previous  # a delay needs the previous target
         for k in range(substeps):
             for i in range(self.n):
                 st = get(ids[i], joints, physicsClientId=clients[i])
                 q[i] = [s[0] for s in st]
                 dq[i] = [s[1] for s in st]
             if delay is not None:
-                aim = np.where((k < delay)[:, None], previous, target)
+                aim = np.where((k < delay)[:, None], held, target)
             np.clip(self.kp * (aim - q) - self.kd * dq, -lim, lim, out=tau)
             for i in range(self.n):
                 setm(ids[i], joints, torque, forces=tau[i].tolist(), physicsClientId=clients[i])
