@@ -34,6 +34,7 @@ from typing import Any
 from prefect import flow
 from prefect.futures import as_completed
 
+from flows.transfer_state import StudyBest
 from tasks.bo import TRACEBACK_ATTR, bo_trial, check_objective, ppo_overrides
 from tasks.tracking import flow_experiment, markdown_table, tracked_run
 from tiangou.bo import SearchSpace, Study
@@ -132,7 +133,7 @@ def find_study(ref: str) -> Path:
     return mine[0]
 
 
-def study_best(path: Path) -> dict[str, Any]:
+def study_best(path: Path) -> StudyBest:
     """What the final training takes from the study at ``path``: h* (the highest posterior mean, as the study's
     summary reports it) as PPO fields, and where it came from: the study's name and file, the completed trial
     that observed h* (the best of them when it ran more than once; None when h* was never run) and its value,
@@ -154,11 +155,11 @@ def study_best(path: Path) -> dict[str, Any]:
     best = study.space.config(index)
     runs = [t for t in study.completed() if t.index == index]
     trial = max(runs, key=lambda t: t.value) if runs else None
-    return {"study": name, "file": str(path), "config": best, "ppo": ppo_overrides(best, source=str(path)),
-            "trial": trial.id if trial else None, "value": trial.value if trial else None,
-            "average_return": (trial.extra.get("average_return", trial.value) if trial else None),
-            "posterior_mean": float(study.gp.mean()[index]),
-            "complete": len(study.completed()), "failed": len(study.failed()), "trials": len(study.trials)}
+    return StudyBest(study=name, file=str(path), config=best, ppo=ppo_overrides(best, source=str(path)),
+                     trial=trial.id if trial else None, value=trial.value if trial else None,
+                     average_return=(trial.extra.get("average_return", trial.value) if trial else None),
+                     posterior_mean=float(study.gp.mean()[index]),
+                     complete=len(study.completed()), failed=len(study.failed()), trials=len(study.trials))
 
 
 @contextmanager

@@ -19,12 +19,21 @@ changed); ``only`` runs one stage, reading every upstream stage from the cache.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, cast
 
 from prefect import flow
 
 from flows.stage_runner import StageOutcome, close_stage, record_cached, run_stage
 from flows.transfer_bo import bo_stage, source_tags, source_text
+from flows.transfer_state import (
+    EvaluateResult,
+    RetargetResult,
+    SourceResult,
+    StageMode,
+    TrainSections,
+    TransferState,
+)
+from tasks.results import DeployResult, PolicyEvaluation, RegisterResult, RetargetRow, RobotCard, TrainResult
 from tasks.robots import robot_card
 from tasks.tracking import flow_experiment, stage_run, stage_summary_markdown, tracked_run
 from tiangou.config import Config, load_config
@@ -39,16 +48,18 @@ def _combine(name: str, outcomes: list[StageOutcome], result: Any) -> StageOutco
     return StageOutcome(name, result, all(o.cached for o in outcomes), sum(o.seconds for o in outcomes))
 
 
-def _robots(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
-    outs = [run_stage("robots", robot_card, robot_yaml=str(robot_yaml(n)), _experiment=ctx["experiment"],
-                      _parent_run_id=ctx["parent_run_id"], load_margin=cfg.robots.load_margin,
+def _robots(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
+    outs = [run_stage("robots", robot_card, robot_yaml=str(robot_yaml(n)), _experiment=st.experiment,
+                      _parent_run_id=st.parent_run_id, load_margin=cfg.robots.load_margin,
                       payload_kg=cfg.robots.payload_kg, **mode) for n in cfg.robots.cards]
-    out = _combine("robots", outs, [o.result for o in outs])
-    out.metrics = {c["name"]: f"{c['mass_kg']:.1f} kg, ratio {c['body_leg_ratio']:.2f}" for c in out.result}
+    cards = [cast(RobotCard, o.result) for o in outs]
+    out = _combine("robots", outs, cards)
+    out.metrics = {c["name"]: f"{c['mass_kg']:.1f} kg, ratio {c['body_leg_ratio']:.2f}" for c in cards}
+    st.robots = cards
     return out
 
 
-def _source(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+def _source(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     from tasks.go1 import go1_source
 
     tr, ab = cfg.transfer, cfg.retarget.ablation
@@ -56,21 +67,22 @@ def _source(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOut
     gaits = list(dict.fromkeys([*(ab.gaits if tr.ablation else []), *tr.train_gaits]))
     if tr.source == "mpc":
         out = run_stage("source", go1_source, gaits=gaits, seconds=ab.seconds,
-                        gaits_config=cfg.section("gaits").model_dump(mode="json"), _experiment=ctx["experiment"],
-                        _parent_run_id=ctx["parent_run_id"], **mode)
+                        gaits_config=cfg.gaits.model_dump(mode="json"), _experiment=st.experiment,
+                        _parent_run_id=st.parent_run_id, **mode)
         path = out.result
     else:
         from tasks.ingest import ingest
 
         out = run_stage("source", ingest, path=tr.source, format=None, robot=cfg.robots.source, fps=None,
-                        _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"], **mode)
+                        _experiment=st.experiment, _parent_run_id=st.parent_run_id, **mode)
         path = out.result["clip"] if isinstance(out.result, dict) else out.result
-    out.result = {"clip": str(path), "gaits": gaits}
+    st.source = SourceResult(clip=str(path), gaits=gaits)
+    out.result = st.source
     out.metrics = {"clip": str(path).rsplit("/", 1)[-1], "gaits": len(gaits)}
     return out
 
 
-def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, pairs: list[tuple[str, str]],
+def _cells(cfg: Config, st: TransferState, mode: StageMode, stage: str, pairs: list[tuple[str, str]],
            parent_run_id: str, video: dict[str, Any] | None = None) -> list[StageOutcome]:
     """One cached retarget cell per (gait, variant), each a run under the stage's run ``parent_run_id``;
     ``video``: settings of the source-beside-retargeted video each cell also films (None: none)."""
@@ -79,19 +91,20 @@ def _cells(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool], stage: str, 
     rc = cfg.retarget.model_dump(mode="json")
     robots = robot_files(rc) or None
     env = cfg.env.model_dump(mode="json")
-    extra = {"video": video} if video is not None else {}
-    return [run_stage(stage, retarget_cell, source_clip=ctx["source"]["clip"], gait=g, variant=v, retarget_config=rc,
-                      _experiment=ctx["experiment"], _parent_run_id=parent_run_id, robots=robots, env_config=env,
+    extra: dict[str, Any] = {"video": video} if video is not None else {}  # absent, not None: the cache key
+    source = st.need(st.source, "source")
+    return [run_stage(stage, retarget_cell, source_clip=source["clip"], gait=g, variant=v, retarget_config=rc,
+                      _experiment=st.experiment, _parent_run_id=parent_run_id, robots=robots, env_config=env,
                       **extra, **mode)
             for g, v in pairs]
 
 
-def _retarget(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+def _retarget(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     tr = cfg.transfer
-    with stage_run(ctx["experiment"], "retarget", ctx["parent_run_id"]) as stage:
+    with stage_run(st.experiment, "retarget", st.parent_run_id) as stage:
         video = tr.retarget_video.model_dump(mode="json") if tr.retarget_video.enabled else None
-        outs = _cells(cfg, ctx, mode, "retarget", [(g, tr.variant) for g in tr.train_gaits], stage.run_id, video)
-        rows = [o.result for o in outs]
+        outs = _cells(cfg, st, mode, "retarget", [(g, tr.variant) for g in tr.train_gaits], stage.run_id, video)
+        rows = [cast(RetargetRow, o.result) for o in outs]
         failed = [r["gait"] for r in rows if not r["checks"]["passed"]]
         if failed:
             raise ConfigError(f"retargeted clip(s) of {', '.join(failed)} fail the physical checks; see their MLflow runs")
@@ -101,14 +114,15 @@ def _retarget(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
         if cfg.retarget.dynamics.gate == "fail" and any(dynamic.values()):
             raise ConfigError("retargeted clip(s) fail the dynamic checks (retarget.dynamics.gate=fail): " + "; ".join(
                 f"{g}: {', '.join(c)}" for g, c in dynamic.items() if c) + "; see their MLflow runs and docs/feasibility.md")
-        out = _combine("retarget", outs, {"clips": [r["clip"] for r in rows], "rows": rows})
+        st.retarget = RetargetResult(clips=[r["clip"] for r in rows], rows=rows)
+        out = _combine("retarget", outs, st.retarget)
         out.metrics = {r["gait"]: f"{tr.variant}, EE vs Eq. 3 {r['ee_pos_l2_raw']:.3f} m, slip {r['foot_slip']:.2f} m, "
                                   f"joint vel {r['joint_vel_l2']:.1f} rad/s" + _dynamic_text(r, dynamic[r["gait"]])
                        for r in rows}
         return close_stage(stage, out)
 
 
-def _dynamic_text(row: dict[str, Any], failed: list[str]) -> str:
+def _dynamic_text(row: RetargetRow, failed: list[str]) -> str:
     """The retarget stage's dynamic figures of one clip, and the dynamic checks it fails (a warning)."""
     c = row["checks"]
     text = ""
@@ -122,7 +136,7 @@ def _dynamic_text(row: dict[str, Any], failed: list[str]) -> str:
     return text + (f" — WARNING fails {', '.join(failed)}" if failed else "")
 
 
-def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+def _ablation(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     from tasks.retarget import ablation_report
 
     if not cfg.transfer.ablation:
@@ -138,60 +152,67 @@ def _ablation(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
         filmed = {(g, tr.variant) for g in tr.train_gaits}
         cells = [{**c, "video": video} if "reading" not in c and (c["gait"], c["variant"]) in filmed else c
                  for c in cells]
-    with stage_run(ctx["experiment"], "ablation", ctx["parent_run_id"]) as stage:
+    source = st.need(st.source, "source")
+    with stage_run(st.experiment, "ablation", st.parent_run_id) as stage:
         env = cfg.env.model_dump(mode="json")
-        outs = [run_stage("ablation", retarget_cell, source_clip=ctx["source"]["clip"], _experiment=ctx["experiment"],
+        outs = [run_stage("ablation", retarget_cell, source_clip=source["clip"], _experiment=st.experiment,
                           _parent_run_id=stage.run_id, env_config=env, **c, **mode) for c in cells]
         report = ablation_report([o.result for o in outs], str(state_dir() / "ablation" / stage.run_id),
-                                 ctx["experiment"], stage.run_id)
+                                 st.experiment, stage.run_id)
+        st.ablation = report
         out = _combine("ablation", outs, report)
         out.metrics = {"cells": len(outs), "table": "ablation/ablation.csv"}
         summary = report.get("summary") if isinstance(report, dict) else None
         return close_stage(stage, out, summary_markdown(summary, len(outs)) if summary else None)
 
 
-def _train_sections(cfg: Config, ctx: dict[str, Any]) -> tuple[dict, dict, dict, list[str]]:
-    """(ppo, train, env, clips) of the final training: h* of the bo stage when it ran; resolved once."""
-    if "train_sections" not in ctx:
-        tuned = load_config(ctx["preset"], [*ctx["overrides"], *ctx["bo"]["overrides"]]) if ctx["bo"]["overrides"] else cfg
-        ppo, train, env = (tuned.section(n).model_dump(mode="json") for n in ("ppo", "train", "env"))
-        ctx["train_sections"] = (ppo, train, env, list(ctx["retarget"]["clips"]))
-    return ctx["train_sections"]
+def _train_sections(cfg: Config, st: TransferState) -> TrainSections:
+    """The sections and clips of the final training: h* of the bo stage when it ran; resolved once."""
+    if st.train_sections is None:
+        bo = st.need(st.bo, "bo")
+        tuned = load_config(st.preset, [*st.overrides, *bo["overrides"]]) if bo["overrides"] else cfg
+        st.train_sections = TrainSections(ppo=tuned.ppo.model_dump(mode="json"), train=tuned.train.model_dump(mode="json"),
+                                          env=tuned.env.model_dump(mode="json"),
+                                          clips=list(st.need(st.retarget, "retarget")["clips"]))
+    return st.train_sections
 
 
-def _train(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+def _train(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     from tasks.train import train_task
 
-    ppo, train, env, clips = _train_sections(cfg, ctx)
-    out = run_stage("train", train_task, ppo=ppo, train=train, env=env, clip_paths=clips, resume_from=None,
-                    _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"], **mode)
-    tags = ctx.get("ppo_source") or source_tags("baseline")
+    ts = _train_sections(cfg, st)
+    out = run_stage("train", train_task, ppo=ts.ppo, train=ts.train, env=ts.env, clip_paths=ts.clips, resume_from=None,
+                    _experiment=st.experiment, _parent_run_id=st.parent_run_id, **mode)
+    st.train = result = cast(TrainResult, out.result)
+    tags = st.ppo_source or source_tags("baseline")
     if out.cached:  # this flow's "(cached)" run of the stage carries them (the run that trained keeps its own)
         out.tags = tags
     else:
         from tasks.tracking import TrackedRun
 
-        TrackedRun(out.result["mlflow_run_id"]).set_tags(tags)
-    bo = ctx.get("bo") or {}
-    out.metrics = {"env_steps": out.result["env_steps"], "train_s": round(out.result["seconds"], 1),
-                   "ppo.source": source_text(tags["ppo.source"], bo.get("best"))}
+        TrackedRun(result["mlflow_run_id"]).set_tags(tags)
+    best = st.bo.get("best") if st.bo else None
+    out.metrics = {"env_steps": result["env_steps"], "train_s": round(result["seconds"], 1),
+                   "ppo.source": source_text(tags["ppo.source"], best)}
     return out
 
 
-def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+def _evaluate(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     from tasks.evaluate import bundle_evaluation_task, evaluate_and_promote
     from tasks.train import evaluate_task
 
-    ppo, train, env, clips = _train_sections(cfg, ctx)
-    with stage_run(ctx["experiment"], "evaluate", ctx["parent_run_id"]) as stage:
-        common = {"ppo": ppo, "train": train, "env": env, "clip_paths": clips, "_experiment": ctx["experiment"],
-                  "_parent_run_id": stage.run_id, **mode}
-        outs = [run_stage("evaluate", evaluate_task, checkpoint=ctx["train"]["checkpoint"], label="trained", **common)]
-        if ctx["train"].get("initial_checkpoint"):
-            outs.append(run_stage("evaluate", evaluate_task, checkpoint=ctx["train"]["initial_checkpoint"],
+    ts = _train_sections(cfg, st)
+    trained = st.need(st.train, "train")
+    with stage_run(st.experiment, "evaluate", st.parent_run_id) as stage:
+        common: dict[str, Any] = {"ppo": ts.ppo, "train": ts.train, "env": ts.env, "clip_paths": ts.clips,
+                                  "_experiment": st.experiment, "_parent_run_id": stage.run_id, **mode}
+        outs = [run_stage("evaluate", evaluate_task, checkpoint=trained["checkpoint"], label="trained", **common)]
+        if trained.get("initial_checkpoint"):
+            outs.append(run_stage("evaluate", evaluate_task, checkpoint=trained["initial_checkpoint"],
                                   label="untrained", **common))
-        result: dict[str, Any] = {"trained": outs[0].result, "untrained": outs[1].result if len(outs) > 1 else None}
-        registered = ctx.get("register")
+        result = EvaluateResult(trained=cast(PolicyEvaluation, outs[0].result),
+                                untrained=cast(PolicyEvaluation, outs[1].result) if len(outs) > 1 else None)
+        registered = st.register
         policy = None
         if cfg.transfer.evaluate_policy and registered:
             import time
@@ -205,19 +226,20 @@ def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
                 hits.append(o.cached)
                 return o.result
 
-            policy = evaluate_and_promote(cfg.section("evaluate").model_dump(mode="json"), cfg.deploy.model_dump(mode="json"),
-                                          cfg.section("gaits").model_dump(mode="json"), version=int(registered["version"]),
-                                          experiment=ctx["experiment"], parent_run_id=stage.run_id,
+            policy = evaluate_and_promote(cfg.evaluate.model_dump(mode="json"), cfg.deploy.model_dump(mode="json"),
+                                          cfg.gaits.model_dump(mode="json"), version=int(registered["version"]),
+                                          experiment=st.experiment, parent_run_id=stage.run_id,
                                           evaluate_fn=cached_evaluation)
             result["policy"] = {**policy["candidate"], "comparison": policy["comparison"]}
             outs.append(StageOutcome("evaluate", None, all(hits), time.perf_counter() - start))
+        st.evaluate = result
         out = _combine("evaluate", outs, result)
         out.metrics = {"return": round(result["trained"]["average_return"], 3)}
         if result["untrained"]:
             out.metrics["untrained"] = round(result["untrained"]["average_return"], 3)
         from tiangou.learn.clip_metrics import per_clip_from_metrics
 
-        clips = per_clip_from_metrics(result["trained"])
+        clips = per_clip_from_metrics(cast(dict[str, float], result["trained"]))
         if len(clips) > 1:  # one average over clips hides the one that fails
             out.metrics.update({f"clip {name}": f"survival {f['survival']:.2f}, v {f['forward_mps']:+.2f}/"
                                 f"{f['command_forward_mps']:+.2f} m/s, yaw {f['yaw_radps']:+.2f}/"
@@ -233,20 +255,21 @@ def _evaluate(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageO
         return close_stage(stage, out, record=result, record_name="evaluate.json")
 
 
-def _register(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+def _register(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     from tasks.train import export_task
 
     if not cfg.transfer.register_policy:
         return StageOutcome("register", None, False, 0.0, {"skipped": "transfer.register_policy=false"}, skipped=True)
-    ppo, train, env, clips = _train_sections(cfg, ctx)
-    out = run_stage("register", export_task, checkpoint=ctx["train"]["checkpoint"], ppo=ppo, train=train, env=env,
-                    clip_paths=clips, _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"], **mode)
-    result = out.result
+    ts = _train_sections(cfg, st)
+    out = run_stage("register", export_task, checkpoint=st.need(st.train, "train")["checkpoint"], ppo=ts.ppo,
+                    train=ts.train, env=ts.env, clip_paths=ts.clips, _experiment=st.experiment,
+                    _parent_run_id=st.parent_run_id, **mode)
+    st.register = result = cast(RegisterResult, out.result)
     out.metrics = {k: result[k] for k in ("registered_name", "version", "alias") if k in result}
     return out
 
 
-def _deploy(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+def _deploy(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     import time
 
     from tasks.deploy import deploy_task
@@ -254,19 +277,20 @@ def _deploy(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOut
     if not cfg.transfer.deploy:
         return StageOutcome("deploy", None, False, 0.0, {"skipped": "transfer.deploy=false (no robot agent asked for)"},
                             skipped=True)
-    registered = ctx.get("register")
+    registered = st.register
     if not registered:
         raise ConfigError("transfer.deploy=true needs the register stage (transfer.register_policy=true)")
     start = time.perf_counter()
-    result = deploy_task(cfg.deploy.model_dump(mode="json"), version=int(registered["version"]),
-                         _experiment=ctx["experiment"], _parent_run_id=ctx["parent_run_id"])
+    result = cast(DeployResult, deploy_task(cfg.deploy.model_dump(mode="json"), version=int(registered["version"]),
+                                            _experiment=st.experiment, _parent_run_id=st.parent_run_id))
+    st.deploy = result
     out = StageOutcome("deploy", result, False, time.perf_counter() - start)
     out.metrics = {"policy": result["policy_id"], "target": result["target"], "ack": result["status"],
                    "push_s": round(result["seconds"], 2)}
     return out
 
 
-STAGE_FUNCS = {"robots": _robots, "source": _source, "retarget": _retarget, "ablation": _ablation, "bo": bo_stage,
+STAGE_FUNCS: dict[str, Callable[[Config, TransferState, StageMode], StageOutcome]] = {"robots": _robots, "source": _source, "retarget": _retarget, "ablation": _ablation, "bo": bo_stage,
                "train": _train, "evaluate": _evaluate, "register": _register, "deploy": _deploy}
 
 
@@ -306,17 +330,15 @@ def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = No
     run_name = f"stage:{only}" if only else f"transfer:{preset or 'default'}"
     last = STAGES.index(only or until) if (only or until) else len(STAGES) - 1
     with tracked_run(experiment, run_name, config=cfg.to_dict()) as parent:
-        ctx: dict[str, Any] = {"experiment": experiment, "parent_run_id": parent.run_id, "preset": preset,
-                               "overrides": overrides}
+        state = TransferState(experiment=experiment, parent_run_id=parent.run_id, preset=preset, overrides=overrides)
         for i, name in enumerate(STAGES[: last + 1]):
-            mode = {"refresh": name in refresh, "require_cached": only is not None and i < last}
+            mode = StageMode(refresh=name in refresh, require_cached=only is not None and i < last)
             if progress:
                 progress(name, None)
-            outcome = STAGE_FUNCS[name](cfg, ctx, mode)
+            outcome = STAGE_FUNCS[name](cfg, state, mode)  # the stage sets its own field of the state
             ids = _run_ids(outcome.result)
             if outcome.cached and ids and not outcome.own_run:
                 record_cached(outcome, experiment, parent.run_id, ids)
-            ctx[name] = outcome.result
             rows.append({"stage": name, "cached": outcome.cached, "skipped": outcome.skipped,
                          "seconds": round(outcome.seconds, 3), "metrics": outcome.metrics})
             parent.log_metrics({f"stage.{name}.seconds": outcome.seconds})
@@ -329,4 +351,4 @@ def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = No
     timings.add("stages", sum(r["seconds"] for r in rows))
     timings.add("flow body", time.perf_counter() - body_start)
     return {"parent_run_id": parent.run_id, "experiment": experiment, "stages": rows,
-            "registered": ctx.get("register")}
+            "registered": state.register}

@@ -3,15 +3,17 @@ and the MLflow tags that say where it came from."""
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 from flows.stage_runner import StageOutcome, close_stage
+from flows.transfer_state import BoResult, StageMode, StudyBest, TransferState
 from tasks.tracking import stage_run
 from tiangou.config import Config
 from tiangou.errors import ConfigError
 
 
-def source_tags(source: str, best: dict[str, Any] | None = None) -> dict[str, Any]:
+def source_tags(source: str, best: StudyBest | None = None) -> dict[str, Any]:
     """MLflow tags saying which PPO configuration trained the policy and where it came from.
 
     ``ppo.source``: ``baseline`` (the ppo section), ``bo`` (the study this flow ran or resumed) or ``study``
@@ -32,7 +34,7 @@ def source_tags(source: str, best: dict[str, Any] | None = None) -> dict[str, An
     return tags
 
 
-def source_text(source: str, best: dict[str, Any] | None) -> str:
+def source_text(source: str, best: StudyBest | None) -> str:
     """The source in a line of the stage table."""
     if not best:
         return source
@@ -44,7 +46,13 @@ def hstar_text(ppo: dict[str, Any]) -> str:
     return ", ".join(f"{k} {v}" for k, v in ppo.items())
 
 
-def bo_stage(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOutcome:
+def set_override(key: str, value: Any) -> str:
+    """``key=value`` as a ``--set`` override, the value written as JSON (YAML reads it back as it was: a path
+    with a comma, a colon or a bracket stays one string)."""
+    return f"{key}={json.dumps(value)}"
+
+
+def bo_stage(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     """The PPO configuration of the final training (``transfer.ppo_from``): the baseline, the best of the study
     this stage runs or resumes (``bo``), or the best of a study already run (``study:<ref>``)."""
     import time
@@ -55,29 +63,30 @@ def bo_stage(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOu
 
     tr = cfg.transfer
     source = tr.ppo_source
-    parent = TrackedRun(ctx["parent_run_id"])
+    parent = TrackedRun(st.parent_run_id)
     if source == "baseline":
-        ctx["ppo_source"] = source_tags("baseline")
-        parent.set_tags(ctx["ppo_source"])
-        return StageOutcome("bo", {"overrides": [], "source": "baseline"}, False, 0.0,
+        st.ppo_source = source_tags("baseline")
+        parent.set_tags(st.ppo_source)
+        st.bo = BoResult(overrides=[], source="baseline")
+        return StageOutcome("bo", st.bo, False, 0.0,
                             {"skipped": "transfer.ppo_from=baseline (the ppo section as it is)",
                              "ppo.source": "baseline"}, skipped=True)
     if tr.optimise and source == "study":
         raise ConfigError(f"transfer.optimise=true and transfer.ppo_from={tr.ppo_from} contradict each other: "
                           f"set one (ppo_from: bo runs the study, study:<ref> reads one)")
     start = time.perf_counter()
-    clips = "[" + ", ".join(ctx["retarget"]["clips"]) + "]"
-    bo_overrides = [*ctx["overrides"], f"train.clips={clips}", "bo.retrain_best=false"]
+    clips = st.need(st.retarget, "retarget")["clips"]
+    bo_overrides = [*st.overrides, set_override("train.clips", clips), "bo.retrain_best=false"]
     summary: dict[str, Any] | None = None
     if source == "study":
         path = find_study(str(tr.study_ref))
     elif mode["require_cached"]:  # `tiangou stage <later stage>`: read the study, run no trial
-        path = configured_study(ctx["preset"], bo_overrides)
+        path = configured_study(st.preset, bo_overrides)
         if not path.is_file():
             raise ConfigError(f"stage 'bo' has no study for this configuration ({path}): run `tiangou run transfer` "
                               f"(same --preset/--set) or `tiangou stage bo` first")
     else:
-        summary = run_bo(ctx["preset"], bo_overrides, experiment=ctx["experiment"], parent_run_id=ctx["parent_run_id"])
+        summary = run_bo(st.preset, bo_overrides, experiment=st.experiment, parent_run_id=st.parent_run_id)
         path = Path(summary["study_path"])
     try:
         best = study_best(path)
@@ -86,19 +95,19 @@ def bo_stage(cfg: Config, ctx: dict[str, Any], mode: dict[str, bool]) -> StageOu
                 "; run it first (tiangou bo with its configuration, or transfer.ppo_from=bo)")
         raise ConfigError(f"transfer.ppo_from={tr.ppo_from}: {exc}{hint}") from None
     sets = retrain_overrides(best["ppo"])
-    ctx["ppo_source"] = source_tags(source, best)
-    parent.set_tags(ctx["ppo_source"])
+    st.ppo_source = tags = source_tags(source, best)
+    parent.set_tags(tags)
     if summary is not None:  # the study's run is this stage's run
-        TrackedRun(summary["parent_run_id"]).set_tags(ctx["ppo_source"])
-    out = StageOutcome("bo", {"overrides": sets, "summary": summary, "source": source, "best": best}, False,
-                       time.perf_counter() - start)
+        TrackedRun(summary["parent_run_id"]).set_tags(tags)
+    st.bo = BoResult(overrides=sets, summary=summary, source=source, best=best)
+    out = StageOutcome("bo", st.bo, False, time.perf_counter() - start)
     out.metrics = {"ppo.source": source_text(source, best), "trials": best["trials"], "complete": best["complete"],
                    "h*": hstar_text(best["ppo"])}
     if best["complete"]:
         out.metrics["posterior_mean"] = round(best["posterior_mean"], 3)
     if summary is None:
         out.metrics["ran"] = "no trial (read the study file)"
-        with stage_run(ctx["experiment"], "bo", ctx["parent_run_id"], tags=ctx["ppo_source"]) as stage:
+        with stage_run(st.experiment, "bo", st.parent_run_id, tags=tags) as stage:
             stage.log_dict(best, "best_config.json")
             close_stage(stage, out)
     else:

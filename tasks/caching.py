@@ -89,14 +89,14 @@ def _strip_docstrings(tree: ast.AST) -> ast.AST:
     for node in ast.walk(tree):
         if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
             body = node.body
-            if body and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
-                    and isinstance(body[0].value.value, str):
+            first = body[0] if body else None
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
                 node.body = body[1:] or [ast.Pass()]
     return tree
 
 
 #: parsed sources on disk: file -> [SHA-256 of its bytes, digest, imports]; per Python (its ``ast.dump`` differs)
-_SOURCES_FILE = f"sources-py{sys.version_info[0]}{sys.version_info[1]}-v1.json"
+_SOURCES_FILE = f"sources-py{sys.version_info[0]}{sys.version_info[1]}-v2.json"  # v2: class-level TYPE_CHECKING
 _sources: dict[str, list] | None = None
 _sources_dirty = False
 
@@ -153,13 +153,30 @@ def _parsed(path: Path) -> tuple[str, tuple[str, ...]]:
     return digest, imports
 
 
+def _scanned_nodes(tree: ast.AST) -> list[ast.AST]:
+    """The nodes of ``tree`` but the bodies of ``if TYPE_CHECKING:`` in a class: those declare attribute types
+    for the checker only (:class:`tiangou.config.Config`'s sections). A module-level ``if TYPE_CHECKING:`` is
+    scanned: packages name the modules of their lazy attributes there (:mod:`tiangou.lazy`)."""
+    out: list[ast.AST] = []
+    todo = [tree]
+    while todo:
+        node = todo.pop()
+        out.append(node)
+        children = list(ast.iter_child_nodes(node))
+        if isinstance(node, ast.ClassDef):
+            children = [c for c in children if not (isinstance(c, ast.If) and isinstance(c.test, ast.Name)
+                                                    and c.test.id == "TYPE_CHECKING")]
+        todo.extend(children)
+    return out
+
+
 def _parse(path: Path, text: str) -> tuple[str, tuple[str, ...]]:
     tree = ast.parse(text, filename=str(path))
     package = ".".join(path.relative_to(PROJECT_ROOT).with_suffix("").parts)
     if path.name == "__init__.py":
         package = package.rsplit(".", 1)[0] + ".__init__"
     imports: set[str] = set()
-    for node in ast.walk(tree):
+    for node in _scanned_nodes(tree):
         if isinstance(node, ast.Import):
             imports.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -170,7 +187,7 @@ def _parse(path: Path, text: str) -> tuple[str, tuple[str, ...]]:
                 base = node.module or ""
             imports.add(base)
             imports.update(f"{base}.{alias.name}" for alias in node.names)  # `from pkg import module`
-    platform = set()
+    platform: set[str] = set()
     for name in imports:
         parts = name.split(".")
         if parts[0] in PLATFORM_PACKAGES:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -283,7 +283,7 @@ def _escape(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
-def markdown_table(rows: list[Mapping[str, Any]], columns: list[str] | None = None, digits: int = 4) -> str:
+def markdown_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None, digits: int = 4) -> str:
     """``rows`` as a Markdown table (floats to ``digits`` significant digits; lists and dicts inline)."""
     columns = columns or list(dict.fromkeys(k for r in rows for k in r))
     lines = ["| " + " | ".join(_escape(str(c)) for c in columns) + " |", "|" + "---|" * len(columns)]
@@ -291,7 +291,7 @@ def markdown_table(rows: list[Mapping[str, Any]], columns: list[str] | None = No
     return "\n".join(lines)
 
 
-def stage_summary_markdown(rows: list[Mapping[str, Any]], title: str = "Stages") -> str:
+def stage_summary_markdown(rows: Sequence[Mapping[str, Any]], title: str = "Stages") -> str:
     """A flow's stage rows (``stage``, ``cached``, ``skipped``, ``seconds``, ``metrics``) as a run description."""
     return f"### {title}\n\n" + markdown_table(rows, ["stage", "cached", "skipped", "seconds", "metrics"])
 

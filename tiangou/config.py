@@ -27,20 +27,6 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 from tiangou.errors import ConfigError
 from tiangou.paths import conf_dir
 
-if TYPE_CHECKING:  # the models of the known sections, for the attributes of Config (the checker's view)
-    from tiangou.bo.config import BOConfig
-    from tiangou.deploy.config import DeployConfig
-    from tiangou.evaluate.config import EvaluateConfig
-    from tiangou.go1.config import GaitsConfig
-    from tiangou.learn.compare import CompareConfig
-    from tiangou.learn.config import PPOConfig, TrainConfig
-    from tiangou.retarget.config import RetargetConfig
-    from tiangou.robots.config import RobotsConfig
-    from tiangou.run_config import RunConfig
-    from tiangou.sim.config import EnvConfig
-    from tiangou.sweep import SweepConfig
-    from tiangou.transfer_config import TransferConfig
-
 
 class Section(BaseModel):
     """Base of every configuration section: unknown keys are errors, values are validated."""
@@ -230,7 +216,22 @@ class Config:
             return None
         return getattr(self.section("run"), "seed", None)
 
-    if TYPE_CHECKING:  # what ``cfg.<section>`` gives through __getattr__, one per SECTIONS entry
+    if TYPE_CHECKING:  # what ``cfg.<section>`` gives through __getattr__, one per SECTIONS entry; the imports
+        # are in the class so that tasks.caching's import scan leaves them out (a stage that reads one section
+        # does not run the others' code)
+        from tiangou.bo.config import BOConfig
+        from tiangou.deploy.config import DeployConfig
+        from tiangou.evaluate.config import EvaluateConfig
+        from tiangou.go1.config import GaitsConfig
+        from tiangou.learn.compare import CompareConfig
+        from tiangou.learn.config import PPOConfig, TrainConfig
+        from tiangou.retarget.config import RetargetConfig
+        from tiangou.robots.config import RobotsConfig
+        from tiangou.run_config import RunConfig
+        from tiangou.sim.config import EnvConfig
+        from tiangou.sweep import SweepConfig
+        from tiangou.transfer_config import TransferConfig
+
         @property
         def run(self) -> RunConfig: ...
 

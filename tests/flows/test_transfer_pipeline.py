@@ -135,6 +135,7 @@ def test_command_pipeline_trains_the_studys_best_and_records_its_source():
 def test_a_study_that_is_missing_or_unfinished_is_a_clear_error():
     from flows.bo import find_study, study_best
     from flows.transfer_bo import bo_stage as _bo
+    from flows.transfer_state import RetargetResult, StageMode, TransferState
     from tasks.tracking import tracked_run
     from tiangou.bo import SearchSpace, Study
     from tiangou.config import load_config
@@ -155,12 +156,14 @@ def test_a_study_that_is_missing_or_unfinished_is_a_clear_error():
     # through the transfer flow's bo stage: the setting is named too
     cfg = load_config(None, ["transfer.ppo_from=study:unfinished"])
     with tracked_run("tiangou-test-pipeline", "parent") as parent:
-        ctx = {"experiment": "tiangou-test-pipeline", "parent_run_id": parent.run_id, "preset": None,
-               "overrides": [], "retarget": {"clips": []}}
+        st = TransferState(experiment="tiangou-test-pipeline", parent_run_id=parent.run_id, preset=None, overrides=[],
+                           retarget=RetargetResult(clips=[], rows=[]))
+        mode = StageMode(refresh=False, require_cached=False)
         with pytest.raises(ConfigError, match=r"transfer.ppo_from=study:unfinished: study 'unfinished'.*run it first"):
-            _bo(cfg, ctx, {"refresh": False, "require_cached": False})
+            _bo(cfg, st, mode)
         with pytest.raises(ConfigError, match="study files found there: .*unfinished-0123456789abcdef.json"):
-            _bo(load_config(None, ["transfer.ppo_from=study:other"]), ctx, {"refresh": False, "require_cached": False})
-        out = _bo(load_config(None, []), ctx, {"refresh": False, "require_cached": False})
-        assert out.skipped and out.result["overrides"] == [] and ctx["ppo_source"] == {"ppo.source": "baseline"}
+            _bo(load_config(None, ["transfer.ppo_from=study:other"]), st, mode)
+        out = _bo(load_config(None, []), st, mode)
+        assert out.skipped and out.result["overrides"] == [] and st.ppo_source == {"ppo.source": "baseline"}
+        assert st.bo == {"overrides": [], "source": "baseline"}
     assert client().get_run(parent.run_id).data.tags["ppo.source"] == "baseline"
