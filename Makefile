@@ -84,8 +84,10 @@ bench: $(STAMP)
 ui: $(STAMP)
 	$(BIN)/tiangou ui
 
+# ruff (line length 110, pyproject.toml) and mypy with the pydantic plugin on the library, the tasks and the flows
 lint: $(STAMP)
 	$(BIN)/ruff check tiangou tasks flows tests bench tools
+	$(BIN)/mypy tiangou tasks flows
 
 clean:
 	rm -rf .tiangou

@@ -39,7 +39,7 @@ def main() -> None:
     readings = {"Eq. 13, size-normalised": ImitationReward(env.reward, size_scale(env.reward, blength)),
                 "Eq. 13, not normalised": ImitationReward(env.reward, 1.0)}
     print(f"body length {blength:.3f} m, size scale s = {size_scale(env.reward, blength):.3f}; command blend λ = {lam}")
-    header = ["state (joints perfect)", *readings, f"(1-λ) Eq.13n + λ command"]
+    header = ["state (joints perfect)", *readings, "(1-λ) Eq.13n + λ command"]
     print(" | ".join(header))
     for name, lag, dv, dw, cmd in CASES:
         ref = np.zeros((1, 37))

@@ -125,7 +125,7 @@ def run_ablation(preset: str | None = None, overrides: Sequence[str] = (), gaits
 
     runner = make_task_runner(workers, dask_address)
     args = (preset, list(overrides), list(gaits or []) or None, list(variants or []) or None, out_dir)
-    more = {"readings": list(readings or []) or None, "rates": [float(r) for r in rates or []] or None}
+    more: dict[str, Any] = {"readings": list(readings or []) or None, "rates": [float(r) for r in rates or []] or None}
     if runner is None:
         return ablation_flow(*args, **more)
     return ablation_flow.with_options(task_runner=runner)(*args, True, **more)

@@ -29,7 +29,7 @@ import traceback
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from prefect import flow
 from prefect.futures import as_completed
@@ -154,7 +154,7 @@ def study_best(path: Path) -> StudyBest:
     index = study.best_index()
     best = study.space.config(index)
     runs = [t for t in study.completed() if t.index == index]
-    trial = max(runs, key=lambda t: t.value) if runs else None
+    trial = max(runs, key=lambda t: cast(float, t.value)) if runs else None  # a complete trial has a value
     return StudyBest(study=name, file=str(path), config=best, ppo=ppo_overrides(best, source=str(path)),
                      trial=trial.id if trial else None, value=trial.value if trial else None,
                      average_return=(trial.extra.get("average_return", trial.value) if trial else None),
@@ -206,7 +206,7 @@ def run_trials(study: Study, target: int, workers: int, objective: str, settings
     """Keep ``workers`` trials in flight until ``target`` trials exist and none is running."""
     queue = list(study.pending())  # interrupted by a previous kill (or a crash): these run first
     running: dict[Any, Any] = {}
-    best = max((t.value for t in study.completed()), default=float("-inf"))
+    best = max((cast(float, t.value) for t in study.completed()), default=float("-inf"))  # complete: valued
     crash: Exception | None = None
 
     def submit(trial: Any) -> None:
@@ -315,7 +315,7 @@ def _run_study(cfg: Any, preset: str | None, overrides: Sequence[str], study: St
             table = study.posterior_table(1)[0]
             summary |= {"best": study.best(), "best_posterior_mean": table["posterior_mean"],
                         "best_posterior_sd": table["posterior_sd"],
-                        "best_observed": max(t.value for t in study.completed())}
+                        "best_observed": max(cast(float, t.value) for t in study.completed())}
             parent.log_metrics({"best_posterior_mean": table["posterior_mean"],
                                 "best_observed": summary["best_observed"]})
             parent.log_dict(summary["best"], "best_config.json")

@@ -53,7 +53,7 @@ class _QuietUserErrors(logging.Filter):
         return not any(f"{cls.__name__}(" in message or f"exception {cls.__name__}:" in message for cls in _USER_ERRORS)
 
 
-_USER_ERRORS = (TiangouError, *TiangouError.__subclasses__(), *(c for sub in TiangouError.__subclasses__()
+_USER_ERRORS: tuple[type[TiangouError], ...] = (TiangouError, *TiangouError.__subclasses__(), *(c for sub in TiangouError.__subclasses__()
                                                                 for c in sub.__subclasses__()))
 
 #: commands that run flows (and so touch the embedded stores)

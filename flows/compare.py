@@ -61,7 +61,7 @@ def _run_variant(experiment: str, parent_id: str, name: str, label: str, ppo_cfg
     with tracked_run(experiment, f"arch:{label}", parent_run_id=parent_id, config={"ppo": ppo, "train": t},
                      tags={"stage": "compare-variant", "variant": name, "arch": ppo_cfg.arch,
                            "seed": train.seed}) as child:
-        common = {"_experiment": experiment, "_parent_run_id": child.run_id}
+        common: dict[str, Any] = {"_experiment": experiment, "_parent_run_id": child.run_id}
         stage = run_stage("train", train_task, refresh=refresh, ppo=ppo, train=t, env=env, clip_paths=clip_paths,
                           resume_from=None, _progress=hook, **common)
         trained = stage.result
@@ -106,7 +106,7 @@ def compare_flow(preset: str | None = None, overrides: Sequence[str] = (), archs
     ``variant`` or ``variant/seed``).
     """
     cfg = load_config(preset, list(overrides))
-    cc = cfg.section("compare")
+    cc = cfg.compare
     names = list(archs or cc.archs)
     if not names:
         raise ConfigError("compare: no variants to train (compare.archs or --archs is empty)")

@@ -78,7 +78,7 @@ def read_state() -> dict[str, Any] | None:
 
 def _usable(state: dict[str, Any] | None) -> bool:
     """A server of this Prefect and this Python that answers."""
-    return bool(state) and state.get("prefect") == _prefect_version() and state.get("python") == sys.executable \
+    return state is not None and bool(state) and state.get("prefect") == _prefect_version() and state.get("python") == sys.executable \
         and _alive(int(state.get("supervisor", 0) or 0)) and healthy(state["url"])
 
 
@@ -118,6 +118,7 @@ def use_local_server() -> str | None:
                         return None
                     stop_local_server()  # another Prefect or Python: replace it
                 state = _start()
+    assert state is not None  # usable, or just started
     os.environ["PREFECT_API_URL"] = state["url"]
     return state["url"]
 
@@ -238,7 +239,7 @@ def supervise(ready_fd: int | None) -> int:
         return 0
     finally:
         try:
-            if read_state() and read_state().get("supervisor") == os.getpid():
+            if (mine := read_state()) and mine.get("supervisor") == os.getpid():
                 state_file.unlink(missing_ok=True)
         finally:
             if server.poll() is None:

@@ -24,6 +24,7 @@ import subprocess
 import sys
 import time
 import urllib.request
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -91,7 +92,7 @@ class Stack:
 
     def running(self, name: str) -> bool:
         pid = self.pids.get(name)
-        return bool(pid) and alive(pid) and process_identity(pid) == self.starts.get(name)
+        return pid is not None and pid != 0 and alive(pid) and process_identity(pid) == self.starts.get(name)
 
     @property
     def state_file(self) -> Path:
@@ -298,7 +299,7 @@ def _commands(cfg: StackConfig) -> dict[str, tuple[list[str], dict[str, str], An
                 "PREFECT_HOME": str(folder / "prefect-home")}
     worker = ([_bin("prefect"), "worker", "start", "--pool", cfg.work_pool, "--type", "process"], flow_env,
               _polling(folder / "prefect-worker.log"), 90.0)
-    scheduler = ([_bin("dask"), "scheduler", "--host", HOST, "--port", str(cfg.dask_port),
+    scheduler: tuple[list[str], dict[str, str], Callable[[], bool], float] = ([_bin("dask"), "scheduler", "--host", HOST, "--port", str(cfg.dask_port),
                   "--dashboard-address", f"{HOST}:{cfg.dask_dashboard_port}"], {},
                  lambda: not _port_free(cfg.dask_port), 60.0)
     workers = ([_bin("dask"), "worker", cfg.dask_address, "--host", HOST, "--nworkers", str(cfg.dask_workers),

@@ -26,7 +26,7 @@ from tiangou.sweep import grid_points, sweep_table
 def sweep_flow(preset: str | None = "quick", overrides: list[str] | None = None) -> dict[str, Any]:
     """Retarget every gait at every grid point; returns the table's path and the parent run id."""
     cfg = load_config(preset, list(overrides or []))
-    sw = cfg.section("sweep")
+    sw = cfg.sweep
     experiment = flow_experiment("sweep", cfg.run.experiment_prefix)
     base = cfg.retarget.model_dump(mode="json")
     robots = robot_files(base) or None  # source and target are not swept: their files, once

@@ -125,6 +125,7 @@ def bo_trial(trial: int, config: dict[str, Any], objective: str, settings: dict[
             pass
         raise
     value = out.get("value")
-    ok = value is not None and np.isfinite(value)
-    return {**out, "trial": trial, "status": "ok" if ok else "failed", "value": float(value) if ok else None,
+    finite = float(value) if value is not None and np.isfinite(value) else None
+    ok = finite is not None
+    return {**out, "trial": trial, "status": "ok" if ok else "failed", "value": finite,
             "error": out.get("error", "" if ok else "non-finite return"), "seconds": time.perf_counter() - t0}

@@ -36,6 +36,7 @@ def resolve_version(name: str, alias: str | None = None, version: int | None = N
             if not found:
                 raise DeployError(f"no version of {name} was registered from run {run_id}")
             return max(found, key=lambda v: int(v.version))
+        assert alias is not None  # exactly one of the three was given
         return c.get_model_version_by_alias(name, alias)
     except MlflowException as exc:
         what = f"version {version}" if version is not None else f"alias {alias!r}" if alias else f"run {run_id}"

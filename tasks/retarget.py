@@ -97,7 +97,8 @@ def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: d
             film = film_retarget(clip, res.clip, VideoSettings.model_validate(video), stem.with_suffix(".webm"),
                                  poster=stem.with_suffix(".png"))
             run.log_artifact(film.video.path, "videos")
-            run.log_artifact(film.poster, "videos")
+            if film.poster is not None:
+                run.log_artifact(film.poster, "videos")
             row["video"] = str(film.video.path)
         return row
 

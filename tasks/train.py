@@ -8,7 +8,7 @@ so a hyperparameter search records a failed trial and goes on.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -31,8 +31,8 @@ def _configs(ppo: dict, train: dict, env: dict) -> tuple[PPOConfig, TrainConfig,
     return PPOConfig.model_validate(ppo), TrainConfig.model_validate(train), EnvConfig.model_validate(env)
 
 
-def _run_training(run: TrackedRun, ppo: dict, train: dict, env: dict, clip_paths: list[str],
-                  resume_from: str | None, progress: Callable | None, wall_budget_s: float | None = None
+def _run_training(run: TrackedRun, ppo: dict, train: dict, env: dict, clip_paths: Sequence[str | Path],
+                  resume_from: str | Path | None, progress: Callable | None, wall_budget_s: float | None = None
                   ) -> dict[str, Any]:
     import tasks.mlflow_writer  # noqa: F401 - the writer rsl-rl loads by WRITER (and in this stage's cache key)
     from tiangou.learn import reference_clips, train_policy
@@ -64,7 +64,8 @@ def train_task(ppo: dict, train: dict, env: dict, clip_paths: list[Path], resume
         return _run_training(run, ppo, train, env, clip_paths, resume_from, _progress)
 
 
-def _run_evaluation(run: TrackedRun, checkpoint: str, ppo: dict, train: dict, env: dict, clip_paths: list[str],
+def _run_evaluation(run: TrackedRun, checkpoint: str | Path, ppo: dict, train: dict, env: dict,
+                    clip_paths: Sequence[str | Path],
                     prefix: str = "eval") -> dict[str, Any]:
     from tiangou.learn import evaluate_checkpoint, reference_clips
 

@@ -54,20 +54,20 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"--simulator: expected pybullet or mujoco, got {simulator!r}")
         if out.suffix.lower() not in (".webm", ".mp4"):
             raise ConfigError(f"--out {out}: the video file must end in .webm or .mp4")
-        extras = {"poster": out.with_suffix(".png") if poster else None, "gif": out.with_suffix(".gif") if gif else None}
+        poster_path, gif_path = out.with_suffix(".png") if poster else None, out.with_suffix(".gif") if gif else None
         policy = bundle is not None or any(x not in (None, "") for x in (alias, version, run))
         if clip is not None and policy:
             raise ConfigError("film a clip file or a policy, not both")
         if clip is not None:
             if not clip.is_file():
                 raise ConfigError(f"{clip}: file not found")
-            film = film_clip(clip, settings, out, simulator, robot, **extras)
+            film = film_clip(clip, settings, out, simulator, robot, poster=poster_path, gif=gif_path)
             what = str(clip)
         elif policy:
             from flows.render import render_policy
 
             done = render_policy(script, out, settings, bundle, alias, version, run, preset, overrides_of(set_),
-                                 simulator, **extras)
+                                 simulator, poster=poster_path, gif=gif_path)
             film, what = done["film"], done["policy"]
             if done["fell_at"] is not None:
                 console.print(f"[yellow]the robot fell at {done['fell_at']:.2f} s[/]")

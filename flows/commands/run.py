@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.table import Table
@@ -10,6 +10,9 @@ from rich.table import Table
 from flows.commands._common import Overrides, Preset, console, overrides_of
 
 FLOWS = ("transfer",)
+
+if TYPE_CHECKING:
+    from rich.progress import TaskID
 
 
 def print_summary(result: dict[str, Any], title: str) -> None:
@@ -39,7 +42,7 @@ class StageProgress:
         self.progress = Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
                                  console=console, transient=False)
         self.overall = self.progress.add_task("transfer", total=len(stages))
-        self.tasks: dict[str, int] = {}
+        self.tasks: dict[str, TaskID] = {}
 
     def __call__(self, stage: str, row: dict[str, Any] | None) -> None:
         if row is None:

@@ -145,6 +145,7 @@ def fit_hyperparameters(gp: GridGP, bounds: FitBounds | None = None, restarts: i
                        options={"maxiter": max_iter})
         if best is None or res.fun < best.fun:
             best = res
+    assert best is not None  # there is at least one start
     theta = best.x
     signal = float(np.exp(theta[F + 1])) if fit_signal else gp.kernel.params.signal_var
     return KernelParams(signal, np.exp(theta[:F])), float(np.exp(theta[F]))

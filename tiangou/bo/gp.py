@@ -29,6 +29,12 @@ from tiangou.bo.space import SearchSpace
 class GridGP:
     """GP posterior over ``space``'s grid; values are in the objective's units."""
 
+    # the grown arrays of the observations (_grow): Cholesky factor, left/right blocks, grid levels
+    _L: np.ndarray
+    _A: np.ndarray
+    _B: np.ndarray
+    _lv: np.ndarray
+
     def __init__(self, space: SearchSpace, params: KernelParams, noise_var: float, prior: str = "paper",
                  prior_mean: float = 0.0, kernel: str = "rbf"):
         if prior not in ("paper", "standardised"):

@@ -9,6 +9,7 @@ product over factors of RBFs on these encodings, which is what makes the whole g
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -169,7 +170,7 @@ class SearchSpace:
                 return f
         raise ConfigError(f"search space: no factor {name!r}")
 
-    def subgrid(self, fixed: dict[str, int | list[int]]) -> np.ndarray:
+    def subgrid(self, fixed: Mapping[str, int | list[int]]) -> np.ndarray:
         """Flat indices of every grid point whose factor ``name`` has a level in ``fixed[name]``."""
         axes = []
         for f in self.factors:

@@ -36,7 +36,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -174,7 +174,7 @@ class Study:
         if c.acquisition == "thompson" or self.gp.n == 0:
             return thompson_batch(self.gp, q, rng, allowed)
         if c.acquisition == "thompson_tr":
-            return thompson_trust_region(self.gp, q, rng, allowed, self.trust_radius())
+            return thompson_trust_region(self.gp, q, rng, allowed, cast(int, self.trust_radius()))  # thompson_tr: set
         return logei_batch(self.gp, q, rng, allowed, top=c.ei_candidates, n_random=c.ei_random)
 
     def trust_radius(self) -> int | None:
@@ -182,7 +182,8 @@ class Study:
         c = self.gp_config
         if c.acquisition != "thompson_tr":
             return None
-        return replay_radius([t.value for t in self.completed()], c.init_trials, c.tr_radius, len(self.space.shape),
+        values = [cast(float, t.value) for t in self.completed()]  # a complete trial has a value
+        return replay_radius(values, c.init_trials, c.tr_radius, len(self.space.shape),
                              c.tr_success, c.tr_failure).radius
 
     def suggest(self, q: int = 1) -> list[dict[str, Any]]:
@@ -281,7 +282,7 @@ class Study:
         sd = np.sqrt(self.gp.variance(order))
         visits: dict[int, list[float]] = {}
         for t in self.completed():
-            visits.setdefault(t.index, []).append(t.value)
+            visits.setdefault(t.index, []).append(cast(float, t.value))  # a complete trial has a value
         return [{"rank": r + 1, "index": int(i), **self.space.config(int(i)), "posterior_mean": float(mean[i]),
                  "posterior_sd": float(s), "visits": len(visits.get(int(i), [])),
                  "observed_mean": float(np.mean(visits[int(i)])) if int(i) in visits else None}
@@ -359,7 +360,7 @@ class Study:
         study.trials = [Trial(**t) for t in data["trials"]]
         for t in study.trials:
             if t.status == "complete":
-                study.gp.add(t.index, t.value)
+                study.gp.add(t.index, cast(float, t.value))  # a complete trial has a value
         if study.schedule is not None:
             study.schedule.load_state(data.get("phases", {}))
         study._revision, study._bound = data.get("revision"), True

@@ -152,6 +152,7 @@ class ReferencePlayer:
         self._leash(np.asarray(base_pos, float), float(base_yaw))
         c, k = self.current, self.frame
         pos_k, yaw_k, _ = c.virtual(k)
+        assert self.world is not None  # _leash anchors it
         xy, yaw = self.world
         fixed = [c.phase_command[k, :2], c.phase_command[k, 2:5] if command is None else np.asarray(command, float)]
         future = np.empty((len(self.horizon), 3))

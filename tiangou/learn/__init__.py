@@ -42,7 +42,7 @@ def __getattr__(name: str) -> Any:
     return lazy_attribute("tiangou.learn", _LAZY, globals(), name)
 
 
-def evaluate_checkpoint(checkpoint: str, ppo: PPOConfig, train: TrainConfig, env_cfg: EnvConfig,
+def evaluate_checkpoint(checkpoint: str | Path, ppo: PPOConfig, train: TrainConfig, env_cfg: EnvConfig,
                         clips: list[MotionClip]) -> EvalResult:
     """``train.eval_episodes`` deterministic episodes of the checkpoint's actor (seed ``train.seed``)."""
     if train.torch_threads:
@@ -56,7 +56,7 @@ def evaluate_checkpoint(checkpoint: str, ppo: PPOConfig, train: TrainConfig, env
                            max_steps=train.eval_max_steps)
 
 
-def export_checkpoint(checkpoint: str, ppo: PPOConfig, out_dir: str | Path, **kwargs: Any) -> ExportResult:
+def export_checkpoint(checkpoint: str | Path, ppo: PPOConfig, out_dir: str | Path, **kwargs: Any) -> ExportResult:
     """TorchScript + ONNX of the checkpoint's actor (normaliser inside), checked equal (see export)."""
     from tiangou.learn.checkpoint import load_actor
     from tiangou.learn.export import export_policy

@@ -19,6 +19,7 @@ import inspect
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any, Protocol, cast
 
 import numpy as np
 import torch
@@ -58,11 +59,23 @@ def _probe_observations(actor: nn.Module, obs_dim: int, samples: int, seed: int)
     return x
 
 
+class _Exportable(Protocol):
+    """What export needs of an actor besides being a module: rsl-rl's model classes and ours have these
+    (``nn.Module.__getattr__`` types every attribute as a tensor or a module, so they are named here)."""
+
+    obs_dim: int
+
+    def as_onnx(self, *args: Any, **kwargs: Any) -> nn.Module: ...
+
+    def as_jit(self) -> nn.Module: ...
+
+
 def _onnx_module(actor: nn.Module) -> nn.Module:
     """``actor.as_onnx()`` across rsl-rl-lib releases: 5.5.0/5.5.1 take ``verbose``, 5.5.2 takes nothing."""
-    if "verbose" in inspect.signature(actor.as_onnx).parameters:
-        return actor.as_onnx(verbose=False)
-    return actor.as_onnx()
+    exportable = cast(_Exportable, actor)
+    if "verbose" in inspect.signature(exportable.as_onnx).parameters:
+        return exportable.as_onnx(verbose=False)
+    return exportable.as_onnx()
 
 
 def export_policy(actor: nn.Module, out_dir: str | Path, samples: int = 256, atol: float = 1e-5,
@@ -78,11 +91,11 @@ def export_policy(actor: nn.Module, out_dir: str | Path, samples: int = 256, ato
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     actor = copy.deepcopy(actor).cpu().eval()
-    obs_dim = int(actor.obs_dim)
+    obs_dim = int(cast(_Exportable, actor).obs_dim)
 
     # each file whole or not at all (atomic_write): the bundle, the registry and the robot read them
     jit_path = out / f"{stem}.pt"
-    scripted = torch.jit.script(actor.as_jit().cpu().eval())
+    scripted = torch.jit.script(cast(_Exportable, actor).as_jit().cpu().eval())
     with atomic_write(jit_path) as tmp:
         scripted.save(str(tmp))
 
@@ -96,7 +109,7 @@ def export_policy(actor: nn.Module, out_dir: str | Path, samples: int = 256, ato
 
     x = _probe_observations(actor, obs_dim, samples, seed)
     with torch.no_grad():
-        reference = actor.as_jit().eval()(x).numpy()  # the un-scripted eager module: ground truth
+        reference = cast(_Exportable, actor).as_jit().eval()(x).numpy()  # the un-scripted eager module: ground truth
         from_jit = torch.jit.load(str(jit_path))(x).numpy()
     session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
     from_onnx = session.run(["actions"], {"obs": x.numpy().astype(np.float32)})[0]

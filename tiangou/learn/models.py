@@ -78,6 +78,11 @@ def step_embedding(steps: int, dim: int) -> torch.Tensor:
 class DenoisingChain(nn.Module):
     """latent (B, cond_dim) → x_0 (B, out_dim) by K reverse steps from x_K = 0 (see the module docstring)."""
 
+    # buffers (register_buffer), one row per step
+    c1: torch.Tensor
+    c2: torch.Tensor
+    embedding: torch.Tensor
+
     def __init__(self, cond_dim: int, out_dim: int, hidden_dims: list[int], activation: str, steps: int,
                  schedule: str = "cosine", embedding_dim: int = 16):
         super().__init__()

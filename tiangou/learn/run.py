@@ -10,7 +10,7 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tiangou.errors import DataError
 from tiangou.learn.config import PPOConfig, TrainConfig
@@ -18,6 +18,9 @@ from tiangou.learn.rsl_config import MiniBatchPlan
 from tiangou.learn.setup import make_env
 from tiangou.learn.trainer import IterationStats, PolicyTrainer
 from tiangou.motion.clip import MotionClip
+
+if TYPE_CHECKING:
+    from tiangou.sim.config import EnvConfig
 
 
 @dataclass
@@ -57,8 +60,8 @@ class TrainOutcome:
 UNBOUNDED_ITERATIONS = 10**12
 
 
-def train_policy(ppo: PPOConfig, train: TrainConfig, env_cfg: Any, clips: list[MotionClip], log_dir: str,
-                 logger: dict[str, Any] | None = None, resume_from: str | None = None,
+def train_policy(ppo: PPOConfig, train: TrainConfig, env_cfg: EnvConfig, clips: list[MotionClip], log_dir: str,
+                 logger: dict[str, Any] | None = None, resume_from: str | Path | None = None,
                  on_iteration: Callable[[IterationStats], None] | None = None,
                  verbose: bool = False, wall_budget_s: float | None = None) -> TrainOutcome:
     """Train until ``train.total_env_steps`` (counting steps done before a resume), checkpoint, return.

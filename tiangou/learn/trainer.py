@@ -32,6 +32,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -169,7 +170,7 @@ class PolicyTrainer:
             runner.logger.save_model(path, runner.current_learning_iteration)  # the upload, as runner.save does
         return path
 
-    def load(self, path: str) -> None:
+    def load(self, path: str | Path) -> None:
         """Resume from a checkpoint: weights and normalisers, optimizer (and its learning rate), counters.
 
         Read with ``weights_only=True``; a checkpoint holding pickled objects is refused with

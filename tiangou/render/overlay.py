@@ -16,10 +16,10 @@ from PIL import Image, ImageDraw, ImageFont
 
 from tiangou.render.camera import View
 
-_FONT: ImageFont.ImageFont | None = None
+_FONT: ImageFont.ImageFont | ImageFont.FreeTypeFont | None = None
 
 
-def _font() -> ImageFont.ImageFont:
+def _font() -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
     global _FONT
     if _FONT is None:
         _FONT = ImageFont.load_default()

@@ -69,10 +69,10 @@ def write_video(frames: Iterable[np.ndarray], path: str | Path, fps: float, fmt:
     codec = _codec(fmt)
     rate = Fraction(fps).limit_denominator(1001)
     n = 0
-    size: tuple[int, int] | None = None
+    size = (0, 0)  # the first frame's (width, height)
     with atomic_write(path) as tmp:
         with av.open(str(tmp), "w", format="webm" if fmt == "webm" else "mp4") as out:
-            stream = None
+            stream: av.VideoStream | None = None
             for img in frames:
                 img = np.ascontiguousarray(img, dtype=np.uint8)
                 if img.ndim != 3 or img.shape[2] != 3:
@@ -81,7 +81,9 @@ def write_video(frames: Iterable[np.ndarray], path: str | Path, fps: float, fmt:
                     size = (img.shape[1], img.shape[0])
                     if size[0] % 2 or size[1] % 2:
                         raise ConfigError(f"{path}: frame size {size[0]}x{size[1]} must be even")
-                    stream = out.add_stream(codec, rate=rate)
+                    added = out.add_stream(codec, rate=rate)
+                    assert isinstance(added, av.VideoStream)  # a video codec's stream
+                    stream = added
                     stream.width, stream.height, stream.pix_fmt = size[0], size[1], "yuv420p"
                     if codec.startswith("libvpx"):
                         stream.options = {"crf": "36", "b:v": "0", "deadline": "realtime", "cpu-used": "8",

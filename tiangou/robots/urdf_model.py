@@ -65,6 +65,12 @@ class UrdfModel:
         return out[::-1]
 
 
+def _optional_float(element: ET.Element | None, name: str) -> float | None:
+    """Attribute ``name`` of ``element`` as a float; None when the element or the attribute is absent or empty."""
+    text = element.get(name) if element is not None else None
+    return float(text) if text else None
+
+
 def _floats(text: str | None, n: int, default: float = 0.0) -> np.ndarray:
     if not text:
         return np.full(n, default)
@@ -95,9 +101,9 @@ def _parse_cached(path: str, mtime: float) -> UrdfModel:
             xyz=_floats(origin.get("xyz") if origin is not None else None, 3),
             rot=rpy_to_matrix(_floats(origin.get("rpy") if origin is not None else None, 3)),
             axis=axis / norm if norm > 0 else axis,
-            lower=float(limit.get("lower")) if limit is not None and limit.get("lower") else None,
-            upper=float(limit.get("upper")) if limit is not None and limit.get("upper") else None,
-            effort=float(limit.get("effort")) if limit is not None and limit.get("effort") else None,
+            lower=_optional_float(limit, "lower"),
+            upper=_optional_float(limit, "upper"),
+            effort=_optional_float(limit, "effort"),
         )
     return model
 
