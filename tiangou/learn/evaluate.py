@@ -21,7 +21,7 @@ no switches, no Stand or rest starts and no pushes (:meth:`tiangou.sim.config.En
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
@@ -32,6 +32,9 @@ from tiangou.motion.clip import MotionClip
 from tiangou.sim.history import ObsHistory
 from tiangou.sim.reward import TERM_NAMES, orientation_error
 from tiangou.transforms import yaw_of
+
+if TYPE_CHECKING:
+    from tiangou.sim.config import EnvConfig
 
 
 @dataclass
@@ -95,7 +98,7 @@ def _forward_speed(lin_vel: np.ndarray, quat: np.ndarray) -> np.ndarray:
 
 
 @torch.no_grad()
-def evaluate_policy(policy: torch.nn.Module, clips: list[MotionClip], env_cfg: Any, episodes: int, seed: int = 0,
+def evaluate_policy(policy: torch.nn.Module, clips: list[MotionClip], env_cfg: EnvConfig, episodes: int, seed: int = 0,
                     max_steps: int | None = None, device: str = "cpu") -> EvalResult:
     """Run ``episodes`` deterministic episodes of ``policy`` (an rsl-rl ``MLPModel`` actor or subclass).
 

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 from tiangou.errors import DataError
 from tiangou.motion.clip import MotionClip
+
+if TYPE_CHECKING:
+    from tiangou.sim.config import EnvConfig
+    from tiangou.sim.vec_env import TiangouVecEnv
 
 
 def reference_clips(paths: Sequence[str | Path], robot: str = "tiangou") -> list[MotionClip]:
@@ -28,8 +32,8 @@ def reference_clips(paths: Sequence[str | Path], robot: str = "tiangou") -> list
     return clips
 
 
-def make_env(env_cfg: Any, clips: list[MotionClip], num_envs: int, seed: int, workers: int = 1,
-             device: str = "cpu", history: int | None = None) -> Any:
+def make_env(env_cfg: EnvConfig, clips: list[MotionClip], num_envs: int, seed: int, workers: int = 1,
+             device: str = "cpu", history: int | None = None) -> TiangouVecEnv:
     """A :class:`tiangou.sim.TiangouVecEnv` of ``num_envs`` envs over ``clips`` (an rsl-rl VecEnv).
 
     history: the ``policy_history`` window (``PPOConfig.history``: H for the Transformer actor, else None).

@@ -12,7 +12,7 @@ clip beside its source (the retarget stage's videos).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import ValidationError
 
@@ -20,6 +20,13 @@ from tiangou.errors import ConfigError
 from tiangou.render.film import Film, render_video
 from tiangou.render.settings import VideoSettings
 from tiangou.render.track import Panel, PoseRecorder, clip_track
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from tiangou.deploy.config import DeployConfig, JoystickConfig
+    from tiangou.evaluate.config import CommandSegment
+    from tiangou.motion.clip import MotionClip
 
 
 def video_settings(**values: Any) -> VideoSettings:
@@ -31,7 +38,7 @@ def video_settings(**values: Any) -> VideoSettings:
         raise ConfigError(f"video settings: {bad}") from None
 
 
-def script_segments(script: str, joystick: Any) -> list[Any]:
+def script_segments(script: str, joystick: JoystickConfig) -> list[CommandSegment]:
     """A joystick script as the evaluation's command segments, the sticks scaled as the agent scales them
     (``deploy.agent.joystick``)."""
     from tiangou.deploy.joystick import parse_script
@@ -59,9 +66,9 @@ def film_clip(path: str | Path, settings: VideoSettings, out: str | Path, simula
     return render_video([Panel([clip_track(clip)], clip.robot)], settings, out, simulator, poster=poster, gif=gif)
 
 
-def film_policy(bundle: bytes, deploy_cfg: Any, script: str, settings: VideoSettings, out: str | Path,
+def film_policy(bundle: bytes, deploy_cfg: DeployConfig, script: str, settings: VideoSettings, out: str | Path,
                 backend: str = "pybullet", start_s: float = 2.0, poster: str | Path | None = None,
-                gif: str | Path | None = None) -> tuple[Film, Any]:
+                gif: str | Path | None = None) -> tuple[Film, pd.DataFrame]:
     """Walk ``bundle`` on ``script`` (module docstring) in ``backend`` and film it with that simulator's
     renderer (``settings.renderer`` other than auto picks another); the film and the walk's trace."""
     from tiangou.evaluate.simulate import run_tiangou
@@ -76,7 +83,7 @@ def film_policy(bundle: bytes, deploy_cfg: Any, script: str, settings: VideoSett
     return film, trace
 
 
-def film_retarget(source: Any, target: Any, settings: VideoSettings, out: str | Path, simulator: str = "pybullet",
+def film_retarget(source: MotionClip, target: MotionClip, settings: VideoSettings, out: str | Path, simulator: str = "pybullet",
                   poster: str | Path | None = None) -> Film:
     """A retargeted clip beside its source (paper Fig. 2 in motion): the source robot (Go1) left, the target
     (Tiangou) right, on the same time base, each with its clip's foot positions as markers and its contact
