@@ -5,7 +5,8 @@ does: a start from the stand pose, the leash, the joystick's switches. This tool
 (as ``tools/bundle_checkpoint.py`` does), walks the paper's sequence only (PyBullet, lockstep; Go1, mobility,
 robustness, cross-check and videos off unless ``--set`` turns them on), and prints one row per checkpoint:
 survival, tracking error, the achieved speed or yaw rate of every segment, and how many segments are tracked
-(within ``evaluate.tolerance``).
+(within ``evaluate.tolerance``). With ``--eval-set "evaluate.cross_check=[mujoco]"`` the sequence is walked
+in MuJoCo too, and its survival and tracking error are columns beside PyBullet's.
 
 The pick follows the champion rule of ``tiangou evaluate`` (survival over the sequence first, then tracking
 error: :func:`tiangou.evaluate.metrics.better`), unless ``--rule tracked`` puts the number of tracked segments
@@ -67,6 +68,11 @@ def row_of(it: int, ev) -> dict:
                  "tracked": int(tab["tracked"].astype(bool).sum()), "segments": len(tab)}
     for _, r in tab.iterrows():
         row[f"{r['segment']}"] = float(r["achieved"]) if pd.notna(r["achieved"]) else float("nan")
+    s2s = ev.tables.get("sim_to_sim")
+    if s2s is not None:  # --eval-set "evaluate.cross_check=[mujoco]": the sequence walked in the others too
+        for _, r in s2s[s2s["role"] != "evaluation"].iterrows():
+            row[f"{r['simulator']}.survival"] = float(r["survival"])
+            row[f"{r['simulator']}.tracking_error"] = float(r["tracking_error"])
     return row
 
 
