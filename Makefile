@@ -19,6 +19,10 @@ EXTRAS ?= dev
 TORCH_VERSION ?= 2.13.0
 TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
 LATEST_VENV ?= .tiangou/venv-latest
+# the suite runs on this many pytest-xdist workers (0: in pytest's own process): one a core, at most 4. Each
+# file's tests run on one worker, and each folder whose files share a server (tests/conftest.py: SHARED) on one
+TEST_WORKERS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n < 4 ? n : 4 )))
+PYTEST_ARGS := -q -n $(TEST_WORKERS) --dist loadgroup
 LOCK_TOOLS := .tiangou/venv-lock
 
 .PHONY: setup run test test-latest lock lcm-types bench ui lint clean services services-down
@@ -45,7 +49,7 @@ run: $(STAMP)
 	$(BIN)/tiangou run transfer --preset $(PRESET)
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest $(PYTEST_ARGS)
 
 # The lock, for the Python of $(PY) (the one the venv is made with). pip-compile runs in a venv of its own so
 # the project's venv holds only what the lock lists; torch is held at TORCH_VERSION and written without its
@@ -68,7 +72,7 @@ test-latest:
 	echo "torch==$(TORCH_VERSION)" > $(LATEST_VENV)/torch.txt
 	$(LATEST_VENV)/bin/python -m pip install -q --upgrade --upgrade-strategy eager -c $(LATEST_VENV)/torch.txt -e '.[dev]'
 	$(LATEST_VENV)/bin/python tools/lock_drift.py $(LOCK)
-	TIANGOU_LATEST=1 $(LATEST_VENV)/bin/python -m pytest -q
+	TIANGOU_LATEST=1 $(LATEST_VENV)/bin/python -m pytest $(PYTEST_ARGS)
 
 # The lab's service stack on this machine (flows/services.py): MLflow and Prefect servers on PostgreSQL, a Prefect
 # worker, a Dask scheduler and two workers, on 127.0.0.1; `eval "$$(.venv/bin/tiangou services env)"` to use it.

@@ -1,4 +1,5 @@
-"""Shared fixtures: every test session gets its own state folder, MLflow store and Prefect home."""
+"""Shared fixtures: every test session (each pytest-xdist worker: a session of its own) gets its own state
+folder, MLflow store, Prefect home and local Prefect server."""
 
 from __future__ import annotations
 
@@ -18,6 +19,21 @@ os.environ.pop("PREFECT_API_URL", None)
 # CLI commands run in subprocesses share one local Prefect server (flows.local_server); it stops at the end
 # of the session (pytest_sessionfinish), or by itself after this long without a command
 os.environ.setdefault("TIANGOU_PREFECT_SERVER_IDLE_S", "60")
+
+
+#: folders whose files share a session fixture worth making once (a browser and the server it drives, the
+#: service stack): under pytest-xdist, one worker runs each of them
+SHARED = ("browser", "services")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Groups for ``--dist loadgroup`` (make test): a file's tests run on one worker, so its module fixtures
+    (a registered policy, a trained checkpoint) are made once, and so do a SHARED folder's."""
+    root = Path(__file__).parent
+    for item in items:
+        rel = Path(item.path).relative_to(root)
+        group = rel.parts[0] if len(rel.parts) > 1 and rel.parts[0] in SHARED else rel.as_posix()
+        item.add_marker(pytest.mark.xdist_group(group))
 
 
 def pytest_sessionfinish(session, exitstatus):

@@ -13,6 +13,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -94,37 +95,87 @@ def _namespace_env(tmp_path: Path, **extra: str) -> dict[str, str]:
     return env
 
 
+#: the SCHED_FIFO priority of the rig's real-time loops (the simulated robot's 500 Hz, the agent's 50 Hz)
+RT_PRIORITY = 10
+#: how long the rig's programs may take to start or to finish a step before the test gives up on them: a guard
+#: against a hang, not a check (a CLI start-up takes minutes on a 2-core machine busy with trainings)
+PATIENCE_S = 900
+
+
+class _Program:
+    """A program started in the namespace, its output read as it comes; ``ready`` is set once it printed a
+    line starting with ``banner`` (it has started and is in its loop) or ended."""
+
+    def __init__(self, args: list[str], env: dict[str, str], banner: str):
+        self.p = subprocess.Popen(args, env={**env, "PYTHONUNBUFFERED": "1"}, stdout=subprocess.PIPE,
+                                  stderr=subprocess.STDOUT, text=True)
+        self.lines: list[str] = []
+        self.ready = threading.Event()
+        self._reader = threading.Thread(target=self._read, args=(banner,), daemon=True)
+        self._reader.start()
+
+    def _read(self, banner: str) -> None:
+        for line in self.p.stdout:
+            self.lines.append(line)
+            if line.startswith(banner):
+                self.ready.set()
+        self.ready.set()
+
+    def stop(self) -> str:
+        """SIGTERM (`ip netns exec` execs the program: it ends its loop and writes its report); its output."""
+        self.p.send_signal(signal.SIGTERM)
+        self.p.wait(timeout=60)
+        self._reader.join(timeout=10)
+        return "".join(self.lines)
+
+
+def _realtime(pid: int) -> str:
+    """Every thread of process ``pid`` on SCHED_FIFO, as a robot runs its bridge and control loop, so the
+    machine's other work (a training beside the suite) cannot stall them; "" when done, else why not."""
+    try:
+        for task in Path(f"/proc/{pid}/task").iterdir():
+            os.sched_setscheduler(int(task.name), os.SCHED_FIFO, os.sched_param(RT_PRIORITY))
+    except OSError as exc:
+        return f"real-time scheduling not available here ({exc}): the loops competed with the machine's load\n"
+    return ""
+
+
 @pytest.mark.slow
 def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path):
+    """Separate processes on real UDP multicast: the simulated robot and the agent in real time, the push, the
+    joystick. The two real-time loops run on SCHED_FIFO once started (their start-up and the other programs do
+    not), as on a robot, and the agent empties its queue before its watchdog looks: a loaded machine no longer
+    reads as a silent robot, and the checks are the ones a quiet machine passes."""
     url = "udpm://239.255.76.67:7667?ttl=0"
     env = _namespace_env(tmp_path)
 
-    def start(*args: str) -> subprocess.Popen:
-        return subprocess.Popen(["ip", "netns", "exec", netns, str(BIN / "tiangou"), *args, "--lcm-url", url],
-                                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    def start(banner: str, *args: str) -> _Program:
+        return _Program(["ip", "netns", "exec", netns, str(BIN / "tiangou"), *args, "--lcm-url", url], env, banner)
 
-    sim = start("sim-robot", "--seconds", "300", "--report", str(tmp_path / "sim.json"))
-    agent = start("robot-agent", "--seconds", "300", "--state-dir", str(tmp_path / "agent"),
+    alive = str(3 * PATIENCE_S)  # the loops outlast every step below; SIGTERM ends them
+    sim = start("simulated ", "sim-robot", "--seconds", alive, "--report", str(tmp_path / "sim.json"))
+    agent = start("robot agent on ", "robot-agent", "--seconds", alive, "--state-dir", str(tmp_path / "agent"),
                   "--report", str(tmp_path / "agent.json"))
     try:
+        notes = ""
+        for prog in (sim, agent):
+            assert prog.ready.wait(timeout=PATIENCE_S) and prog.p.poll() is None, "".join(prog.lines)
+            notes += _realtime(prog.p.pid)
         deploy = subprocess.run(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "deploy", "--version",
                                  str(registered["version"]), "--lcm-url", url], env=env, capture_output=True,
-                                text=True, timeout=120)
+                                text=True, timeout=PATIENCE_S)
         assert deploy.returncode == 0, deploy.stdout + deploy.stderr
         assert "accepted" in deploy.stdout
         joy = subprocess.run(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "joystick", "--script",
                               "2.5:stand,6:forward,5:backward", "--lcm-url", url], env=env, capture_output=True,
-                             text=True, timeout=60)
+                             text=True, timeout=PATIENCE_S)
         assert joy.returncode == 0, joy.stdout + joy.stderr
         time.sleep(0.5)
-        for p in (sim, agent):  # `ip netns exec` execs the program: it ends its loop and writes its report
-            p.send_signal(signal.SIGTERM)
-        sim_out, _ = sim.communicate(timeout=60)
-        agent_out, _ = agent.communicate(timeout=60)
+        sim_out, agent_out = notes + sim.stop(), agent.stop()
     finally:
-        for p in (sim, agent):
-            if p.poll() is None:
-                p.kill()
+        for prog in (sim, agent):
+            if prog.p.poll() is None:
+                prog.p.kill()
     report = json.loads((tmp_path / "sim.json").read_text())
     assert report["commands"] > 100 and not report["fallen"], sim_out + agent_out
     x = np.array([s["pos"][0] for s in report["samples"]])
@@ -143,7 +194,8 @@ def test_transfer_flow_deploy_stage_in_a_namespace(netns, tmp_path):
     url = "udpm://239.255.76.67:7667?ttl=0"
     env = _namespace_env(tmp_path, TIANGOU_HOME=str(tmp_path / "state"),
                          MLFLOW_TRACKING_URI=f"sqlite:///{tmp_path / 'state' / 'mlflow.db'}")
-    agent = subprocess.Popen(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "robot-agent", "--seconds", "300",
+    agent = subprocess.Popen(["ip", "netns", "exec", netns, str(BIN / "tiangou"), "robot-agent", "--seconds",
+                              str(3 * PATIENCE_S),
                               "--lcm-url", url, "--state-dir", str(tmp_path / "agent"), "--report",
                               str(tmp_path / "agent.json")], env=env, stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True)

@@ -118,6 +118,27 @@ def test_watchdog_damps_within_100_ms_and_recovers(fast_cfg, tiangou_spec, tiny_
     assert feed.sent[-1][1].mode == "active", "the agent did not resume after the state came back"
 
 
+def test_a_late_turn_of_the_agents_loop_is_not_a_silent_robot(fast_cfg, tiangou_spec, tiny_bundle):
+    """The loop was 300 ms late (a policy being loaded, a busy machine) while the robot kept publishing: the
+    turn after handles everything queued and ticks on the newest state; a robot that stops still trips it."""
+    feed = Feed(fast_cfg, tiangou_spec, tiny_bundle, lambda _o: np.zeros(12))
+    q = tiangou_spec.default_q
+    for step in range(200):
+        feed.now = step * DT
+        feed.publish_state(q, np.zeros(12))
+        feed.pump()
+    assert feed.sent[-1][1].mode == "active"
+    for step in range(200, 350):  # queued on the socket, not yet handled
+        feed.now = step * DT
+        feed.publish_state(q + 0.001 * (step - 199), np.zeros(12))
+    feed.now = 350 * DT
+    cmd = feed.agent.wake(0)
+    assert cmd is not None and cmd.mode == "active", (feed.agent.mode, feed.agent.reason)
+    np.testing.assert_allclose(feed.agent.state.q, q + 0.15)  # the newest state, not the first one queued
+    feed.now += fast_cfg.agent.watchdog_s + 2 * DT  # now the robot is silent
+    assert feed.agent.wake(0).mode == "damping" and feed.agent.reason.startswith("no state for")
+
+
 def test_nan_policy_output_damps_and_sane_output_is_active(fast_cfg, tiangou_spec, tiny_bundle):
     out = {"a": np.zeros(12)}
     feed = Feed(fast_cfg, tiangou_spec, tiny_bundle, lambda _o: out["a"])

@@ -1,9 +1,10 @@
 """The robot-side agent (``tiangou robot-agent``): policy pushes in, 50 Hz PD targets out, safely.
 
-One thread runs everything (:meth:`RobotAgent.run`): it handles LCM for ``wake_s``, then checks the
-watchdog and, when a control period has passed, runs :meth:`RobotAgent.tick`. A push is verified
-and loaded inside that loop (:class:`~tiangou.deploy.push.PushReceiver`) and swapped in at the start
-of the next tick, so a tick never sees half a policy.
+One thread runs everything (:meth:`RobotAgent.run`): it handles LCM for ``wake_s`` (and every message
+queued by then), then checks the watchdog and, when a control period has passed, runs
+:meth:`RobotAgent.tick`. A push is verified and loaded inside that loop
+(:class:`~tiangou.deploy.push.PushReceiver`) and swapped in at the start of the next tick, so a tick never
+sees half a policy.
 
 Modes, in order of precedence:
 
@@ -70,6 +71,8 @@ from tiangou.transforms import quat_to_matrix, yaw_of
 
 #: the longest observation window a policy may ask the agent to keep (the Transformer's H)
 MAX_HISTORY = 256
+#: the most queued messages one turn of the loop handles before it polls (2 s of the bridge's 1000 messages/s)
+MAX_BATCH = 2000
 
 
 class RobotAgent:
@@ -356,11 +359,21 @@ class RobotAgent:
         end = None if seconds is None else self.clock() + seconds
         wake_ms = max(1, int(round(self.acfg.wake_s * 1000)))
         while (end is None or self.clock() < end) and not (should_stop and should_stop()):
-            try:
-                self.lc.handle_timeout(wake_ms)
-            except OSError:  # a signal interrupted the wait (EINTR): check the stop flag, go on
-                continue
-            self.poll()
+            self.wake(wake_ms)
+
+    def wake(self, timeout_ms: int) -> Command | None:
+        """One turn of the loop: wait up to ``timeout_ms`` for a message, handle every message queued behind
+        it, then :meth:`poll`. The queue is emptied before the watchdog looks, so it judges the robot, not
+        this loop: after a slow turn (a pushed policy being loaded, a busy machine) the robot's state is
+        waiting in the socket, and the tick acts on its newest value instead of damping on the first one."""
+        try:
+            if self.lc.handle_timeout(timeout_ms) > 0:
+                for _ in range(MAX_BATCH):
+                    if self.lc.handle_timeout(0) <= 0:
+                        break
+        except OSError:  # a signal interrupted the wait (EINTR): the caller checks its stop flag, goes on
+            return None
+        return self.poll()
 
     def close(self) -> None:
         for s in self._subs:
