@@ -17,6 +17,7 @@ from typing import Any
 
 from prefect import flow
 
+from flows.sections import run_of
 from tasks.go1 import go1_source
 from tasks.retarget import ablation_report, retarget_cell, robot_files
 from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_run
@@ -54,7 +55,7 @@ def ablation_flow(preset: str | None = None, overrides: list[str] | None = None,
     readings = list(readings or rc.ablation.readings)
     rates = list(rates or rc.ablation.rates)
     cells = cell_params(rc, readings, rates, gaits, variants)
-    experiment = flow_experiment("ablation", cfg.run.experiment_prefix)
+    experiment = flow_experiment("ablation", run_of(cfg).experiment_prefix)
     tags = {"gaits": ",".join(gaits), "variants": ",".join(variants), "readings": ",".join(readings),
             "rates": ",".join(f"{r:g}" for r in rates) or "source"}
     with tracked_run(experiment, "ablation", config=cfg.to_dict(["run", "retarget"]), tags=tags) as parent:

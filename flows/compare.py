@@ -30,6 +30,7 @@ from typing import Any
 
 from prefect import flow
 
+from flows.sections import run_of
 from flows.stage_runner import run_stage
 from tasks.tracking import flow_experiment, markdown_table, tracked_run
 from tasks.train import evaluate_task, export_task, train_task
@@ -117,7 +118,7 @@ def compare_flow(preset: str | None = None, overrides: Sequence[str] = (), archs
     train_base = cfg.train.model_copy(update={"total_env_steps": budget})
     env = cfg.env.model_dump(mode="json")
     clip_paths = [str(c) for c in (clips or cfg.train.clips)]
-    experiment = flow_experiment("compare", cfg.run.experiment_prefix)
+    experiment = flow_experiment("compare", run_of(cfg).experiment_prefix)
     settings = {"compare": cc.model_dump(mode="json") | {"archs": names, "total_env_steps": budget},
                 "train": train_base.model_dump(mode="json"), "env": env,
                 "variants": {n: p.model_dump(mode="json") for n, p in variants.items()}}

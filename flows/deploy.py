@@ -7,6 +7,7 @@ from typing import Any
 
 from prefect import flow
 
+from flows.sections import run_of
 from tasks.deploy import deploy_policy, deploy_task
 from tasks.tracking import flow_experiment
 from tiangou.config import load_config
@@ -18,7 +19,7 @@ def deploy_flow(preset: str | None = None, overrides: Sequence[str] = (), alias:
                 rollback: bool = False) -> dict[str, Any]:
     cfg = load_config(preset, overrides)
     return deploy_task(cfg.deploy.model_dump(mode="json"), alias, version, run_id, lcm_url, rollback,
-                       _experiment=flow_experiment("deploy", cfg.run.experiment_prefix))
+                       _experiment=flow_experiment("deploy", run_of(cfg).experiment_prefix))
 
 
 def deploy_in_process(lc: Any, pump: Callable[[float], None], preset: str | None = None, overrides: Sequence[str] = (),
@@ -26,4 +27,4 @@ def deploy_in_process(lc: Any, pump: Callable[[float], None], preset: str | None
     """The same deployment on an existing LCM instance (``memq://``: agent and robot in this process)."""
     cfg = load_config(preset, overrides)
     return deploy_policy(cfg.deploy.model_dump(mode="json"), alias, version, None, "memq://", rollback,
-                   flow_experiment("deploy", cfg.run.experiment_prefix), None, lc=lc, pump=pump)
+                   flow_experiment("deploy", run_of(cfg).experiment_prefix), None, lc=lc, pump=pump)

@@ -13,6 +13,7 @@ from typing import Any
 
 from prefect import flow
 
+from flows.sections import run_of
 from tasks.evaluate import bundle_evaluation_task, evaluate_and_promote
 from tasks.tracking import flow_experiment, markdown_table, tracked_run
 from tiangou.config import load_config
@@ -25,7 +26,7 @@ def evaluate_flow(preset: str | None = None, overrides: Sequence[str] = (), alia
     from flows.stage_runner import run_stage
 
     cfg = load_config(preset, list(overrides))
-    experiment = flow_experiment("evaluate", cfg.run.experiment_prefix)
+    experiment = flow_experiment("evaluate", run_of(cfg).experiment_prefix)
     which = f"v{version}" if version is not None else f"run {run_id}" if run_id else f"@{alias or 'candidate'}"
     with tracked_run(experiment, f"evaluate:{which}", config={"evaluate": cfg.section("evaluate").model_dump(mode="json")},
                      tags={"stage": "evaluate"}) as parent:

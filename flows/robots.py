@@ -6,6 +6,7 @@ from typing import Any
 
 from prefect import flow
 
+from flows.sections import run_of
 from tasks.dask_setup import make_task_runner
 from tasks.robots import robot_card
 from tasks.tracking import flow_experiment, tracked_run
@@ -16,7 +17,7 @@ from tiangou.robots.spec import robot_yaml
 @flow(name="robots", log_prints=False)
 def _robots_flow(preset: str | None = None, overrides: list[str] | None = None, refresh: bool = False) -> list[dict[str, Any]]:
     cfg = load_config(preset, overrides or [])
-    experiment = flow_experiment("robots", cfg.run.experiment_prefix)
+    experiment = flow_experiment("robots", run_of(cfg).experiment_prefix)
     task = robot_card.with_options(refresh_cache=True) if refresh else robot_card
     with tracked_run(experiment, "robots", config=cfg.to_dict(["run", "robots"])) as parent:
         futures = [task.submit(str(robot_yaml(name)), experiment, parent.run_id, cfg.robots.load_margin,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pydantic import Field, field_validator
 
-from tiangou.config import Section, register_section
+from tiangou.config import Config, Section, register_section
 from tiangou.render.settings import VideoSettings
 
 
@@ -65,6 +65,23 @@ class TransferConfig(Section):
     def study_ref(self) -> str | None:
         """The study name or path of ``ppo_from: study:<ref>`` (None otherwise)."""
         return self.ppo_from[len("study:"):].strip() if self.ppo_from.startswith("study:") else None
+
+
+def run_of(cfg: Config) -> RunConfig:
+    """The ``run`` section of ``cfg``, typed (``cfg.run`` is a plain :class:`Section` to the type checker)."""
+    sec = cfg.section("run")
+    if not isinstance(sec, RunConfig):
+        raise TypeError(f"section 'run' is a {type(sec).__name__}, expected RunConfig (is it registered elsewhere?)")
+    return sec
+
+
+def transfer_of(cfg: Config) -> TransferConfig:
+    """The ``transfer`` section of ``cfg``, typed (``cfg.transfer`` is a plain :class:`Section` to the type checker)."""
+    sec = cfg.section("transfer")
+    if not isinstance(sec, TransferConfig):
+        raise TypeError(f"section 'transfer' is a {type(sec).__name__}, expected TransferConfig "
+                        "(is it registered elsewhere?)")
+    return sec
 
 
 #: section name -> "module:Class" of its model (the YAML file is conf/<name>.yaml); ``run.seed`` seeds the others

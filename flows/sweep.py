@@ -15,6 +15,7 @@ from typing import Any
 from prefect import flow
 
 from flows.ablation import source_stage
+from flows.sections import run_of
 from tasks.retarget import retarget_cell, robot_files
 from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_run
 from tiangou.config import load_config
@@ -27,7 +28,7 @@ def sweep_flow(preset: str | None = "quick", overrides: list[str] | None = None)
     """Retarget every gait at every grid point; returns the table's path and the parent run id."""
     cfg = load_config(preset, list(overrides or []))
     sw = cfg.sweep
-    experiment = flow_experiment("sweep", cfg.run.experiment_prefix)
+    experiment = flow_experiment("sweep", run_of(cfg).experiment_prefix)
     base = cfg.retarget.model_dump(mode="json")
     robots = robot_files(base) or None  # source and target are not swept: their files, once
     cfg.retarget.components_of(sw.variant)  # unknown variant -> ConfigError before anything runs

@@ -12,6 +12,7 @@ from typing import Any
 
 from prefect import flow
 
+from flows.sections import run_of
 from tasks.tracking import flow_experiment, tracked_run
 from tasks.train import evaluate_task, export_task, train_task
 from tiangou.config import load_config
@@ -23,7 +24,7 @@ def train_flow(preset: str | None = None, overrides: Sequence[str] = (), clips: 
                progress: Callable | None = None) -> dict[str, Any]:
     """Train a policy on ``clips`` (default: ``train.clips``, else the synthetic trot), evaluate, export."""
     cfg = load_config(preset, overrides)
-    experiment = flow_experiment("train", cfg.run.experiment_prefix)
+    experiment = flow_experiment("train", run_of(cfg).experiment_prefix)
     ppo, train, env = (cfg.section(n).model_dump(mode="json") for n in ("ppo", "train", "env"))
     clip_paths = [str(c) for c in (clips or cfg.train.clips)]
     with tracked_run(experiment, f"train:{preset or 'default'}", config=cfg.to_dict(["run", "ppo", "train", "env"]),

@@ -23,6 +23,7 @@ from typing import Any, cast
 
 from prefect import flow
 
+from flows.sections import run_of, transfer_of
 from flows.stage_runner import StageOutcome, close_stage, record_cached, run_stage
 from flows.transfer_bo import bo_stage, source_tags, source_text
 from flows.transfer_state import (
@@ -62,7 +63,7 @@ def _robots(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
 def _source(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     from tasks.go1 import go1_source
 
-    tr, ab = cfg.transfer, cfg.retarget.ablation
+    tr, ab = transfer_of(cfg), cfg.retarget.ablation
     # the ablation's gaits only when the ablation runs: a command preset simulates just what it trains on
     gaits = list(dict.fromkeys([*(ab.gaits if tr.ablation else []), *tr.train_gaits]))
     if tr.source == "mpc":
@@ -100,7 +101,7 @@ def _cells(cfg: Config, st: TransferState, mode: StageMode, stage: str, pairs: l
 
 
 def _retarget(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
-    tr = cfg.transfer
+    tr = transfer_of(cfg)
     with stage_run(st.experiment, "retarget", st.parent_run_id) as stage:
         video = tr.retarget_video.model_dump(mode="json") if tr.retarget_video.enabled else None
         outs = _cells(cfg, st, mode, "retarget", [(g, tr.variant) for g in tr.train_gaits], stage.run_id, video)
@@ -139,13 +140,13 @@ def _dynamic_text(row: RetargetRow, failed: list[str]) -> str:
 def _ablation(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     from tasks.retarget import ablation_report
 
-    if not cfg.transfer.ablation:
+    if not transfer_of(cfg).ablation:
         return StageOutcome("ablation", None, False, 0.0, {"skipped": "transfer.ablation=false"}, skipped=True)
     from flows.ablation import cell_params, summary_markdown
     from tasks.retarget import retarget_cell
     from tiangou.paths import state_dir
 
-    ab, tr = cfg.retarget.ablation, cfg.transfer
+    ab, tr = cfg.retarget.ablation, transfer_of(cfg)
     cells = cell_params(cfg.retarget, ab.readings, ab.rates, ab.gaits, ab.variants)
     if tr.retarget_video.enabled:  # a cell the retarget stage filmed is the same cell here: one key, computed once
         video = tr.retarget_video.model_dump(mode="json")
@@ -214,7 +215,7 @@ def _evaluate(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
                                 untrained=cast(PolicyEvaluation, outs[1].result) if len(outs) > 1 else None)
         registered = st.register
         policy = None
-        if cfg.transfer.evaluate_policy and registered:
+        if transfer_of(cfg).evaluate_policy and registered:
             import time
 
             start = time.perf_counter()
@@ -248,7 +249,7 @@ def _evaluate(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
             key, cmp = policy["candidate"]["key"], policy["comparison"]
             out.metrics.update({"survival": round(key["survival"], 3), "tracking_error": round(key["tracking_error"], 3),
                                 "champion": f"{cmp['decision']} ({cmp['champion_after']})"})
-        elif not cfg.transfer.evaluate_policy:
+        elif not transfer_of(cfg).evaluate_policy:
             out.metrics["policy"] = "skipped (transfer.evaluate_policy=false)"
         else:
             out.metrics["policy"] = "skipped (no registered policy)"
@@ -258,7 +259,7 @@ def _evaluate(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
 def _register(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     from tasks.train import export_task
 
-    if not cfg.transfer.register_policy:
+    if not transfer_of(cfg).register_policy:
         return StageOutcome("register", None, False, 0.0, {"skipped": "transfer.register_policy=false"}, skipped=True)
     ts = _train_sections(cfg, st)
     out = run_stage("register", export_task, checkpoint=st.need(st.train, "train")["checkpoint"], ppo=ts.ppo,
@@ -274,7 +275,7 @@ def _deploy(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
 
     from tasks.deploy import deploy_task
 
-    if not cfg.transfer.deploy:
+    if not transfer_of(cfg).deploy:
         return StageOutcome("deploy", None, False, 0.0, {"skipped": "transfer.deploy=false (no robot agent asked for)"},
                             skipped=True)
     registered = st.register
@@ -325,7 +326,7 @@ def transfer_flow(preset: str | None = "quick", overrides: list[str] | None = No
         if name not in STAGES:
             raise ConfigError(f"unknown stage {name!r} (stages: {', '.join(STAGES)})")
     cfg = load_config(preset, overrides)
-    experiment = flow_experiment("transfer", cfg.run.experiment_prefix)
+    experiment = flow_experiment("transfer", run_of(cfg).experiment_prefix)
     rows: list[dict[str, Any]] = []
     run_name = f"stage:{only}" if only else f"transfer:{preset or 'default'}"
     last = STAGES.index(only or until) if (only or until) else len(STAGES) - 1

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
+from flows.sections import transfer_of
 from flows.stage_runner import StageOutcome, close_stage
 from flows.transfer_state import BoResult, StageMode, StudyBest, TransferState
 from tasks.tracking import stage_run
@@ -61,7 +62,7 @@ def bo_stage(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     from flows.bo import configured_study, find_study, retrain_overrides, run_bo, study_best
     from tasks.tracking import TrackedRun
 
-    tr = cfg.transfer
+    tr = transfer_of(cfg)
     source = tr.ppo_source
     parent = TrackedRun(st.parent_run_id)
     if source == "baseline":

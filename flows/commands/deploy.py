@@ -106,7 +106,7 @@ def register(app: typer.Typer) -> None:
         lim = agent.limits
         console.print(f"limits ({agent.spec.name}): torque {lim.torque_limit:g} N·m, target rate {lim.max_target_rate:g} rad/s")
         modes: dict[str, int] = {}
-        last = {"mode": None}
+        last: dict[str, str | None] = {"mode": None}
 
         def watch(cmd, _now) -> None:
             modes[agent.mode] = modes.get(agent.mode, 0) + 1
@@ -150,13 +150,14 @@ def register(app: typer.Typer) -> None:
         cfg = load_config(preset, overrides_of(set_))
         url = lcm_url or cfg.deploy.lcm_url
         env = cfg.env
-        sim = SimRobot(open_lcm(url), load_robot(cfg.deploy.agent.robot),
+        robot = load_robot(cfg.deploy.agent.robot)
+        sim = SimRobot(open_lcm(url), robot,
                        SimRobotConfig(sim_dt=env.sim_dt, torque_limit=env.torque_limit, friction=env.friction,
                                       payload_kg=payload, backend=_cpu_backend(env.backend)),
                        JointMap.from_config(cfg.deploy.wire))
         if log is not None:
             sim.record(str(log))
-        console.print(f"simulated {sim.spec.name} ({env.backend}) on {url}, payload {payload:g} kg, {seconds:g} s, "
+        console.print(f"simulated {robot.name} ({env.backend}) on {url}, payload {payload:g} kg, {seconds:g} s, "
                       f"torque clamp {_newton_metres(sim.torque_limit)}")
         flag = _stop_on_signals()
         try:

@@ -197,11 +197,13 @@ class RobotAgent:
 
     # -- last good policy on disk --------------------------------------------------------------------
     def _persist(self, m: policy_manifest_lcmt, data: bytes) -> None:
+        assert self.state_dir is not None, "persisting only with a state directory"
         for name, payload in (("current.zip", data), ("current.lcm", m.encode())):
             with atomic_write(self.state_dir / name) as tmp:
                 tmp.write_bytes(payload)
 
     def _restore(self) -> None:
+        assert self.state_dir is not None, "restoring only with a state directory"
         zpath, mpath = self.state_dir / "current.zip", self.state_dir / "current.lcm"
         if not (zpath.exists() and mpath.exists()):
             return
@@ -301,7 +303,9 @@ class RobotAgent:
             self.mode = "waiting"
             return None
         if self.stale(now):
-            return self._damp(now, f"no state for {now - st.last_arrival():.3f} s")
+            last = st.last_arrival()
+            assert last is not None, "stale only with a last arrival"
+            return self._damp(now, f"no state for {now - last:.3f} s")
         if self._t_rc is not None and now - self._t_rc > self.acfg.joystick.timeout_s:
             self.command_vel, self.stopped = np.zeros(3), False
         if self.stopped:
@@ -317,6 +321,7 @@ class RobotAgent:
             self._ramp = (now, st.q.copy())
             self.mode = "ramp" if self.acfg.ramp_s > 0 else after_ramp
         if self.mode == "ramp":
+            assert self._ramp is not None, "set on entering the ramp"
             t0, q0 = self._ramp
             s = min(1.0, (now - t0) / self.acfg.ramp_s)
             # the gravity offset from the first tick, as the env adds it to every target: a ramp that only
@@ -340,7 +345,9 @@ class RobotAgent:
         return self._send(cmd, now)
 
     def _policy_command(self, st: RobotState) -> Command:
-        lay, player = self.bundle.layout, self.player
+        bundle, player = self.bundle, self.player
+        assert bundle is not None and player is not None, "policy mode only with a bundle (and its player) swapped in"
+        lay = bundle.layout
         player.set_command(self.command_vel, st.q)
         if not np.any(st.pos):  # the bridge estimates no position: track from where the robot is
             player.leash = 0.0
@@ -353,7 +360,7 @@ class RobotAgent:
             fresh = self._last_policy_tick != self._ticks - 1
             obs = self._history.reset(obs) if fresh else self._history.push(obs)
         self._last_policy_tick = self._ticks
-        action = self.bundle.policy(obs[0])
+        action = bundle.policy(obs[0])
         player.advance()
         a, target = action_targets(action, player.q_target(), lay.action_mode, lay.action_scale,
                                    lay.action_clip, self.spec.q_lower, self.spec.q_upper, self.gravity_offset)

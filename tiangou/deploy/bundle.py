@@ -98,7 +98,8 @@ def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg:
         meta.append({"name": gaits[0] if len(gaits) == 1 else ",".join(gaits) or f"clip{i}", "frames": n,
                      "loop": int(table.loops[i]) if table.loop_mode == "wrap" else loop_frame(table.q[sl])})
     npz = io.BytesIO()
-    np.savez(npz, **arrays)
+    # numpy's stubs: **kwds is matched against the allow_pickle: bool keyword too
+    np.savez(npz, **arrays)  # type: ignore[arg-type]
     from tiangou.retarget.feasibility import stand_pose
 
     stand_q = stand_pose(spec, clips)

@@ -119,7 +119,8 @@ class SimRobot:
 
     def step(self, n: int = 1) -> None:
         """``n`` physics steps, publishing and recording on their schedules."""
-        w, c = self.worlds, self.cfg
+        w, c, spec = self.worlds, self.cfg, self.spec
+        assert spec is not None, "set in __post_init__"
         for _ in range(n):
             w.read_joints()
             q, dq = w.q[0], w.dq[0]
@@ -127,9 +128,10 @@ class SimRobot:
             if mode == "damping":
                 tau = -c.damping_kd * dq
             elif mode == "hold":
-                tau = self.spec.kp * (self._hold - q) - self.spec.kd * dq
+                tau = spec.kp * (self._hold - q) - spec.kd * dq
             else:
                 g = self.target
+                assert g is not None, "mode 'pd' only with a received target"
                 tau = g["kp"] * (g["q_des"] - q) + g["kd"] * (g["qd_des"] - dq) + g["tau_ff"]
             w.step_torque(tau[None, :])  # clamped to ±torque_limit, kept in w.tau
             self.t += c.sim_dt
