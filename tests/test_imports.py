@@ -167,10 +167,21 @@ print(json.dumps({"before": before, "after": sorted(SECTIONS), "unknown": unknow
     assert (state / "prefect").is_dir()
 
 
-def _import_graph() -> dict[str, set[str]]:
-    """module -> the platform modules it imports (anywhere in its source: lazy imports and TYPE_CHECKING too)."""
+def _import_graph(type_checking: bool = True) -> dict[str, set[str]]:
+    """module -> the platform modules it imports (anywhere in its source: lazy imports too, and the imports
+    under ``if TYPE_CHECKING:`` unless ``type_checking`` is false)."""
     import ast
     from pathlib import Path
+
+    def checker_only(tree: ast.AST) -> set[int]:
+        """ids of the nodes under ``if TYPE_CHECKING:`` (never run: the type checker's references)."""
+        ids: set[int] = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.If) and (
+                    (isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING")
+                    or (isinstance(node.test, ast.Attribute) and node.test.attr == "TYPE_CHECKING")):
+                ids |= {id(n) for b in node.body for n in ast.walk(b)}
+        return ids
 
     mods = {m: Path(_ROOT, *m.split(".")) for pkg in ("tiangou", "tasks", "flows") for m in _modules(pkg)}
     graph: dict[str, set[str]] = {}
@@ -179,7 +190,11 @@ def _import_graph() -> dict[str, set[str]]:
         path = base / "__init__.py" if base.is_dir() else base.with_suffix(".py")
         is_pkg = path.name == "__init__.py"
         edges: set[str] = set()
-        for node in ast.walk(ast.parse(path.read_text())):
+        tree = ast.parse(path.read_text())
+        skip = set() if type_checking else checker_only(tree)
+        for node in ast.walk(tree):
+            if id(node) in skip:
+                continue
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):
@@ -232,8 +247,11 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 
 def test_no_import_cycles():
-    """No two modules of tiangou/, tasks/ and flows/ import each other, directly or round a loop."""
-    assert _cycles(_import_graph()) == []
+    """No two modules of tiangou/, tasks/ and flows/ import each other, directly or round a loop, in what runs
+    (at import or lazily). Imports under ``if TYPE_CHECKING:`` are left out: they name types for the checker
+    (``Config``'s typed sections, the evaluation's ``Evaluation``) and never run; the layers test below still
+    reads them."""
+    assert _cycles(_import_graph(type_checking=False)) == []
 
 
 def test_layers_import_downwards_only():
