@@ -10,6 +10,8 @@ process, and later commands point ``PREFECT_API_URL`` at it: one HTTP health che
   while it runs. The supervisor stops the server when no leasing process is alive and the last one
   ended ``TIANGOU_PREFECT_SERVER_IDLE_S`` seconds ago (600 by default), so nothing outlives its use
   by long; a long flow keeps it up for as long as it runs, whatever the idle time.
+- **Start-up limit.** The supervisor gives the server ``TIANGOU_PREFECT_SERVER_START_S`` seconds (180 by
+  default) to answer; a heavily loaded machine may need more.
 - **One per home.** The supervisor holds ``supervisor.lock`` (``flock``) for its lifetime, and clients
   take ``start.lock`` around "is one up, else start one", so two commands started at once share one
   server. The supervisor reports "ready" through a pipe: the client blocks on it, no polling.
@@ -39,7 +41,8 @@ from tiangou.errors import LocalServerError
 IDLE_ENV = "TIANGOU_PREFECT_SERVER_IDLE_S"
 MODE_ENV = "TIANGOU_PREFECT_SERVER"
 DEFAULT_IDLE_S = 600.0
-START_TIMEOUT_S = 180.0
+START_ENV = "TIANGOU_PREFECT_SERVER_START_S"
+START_TIMEOUT_S = 180.0  #: the default of START_ENV
 
 
 def folder() -> Path:
@@ -206,10 +209,12 @@ def supervise(ready_fd: int | None) -> int:
     try:
         # the server answers once its database is migrated and its services started; this runs once per
         # server, not per command (a short backoff, not a fixed period)
-        wait, deadline = 0.02, time.monotonic() + START_TIMEOUT_S
+        start_s = float(os.environ.get(START_ENV, START_TIMEOUT_S))
+        wait, deadline = 0.02, time.monotonic() + start_s
         while not healthy(url, timeout=1.0):
             if server.poll() is not None or stopping["now"] or time.monotonic() > deadline:
-                print(f"prefect server exited ({server.poll()}) or did not answer in {START_TIMEOUT_S:g} s", flush=True)
+                print(f"prefect server exited ({server.poll()}) or did not answer in {start_s:g} s (more: "
+                      f"{START_ENV})", flush=True)
                 return 1
             time.sleep(wait)
             wait = min(wait * 1.5, 0.25)

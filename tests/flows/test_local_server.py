@@ -53,3 +53,18 @@ def test_commands_share_one_local_server_that_stops_when_idle(tmp_path):
     assert not _alive(state["supervisor"]) and not _alive(state["server"])
     assert not state_file.exists()
     assert "no local Prefect server runs" in _cli(env, "prefect-server", "status").stdout
+
+
+def test_a_server_that_misses_its_start_limit_is_a_clear_error(tmp_path):
+    """TIANGOU_PREFECT_SERVER_START_S sets how long the supervisor waits for the server to answer; past it the
+    command fails without a traceback, and the server's log names the limit and the variable."""
+    home = tmp_path / "state"
+    env = {**os.environ, "TIANGOU_HOME": str(home), "PREFECT_HOME": str(home / "prefect"),
+           "MLFLOW_TRACKING_URI": f"sqlite:///{home / 'mlflow.db'}", "TIANGOU_PREFECT_SERVER_START_S": "0.01"}
+    env.pop("PREFECT_API_URL", None)
+    env.pop("TIANGOU_PREFECT_SERVER", None)
+    res = _cli(env, "robots", "--set", "robots.cards=[go1]")
+    assert res.returncode != 0 and "Traceback" not in res.stderr, res.stderr[-3000:]
+    assert "local Prefect server did not start" in res.stdout + res.stderr
+    log = (home / "prefect" / "local-server" / "server.log").read_text()
+    assert "did not answer in 0.01 s" in log and "TIANGOU_PREFECT_SERVER_START_S" in log
