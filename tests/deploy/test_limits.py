@@ -94,9 +94,9 @@ def test_bundles_from_before_the_limits_are_judged_by_their_torque_clamp(memq_ag
     assert not r.accepted and "torque limit 40 N·m" in r.reason and "predates" in r.reason, r.reason
     fine, fine_layout = _with_layout(data, old(57.5))
     assert _push(pusher, fine, fine_layout).accepted
-    committed = BUNDLE.read_bytes()  # the committed policy predates the field and still loads and passes
-    assert "safety" not in bundle_info(committed)["layout"]
-    assert read_bundle(committed).layout.safety is None
+    committed = BUNDLE.read_bytes()  # the committed policy records its window, the robot's: it loads and passes
+    assert bundle_info(committed)["layout"]["safety"] == {"torque_limit": 57.5, "max_target_rate": 30.0}
+    assert read_bundle(committed).layout.safety is not None
     assert agent.check_layout(bundle_info(committed)["layout"]) is None
 
 

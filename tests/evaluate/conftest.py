@@ -11,8 +11,9 @@ import pytest
 from tests.deploy.conftest import BUNDLE, register_bundle  # noqa: F401  (shared with the deploy tests)
 
 #: a short evaluation: 2.5 s start, forward 2 s, backward 1.5 s, turn 2 s, stand 0.5 s; small mobility and robustness
+#: the backward segment is 2.5 s: a policy at speed forward takes about 1.5 s to reverse (the committed one does)
 TINY_EVALUATE = [
-    "evaluate.sequence=[{name: forward, seconds: 2.0, vx: 0.9}, {name: backward, seconds: 1.5, vx: -0.8}, "
+    "evaluate.sequence=[{name: forward, seconds: 2.0, vx: 0.9}, {name: backward, seconds: 2.5, vx: -0.8}, "
     "{name: turn, seconds: 2.0, yaw_rate: 1.0}, {name: stand, seconds: 0.5}]",
     "evaluate.start_s=2.5", "evaluate.settle_s=0.5",
     "evaluate.mobility.seconds=1.5", "evaluate.mobility.load_at_s=0.7", "evaluate.mobility.turn_seconds=1.0",

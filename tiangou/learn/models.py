@@ -44,6 +44,7 @@ linear head. The actor and the critic are both Transformers (separate weights).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import torch
 from rsl_rl.models import MLPModel
@@ -78,10 +79,11 @@ def step_embedding(steps: int, dim: int) -> torch.Tensor:
 class DenoisingChain(nn.Module):
     """latent (B, cond_dim) → x_0 (B, out_dim) by K reverse steps from x_K = 0 (see the module docstring)."""
 
-    # buffers (register_buffer), one row per step
-    c1: torch.Tensor
-    c2: torch.Tensor
-    embedding: torch.Tensor
+    if TYPE_CHECKING:  # buffers (register_buffer), one row per step; for the type checker only: TorchScript
+        # reads class annotations and cannot resolve these postponed ones
+        c1: torch.Tensor
+        c2: torch.Tensor
+        embedding: torch.Tensor
 
     def __init__(self, cond_dim: int, out_dim: int, hidden_dims: list[int], activation: str, steps: int,
                  schedule: str = "cosine", embedding_dim: int = 16):
