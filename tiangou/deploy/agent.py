@@ -39,6 +39,7 @@ import numpy as np
 
 from tiangou.deploy.bundle import Bundle, read_bundle
 from tiangou.deploy.config import DeployConfig
+from tiangou.deploy.fit import check_limits, misfit
 from tiangou.deploy.layout import PolicyLayout
 from tiangou.deploy.lcm_types import (
     leg_control_data_lcmt,
@@ -62,16 +63,14 @@ from tiangou.deploy.wire import (
     apply_state_estimator,
     pd_message,
 )
-from tiangou.errors import DeployError, SafetyLimitsMismatch
+from tiangou.errors import DeployError
 from tiangou.paths import atomic_write
 from tiangou.robots.spec import RobotSpec, load_robot
 from tiangou.sim.actions import action_targets
 from tiangou.sim.history import ObsHistory
-from tiangou.sim.observations import critic_size, fill_observations, policy_layout, policy_size
+from tiangou.sim.observations import critic_size, fill_observations
 from tiangou.transforms import quat_to_matrix, yaw_of
 
-#: the longest observation window a policy may ask the agent to keep (the Transformer's H)
-MAX_HISTORY = 256
 #: the most queued messages one turn of the loop handles before it polls (2 s of the bridge's 1000 messages/s)
 MAX_BATCH = 2000
 
@@ -141,43 +140,12 @@ class RobotAgent:
 
     def check_limits(self, layout: PolicyLayout) -> None:
         """Refuse a policy trained under other command limits than this agent enforces
-        (:class:`SafetyLimitsMismatch`, naming both values). A bundle from before the limits were recorded
-        (no ``safety``) is judged by its ``torque_limit`` (its training PD clamp, then also the torque window)
-        alone: it did not record a rate limit (:mod:`tiangou.deploy.layout`)."""
-        mine = self.limits
-        if layout.safety is not None:
-            diffs = layout.safety.differences(mine)
-            note = ""
-        else:
-            diffs = mine.overridden(torque_limit=layout.torque_limit).differences(mine)
-            note = " (its PD torque clamp: the bundle predates recorded safety limits)"
-        if diffs:
-            raise SafetyLimitsMismatch("; ".join(
-                f"bundle trained under {name} {theirs:g} {unit}{note}, this agent enforces {enforced:g} {unit}"
-                for name, unit, theirs, enforced in diffs))
+        (:func:`tiangou.deploy.fit.check_limits`)."""
+        check_limits(layout, self.limits)
 
     def check_layout(self, layout: dict | PolicyLayout) -> str | None:
-        """Why a policy's layout does not fit this robot (None when it does)."""
-        try:
-            lay = PolicyLayout.parse(layout, "layout")
-            if lay.robot != self.spec.name:
-                return f"robot {lay.robot!r}, this agent drives {self.spec.name!r}"
-            if lay.joints != list(self.spec.joint_names):
-                return f"joints {lay.joints} differ from this robot's {self.spec.joint_names}"
-            if lay.num_actions != 12:
-                return f"{lay.num_actions} actions, this robot has 12 joints"
-            expected = [tuple(b) for b in policy_layout(lay.ref_horizon)]
-            if lay.obs_layout != expected or lay.obs_dim != policy_size(len(lay.ref_horizon)):
-                return (f"observation layout {[list(b) for b in lay.obs_layout]} (dim {lay.obs_dim}), this agent "
-                        f"builds {[list(b) for b in expected]}")
-            if abs(lay.control_dt - self.dt) > 1e-9:
-                return f"control_dt {lay.control_dt} s, this agent runs at {self.acfg.control_hz:g} Hz"
-            if not 1 <= lay.history <= MAX_HISTORY:
-                return f"observation history {lay.history}, expected 1 to {MAX_HISTORY} observations"
-            self.check_limits(lay)
-        except DeployError as exc:  # a malformed layout (naming the field) or other safety limits
-            return str(exc)
-        return None
+        """Why a policy's layout does not fit this robot (None when it does; :func:`tiangou.deploy.fit.misfit`)."""
+        return misfit(layout, self.spec, self.dt, self.acfg.control_hz, self.limits)
 
     def running(self) -> tuple[str, int]:
         pending = self._next[1] if self._next else self.manifest
