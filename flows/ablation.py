@@ -33,8 +33,7 @@ def source_stage(cfg: Config, gaits: list[str], experiment: str, parent_run_id: 
     ab = cfg.retarget.ablation
     if ab.source != "mpc":
         return str(Path(ab.source).resolve())
-    gaits_cfg = cfg.section("gaits").model_dump(mode="json")
-    return go1_source(gaits, ab.seconds, gaits_cfg, experiment, parent_run_id)
+    return go1_source(gaits, ab.seconds, cfg.gaits, experiment, parent_run_id)
 
 
 @flow(name="ablation", log_prints=False)
@@ -62,7 +61,7 @@ def ablation_flow(preset: str | None = None, overrides: list[str] | None = None,
         source = source_stage(cfg, gaits, experiment, parent.run_id)
         with stage_run(experiment, "retarget", parent.run_id, tags={"cells": len(cells)}) as stage:
             run = {"source_clip": source, "_experiment": experiment, "_parent_run_id": stage.run_id,
-                   "env_config": cfg.env.model_dump(mode="json")}
+                   "env_config": cfg.env}
             if parallel:  # one task per cell on the flow's task runner (Dask workers, see run_ablation)
                 futures = [retarget_cell.submit(**run, **c) for c in cells]
                 rows = [f.result() for f in futures]
@@ -86,7 +85,7 @@ def cell_params(rc: RetargetConfig, readings: Sequence[str], rates: Sequence[flo
     rate_list: list[float | None] = [float(r) for r in rates] or [None]
     if any(r is not None and not r > 0 for r in rate_list):
         raise ConfigError(f"retarget.ablation.rates: expected positive rates in Hz, got {list(rates)}")
-    configs = {name: apply_reading(rc, name).model_dump(mode="json") for name in readings}
+    configs = {name: apply_reading(rc, name) for name in readings}
     robots = {name: robot_files(c) or None for name, c in configs.items()}  # user robot files join the keys
     several = len(readings) > 1 or rate_list != [None]
     return [{"gait": g, "variant": v, "retarget_config": configs[name], "robots": robots[name],

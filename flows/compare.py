@@ -44,21 +44,23 @@ from tiangou.learn.compare import (
     variant_ppo,
     with_total_loss,
 )
+from tiangou.learn.config import PPOConfig, TrainConfig
+from tiangou.sim.config import EnvConfig
 
 #: the learning-curve columns logged as step metrics of a variant's run
 CURVE_KEYS = ("mean_return", "mean_step_reward", "mean_episode_length", "loss_total", "loss_surrogate", "loss_value",
               "loss_entropy")
 
 
-def _run_variant(experiment: str, parent_id: str, name: str, label: str, ppo_cfg: Any, train: Any,
-                 env: dict[str, Any], clip_paths: list[str], cc: Any, refresh: bool,
+def _run_variant(experiment: str, parent_id: str, name: str, label: str, ppo_cfg: PPOConfig, train: TrainConfig,
+                 env: EnvConfig, clip_paths: list[str], cc: Any, refresh: bool,
                  hook: Callable | None) -> tuple[dict[str, Any], list[dict[str, Any]], dict[str, Any]]:
     """Train, evaluate and export one variant under its own child run: (table figures, curve, record).
 
     A diverged training ends the child run FAILED (its ``error`` tag says why) and raises
     :class:`~tiangou.errors.TrainingDiverged`.
     """
-    ppo, t = ppo_cfg.model_dump(mode="json"), train.model_dump(mode="json")
+    ppo, t = ppo_cfg, train
     with tracked_run(experiment, f"arch:{label}", parent_run_id=parent_id, config={"ppo": ppo, "train": t},
                      tags={"stage": "compare-variant", "variant": name, "arch": ppo_cfg.arch,
                            "seed": train.seed}) as child:
@@ -78,7 +80,7 @@ def _run_variant(experiment: str, parent_id: str, name: str, label: str, ppo_cfg
         child.log_dict(curve, "learning_curve.json")
         exported = None
         if cc.export:
-            t_export = {**t, "register_name": f"{train.register_name}-{name}"}
+            t_export = t.model_copy(update={"register_name": f"{train.register_name}-{name}"})
             exported = export_task(trained["checkpoint"], ppo, t_export, env, clip_paths, **common)
             child.set_tags({"registered": f"{exported['registered_name']} v{exported['version']}"})
         child.set_tags({"cached": stage.cached, "checkpoint": trained["checkpoint"],
@@ -116,11 +118,11 @@ def compare_flow(preset: str | None = None, overrides: Sequence[str] = (), archs
     variants = {n: variant_ppo(cfg.ppo, cc, n) for n in names}  # every variant checked before anything trains
     budget = steps or cc.total_env_steps or cfg.train.total_env_steps
     train_base = cfg.train.model_copy(update={"total_env_steps": budget})
-    env = cfg.env.model_dump(mode="json")
+    env = cfg.env
     clip_paths = [str(c) for c in (clips or cfg.train.clips)]
     experiment = flow_experiment("compare", run_of(cfg).experiment_prefix)
     settings = {"compare": cc.model_dump(mode="json") | {"archs": names, "total_env_steps": budget},
-                "train": train_base.model_dump(mode="json"), "env": env,
+                "train": train_base.model_dump(mode="json"), "env": env.model_dump(mode="json"),
                 "variants": {n: p.model_dump(mode="json") for n, p in variants.items()}}
     figures: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
     curves: dict[str, list[list[dict[str, Any]]]] = {n: [] for n in names}

@@ -18,7 +18,7 @@ def deploy_flow(preset: str | None = None, overrides: Sequence[str] = (), alias:
                 version: int | None = None, run_id: str | None = None, lcm_url: str | None = None,
                 rollback: bool = False) -> dict[str, Any]:
     cfg = load_config(preset, overrides)
-    return deploy_task(cfg.deploy.model_dump(mode="json"), alias, version, run_id, lcm_url, rollback,
+    return deploy_task(cfg.deploy, alias, version, run_id, lcm_url, rollback,
                        _experiment=flow_experiment("deploy", run_of(cfg).experiment_prefix))
 
 
@@ -26,5 +26,5 @@ def deploy_in_process(lc: Any, pump: Callable[[float], None], preset: str | None
                       alias: str | None = None, version: int | None = None, rollback: bool = False) -> dict[str, Any]:
     """The same deployment on an existing LCM instance (``memq://``: agent and robot in this process)."""
     cfg = load_config(preset, overrides)
-    return deploy_policy(cfg.deploy.model_dump(mode="json"), alias, version, None, "memq://", rollback,
+    return deploy_policy(cfg.deploy, alias, version, None, "memq://", rollback,
                    flow_experiment("deploy", run_of(cfg).experiment_prefix), None, lc=lc, pump=pump)

@@ -33,8 +33,7 @@ def evaluate_flow(preset: str | None = None, overrides: Sequence[str] = (), alia
         def cached(**kw: Any) -> dict[str, Any]:
             return run_stage("evaluate", bundle_evaluation_task, **kw).result
 
-        out = evaluate_and_promote(cfg.section("evaluate").model_dump(mode="json"), cfg.deploy.model_dump(mode="json"),
-                                   cfg.section("gaits").model_dump(mode="json"), alias, version, run_id, experiment,
+        out = evaluate_and_promote(cfg.evaluate, cfg.deploy, cfg.gaits, alias, version, run_id, experiment,
                                    parent.run_id, report, evaluate_fn=cached)
         cmp = out["comparison"]
         parent.log_dict(cmp, "comparison.json")

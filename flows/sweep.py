@@ -20,6 +20,7 @@ from tasks.retarget import retarget_cell, robot_files
 from tasks.tracking import flow_experiment, markdown_table, stage_run, tracked_run
 from tiangou.config import load_config
 from tiangou.paths import atomic_write, state_dir
+from tiangou.retarget.config import RetargetConfig
 from tiangou.sweep import grid_points, sweep_table
 
 
@@ -30,14 +31,14 @@ def sweep_flow(preset: str | None = "quick", overrides: list[str] | None = None)
     sw = cfg.sweep
     experiment = flow_experiment("sweep", run_of(cfg).experiment_prefix)
     base = cfg.retarget.model_dump(mode="json")
-    robots = robot_files(base) or None  # source and target are not swept: their files, once
+    robots = robot_files(cfg.retarget) or None  # source and target are not swept: their files, once
     cfg.retarget.components_of(sw.variant)  # unknown variant -> ConfigError before anything runs
     with tracked_run(experiment, "sweep", config=cfg.to_dict(["run", "retarget", "sweep"])) as parent:
         source = source_stage(cfg, list(sw.gaits), experiment, parent.run_id)
         rows = []
         with stage_run(experiment, "retarget", parent.run_id) as stage:
             for param, value in grid_points(sw):
-                rc = dict(base) if value is None else {**base, param: value}
+                rc = cfg.retarget if value is None else RetargetConfig.model_validate({**base, param: value})
                 for gait in sw.gaits:
                     cell = retarget_cell(source, gait, sw.variant, rc, experiment, stage.run_id, robots=robots)
                     rows.append({"parameter": param, "value": value, **{

@@ -25,7 +25,7 @@ def train_flow(preset: str | None = None, overrides: Sequence[str] = (), clips: 
     """Train a policy on ``clips`` (default: ``train.clips``, else the synthetic trot), evaluate, export."""
     cfg = load_config(preset, overrides)
     experiment = flow_experiment("train", run_of(cfg).experiment_prefix)
-    ppo, train, env = (cfg.section(n).model_dump(mode="json") for n in ("ppo", "train", "env"))
+    ppo, train, env = cfg.ppo, cfg.train, cfg.env
     clip_paths = [str(c) for c in (clips or cfg.train.clips)]
     with tracked_run(experiment, f"train:{preset or 'default'}", config=cfg.to_dict(["run", "ppo", "train", "env"]),
                      tags={"clips": ",".join(clip_paths) or "synthetic-trot"}) as parent:

@@ -39,6 +39,7 @@ from tasks.robots import robot_card
 from tasks.tracking import flow_experiment, stage_run, stage_summary_markdown, tracked_run
 from tiangou.config import Config, load_config
 from tiangou.errors import ConfigError
+from tiangou.render.settings import VideoSettings
 from tiangou.robots.spec import robot_yaml
 
 #: stage names in pipeline order
@@ -68,7 +69,7 @@ def _source(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     gaits = list(dict.fromkeys([*(ab.gaits if tr.ablation else []), *tr.train_gaits]))
     if tr.source == "mpc":
         out = run_stage("source", go1_source, gaits=gaits, seconds=ab.seconds,
-                        gaits_config=cfg.gaits.model_dump(mode="json"), _experiment=st.experiment,
+                        gaits_config=cfg.gaits, _experiment=st.experiment,
                         _parent_run_id=st.parent_run_id, **mode)
         path = out.result
     else:
@@ -84,14 +85,14 @@ def _source(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
 
 
 def _cells(cfg: Config, st: TransferState, mode: StageMode, stage: str, pairs: list[tuple[str, str]],
-           parent_run_id: str, video: dict[str, Any] | None = None) -> list[StageOutcome]:
+           parent_run_id: str, video: VideoSettings | None = None) -> list[StageOutcome]:
     """One cached retarget cell per (gait, variant), each a run under the stage's run ``parent_run_id``;
     ``video``: settings of the source-beside-retargeted video each cell also films (None: none)."""
     from tasks.retarget import retarget_cell, robot_files
 
-    rc = cfg.retarget.model_dump(mode="json")
+    rc = cfg.retarget
     robots = robot_files(rc) or None
-    env = cfg.env.model_dump(mode="json")
+    env = cfg.env
     extra: dict[str, Any] = {"video": video} if video is not None else {}  # absent, not None: the cache key
     source = st.need(st.source, "source")
     return [run_stage(stage, retarget_cell, source_clip=source["clip"], gait=g, variant=v, retarget_config=rc,
@@ -103,7 +104,7 @@ def _cells(cfg: Config, st: TransferState, mode: StageMode, stage: str, pairs: l
 def _retarget(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     tr = transfer_of(cfg)
     with stage_run(st.experiment, "retarget", st.parent_run_id) as stage:
-        video = tr.retarget_video.model_dump(mode="json") if tr.retarget_video.enabled else None
+        video = tr.retarget_video if tr.retarget_video.enabled else None
         outs = _cells(cfg, st, mode, "retarget", [(g, tr.variant) for g in tr.train_gaits], stage.run_id, video)
         rows = [cast(RetargetRow, o.result) for o in outs]
         failed = [r["gait"] for r in rows if not r["checks"]["passed"]]
@@ -149,13 +150,13 @@ def _ablation(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     ab, tr = cfg.retarget.ablation, transfer_of(cfg)
     cells = cell_params(cfg.retarget, ab.readings, ab.rates, ab.gaits, ab.variants)
     if tr.retarget_video.enabled:  # a cell the retarget stage filmed is the same cell here: one key, computed once
-        video = tr.retarget_video.model_dump(mode="json")
+        video = tr.retarget_video
         filmed = {(g, tr.variant) for g in tr.train_gaits}
         cells = [{**c, "video": video} if "reading" not in c and (c["gait"], c["variant"]) in filmed else c
                  for c in cells]
     source = st.need(st.source, "source")
     with stage_run(st.experiment, "ablation", st.parent_run_id) as stage:
-        env = cfg.env.model_dump(mode="json")
+        env = cfg.env
         outs = [run_stage("ablation", retarget_cell, source_clip=source["clip"], _experiment=st.experiment,
                           _parent_run_id=stage.run_id, env_config=env, **c, **mode) for c in cells]
         report = ablation_report([o.result for o in outs], str(state_dir() / "ablation" / stage.run_id),
@@ -172,8 +173,7 @@ def _train_sections(cfg: Config, st: TransferState) -> TrainSections:
     if st.train_sections is None:
         bo = st.need(st.bo, "bo")
         tuned = load_config(st.preset, [*st.overrides, *bo["overrides"]]) if bo["overrides"] else cfg
-        st.train_sections = TrainSections(ppo=tuned.ppo.model_dump(mode="json"), train=tuned.train.model_dump(mode="json"),
-                                          env=tuned.env.model_dump(mode="json"),
+        st.train_sections = TrainSections(ppo=tuned.ppo, train=tuned.train, env=tuned.env,
                                           clips=list(st.need(st.retarget, "retarget")["clips"]))
     return st.train_sections
 
@@ -227,8 +227,7 @@ def _evaluate(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
                 hits.append(o.cached)
                 return o.result
 
-            policy = evaluate_and_promote(cfg.evaluate.model_dump(mode="json"), cfg.deploy.model_dump(mode="json"),
-                                          cfg.gaits.model_dump(mode="json"), version=int(registered["version"]),
+            policy = evaluate_and_promote(cfg.evaluate, cfg.deploy, cfg.gaits, version=int(registered["version"]),
                                           experiment=st.experiment, parent_run_id=stage.run_id,
                                           evaluate_fn=cached_evaluation)
             result["policy"] = {**policy["candidate"], "comparison": policy["comparison"]}
@@ -282,7 +281,7 @@ def _deploy(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     if not registered:
         raise ConfigError("transfer.deploy=true needs the register stage (transfer.register_policy=true)")
     start = time.perf_counter()
-    result = cast(DeployResult, deploy_task(cfg.deploy.model_dump(mode="json"), version=int(registered["version"]),
+    result = cast(DeployResult, deploy_task(cfg.deploy, version=int(registered["version"]),
                                             _experiment=st.experiment, _parent_run_id=st.parent_run_id))
     st.deploy = result
     out = StageOutcome("deploy", result, False, time.perf_counter() - start)

@@ -15,6 +15,8 @@ from typing_extensions import NotRequired
 
 from tasks.results import DeployResult, PolicyEvaluation, RegisterResult, RetargetRow, RobotCard, TrainResult
 from tiangou.errors import ConfigError
+from tiangou.learn.config import PPOConfig, TrainConfig
+from tiangou.sim.config import EnvConfig
 
 T = TypeVar("T")
 
@@ -75,11 +77,11 @@ class EvaluateResult(TypedDict):
 
 @dataclass(frozen=True)
 class TrainSections:
-    """The sections (plain data) and clips of the final training: h* of the bo stage when it ran."""
+    """The sections and clips of the final training (h* of the bo stage when it ran), as the tasks take them."""
 
-    ppo: dict[str, Any]
-    train: dict[str, Any]
-    env: dict[str, Any]
+    ppo: PPOConfig
+    train: TrainConfig
+    env: EnvConfig
     clips: list[str]
 
 

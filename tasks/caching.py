@@ -8,7 +8,9 @@ that depends on where or by whom the stage was launched:
   ``Path | None``, ``list[Path]``) names an input file or folder: it is hashed by the SHA-256 of its
   *contents*, so the same file at another path, or reached from another working directory, gives
   the same key, and an edited file a new one. Everything else — strings included, and the resolved
-  config sections — is hashed by its canonical JSON. A string is never looked up on disk (the
+  config sections — is hashed by its canonical JSON; a section passed as its pydantic model
+  (:class:`tiangou.config.Section`, any ``BaseModel``) is keyed by its JSON dump, so the model and
+  the plain data it dumps to give the same key. A string is never looked up on disk (the
   config's robot name ``"tiangou"`` is a name, not the ``tiangou/`` folder).
 - **the code the stage runs**: the normalised source (the syntax tree without docstrings or
   comments) of the task's module and of every platform module (``tiangou``, ``tasks``, ``flows``)
@@ -40,6 +42,8 @@ import typing
 from functools import cache
 from pathlib import Path
 from typing import Any
+
+from pydantic import BaseModel
 
 from tiangou import __version__
 from tiangou.config import stable_hash
@@ -291,6 +295,8 @@ def _hints(fn: Any) -> dict[str, Any]:
 
 
 def _value_key(value: Any) -> Any:
+    if isinstance(value, BaseModel):  # a config section: its JSON form, the same key as its dumped dict
+        return _value_key(value.model_dump(mode="json"))
     if isinstance(value, Path):  # a Path given where the type says otherwise is still a name, not contents
         return str(value)
     if isinstance(value, dict):

@@ -16,7 +16,9 @@ from prefect import task
 from prefect.cache_policies import NO_CACHE
 
 from tasks.tracking import client, registry_write, tracked_run, tracking_uri
+from tiangou.config import section_of
 from tiangou.deploy.bundle import BUNDLE_NAME
+from tiangou.deploy.config import DeployConfig
 from tiangou.errors import DeployError
 
 
@@ -62,7 +64,7 @@ def fetch_bundle(name: str, version: str) -> bytes:
         return found[0].read_bytes()
 
 
-def deploy_policy(deploy: dict, alias: str | None, version: int | None, run_id: str | None, lcm_url: str | None,
+def deploy_policy(deploy: DeployConfig, alias: str | None, version: int | None, run_id: str | None, lcm_url: str | None,
                   rollback: bool, experiment: str, parent_run_id: str | None, lc: Any = None,
                   pump: Callable[[float], None] | None = None) -> dict[str, Any]:
     """The deployment (module docstring); ``lc``/``pump``: an existing LCM instance and how to pump it
@@ -70,12 +72,11 @@ def deploy_policy(deploy: dict, alias: str | None, version: int | None, run_id: 
     import time
 
     from tiangou.deploy.bundle import bundle_info
-    from tiangou.deploy.config import DeployConfig
     from tiangou.deploy.push import Pusher, make_manifest
     from tiangou.deploy.signing import load_key
     from tiangou.deploy.wire import open_lcm
 
-    cfg = DeployConfig.model_validate(deploy)
+    cfg = section_of(DeployConfig, deploy)
     key = load_key(cfg.agent.key_env, cfg.agent.key_file)
     name = cfg.registry_name
     if alias is None and version is None and not run_id:
@@ -90,7 +91,7 @@ def deploy_policy(deploy: dict, alias: str | None, version: int | None, run_id: 
     manifest = make_manifest(data, key, name, int(mv.version), alias or "", layout, cfg.chunk_size, rollback)
     tags = {"stage": "deploy", "policy": manifest.policy_id, "target": url, "push_id": manifest.push_id}
     with tracked_run(experiment, "deploy", parent_run_id=parent_run_id, tags=tags,
-                     config={"deploy": deploy, "policy": {"name": name, "version": int(mv.version), "alias": alias,
+                     config={"deploy": cfg, "policy": {"name": name, "version": int(mv.version), "alias": alias,
                                                            "run_id": run_id, "rollback": rollback}}) as run:
         link = lc if lc is not None else open_lcm(url)
         pusher = Pusher(link, cfg.chunks_per_ms, cfg.ack_timeout_s, cfg.retries, pump)
@@ -115,7 +116,7 @@ def deploy_policy(deploy: dict, alias: str | None, version: int | None, run_id: 
 
 
 @task(name="deploy", cache_policy=NO_CACHE, persist_result=False)
-def deploy_task(deploy: dict, alias: str | None = None, version: int | None = None, run_id: str | None = None,
+def deploy_task(deploy: DeployConfig, alias: str | None = None, version: int | None = None, run_id: str | None = None,
                 lcm_url: str | None = None, rollback: bool = False, _experiment: str = "tiangou-deploy",
                 _parent_run_id: str | None = None) -> dict[str, Any]:
     """Push the chosen registered policy to the agent at ``lcm_url`` (default ``deploy.lcm_url``)."""

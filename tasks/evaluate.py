@@ -23,7 +23,11 @@ import pandas as pd
 
 from tasks.stage_store import stage_task
 from tasks.tracking import client, markdown_table, registry_write, tracked_run
+from tiangou.config import section_of
+from tiangou.deploy.config import DeployConfig
 from tiangou.errors import ConfigError
+from tiangou.evaluate.config import EvaluateConfig
+from tiangou.go1.config import GaitsConfig
 
 if TYPE_CHECKING:
     from tiangou.evaluate.suite import EvaluationSections
@@ -88,18 +92,17 @@ def _bundle_of(name: str, version: str, sha256: str) -> bytes:
     return data
 
 
-def run_bundle_evaluation(bundle: bytes, config: dict, label: str, name: str, version: str, experiment: str,
+def run_bundle_evaluation(bundle: bytes, cfg: EvaluationSections, label: str, name: str, version: str, experiment: str,
                           parent_run_id: str | None, learning: dict[str, pd.DataFrame] | None = None) -> dict[str, Any]:
-    """Evaluate ``bundle`` under the full resolved config ``config`` (plain data) in one MLflow run."""
+    """Evaluate ``bundle`` under the sections ``cfg`` in one MLflow run."""
     import hashlib
 
     from tiangou.evaluate.suite import evaluate_bundle, write_outputs
 
-    cfg = _config_of(config)
     sha = hashlib.sha256(bundle).hexdigest()
     tags = {"stage": "evaluate", "policy": f"{name} v{version}", "label": label, "bundle_sha256": sha}
     with tracked_run(experiment, f"evaluate:{label} v{version}", parent_run_id=parent_run_id, tags=tags,
-                     config={"evaluate": config["evaluate"], "policy": {"name": name, "version": version}}) as run:
+                     config={"evaluate": cfg.evaluate, "policy": {"name": name, "version": version}}) as run:
         ev = evaluate_bundle(bundle, cfg, learning=learning)
         ev.meta.update({"policy": f"{name} v{version}", "label": label, "bundle_sha256": sha[:16],
                         "transport": cfg.evaluate.transport})
@@ -121,27 +124,25 @@ def run_bundle_evaluation(bundle: bytes, config: dict, label: str, name: str, ve
                 "video_wall_s": ev.meta.get("video_wall_s", 0.0)}
 
 
-def _config_of(config: dict[str, Any]) -> EvaluationSections:
-    """The sections an evaluation reads (``evaluate``, ``deploy``, ``gaits``), validated from plain data."""
-    from tiangou.deploy.config import DeployConfig
-    from tiangou.evaluate.config import EvaluateConfig
+def _config_of(evaluate: EvaluateConfig | dict, deploy: DeployConfig | dict, gaits: GaitsConfig | dict
+               ) -> EvaluationSections:
+    """The sections an evaluation reads (a model passes through; plain data is validated)."""
     from tiangou.evaluate.suite import EvaluationSections
-    from tiangou.go1.config import GaitsConfig
 
-    return EvaluationSections(evaluate=EvaluateConfig.model_validate(config["evaluate"]),
-                              deploy=DeployConfig.model_validate(config["deploy"]),
-                              gaits=GaitsConfig.model_validate(config["gaits"]))
+    return EvaluationSections(evaluate=section_of(EvaluateConfig, evaluate), deploy=section_of(DeployConfig, deploy),
+                              gaits=section_of(GaitsConfig, gaits))
 
 
 @stage_task("evaluate-bundle", store_bound=True)
-def bundle_evaluation_task(registry_name: str, version: str, bundle_sha256: str, evaluate: dict, deploy: dict, gaits: dict,
+def bundle_evaluation_task(registry_name: str, version: str, bundle_sha256: str, evaluate: EvaluateConfig,
+                           deploy: DeployConfig, gaits: GaitsConfig,
                            label: str = "candidate", learning_runs: dict | None = None, _experiment: str = "tiangou-evaluate",
                            _parent_run_id: str | None = None) -> dict[str, Any]:
     """The evaluation of registry version ``version`` of ``registry_name`` (module docstring), cached by its
     bundle's hash."""
     bundle = _bundle_of(registry_name, version, bundle_sha256)
     learning = learning_curves(learning_runs) if learning_runs else None
-    return run_bundle_evaluation(bundle, {"evaluate": evaluate, "deploy": deploy, "gaits": gaits}, label, registry_name, version,
+    return run_bundle_evaluation(bundle, _config_of(evaluate, deploy, gaits), label, registry_name, version,
                                  _experiment, _parent_run_id, learning)
 
 
@@ -159,7 +160,7 @@ def _sha_of(c: Any, name: str, mv: Any) -> str:
     return sha
 
 
-def evaluate_and_promote(evaluate: dict, deploy: dict, gaits: dict, alias: str | None = None, version: int | None = None,
+def evaluate_and_promote(evaluate: EvaluateConfig, deploy: DeployConfig, gaits: GaitsConfig, alias: str | None = None, version: int | None = None,
                          run_id: str | None = None, experiment: str = "tiangou-evaluate", parent_run_id: str | None = None,
                          report: str | None = None, *, evaluate_fn: Any) -> dict[str, Any]:
     """Evaluate the chosen version (default: alias ``candidate``), compare it with ``evaluate.compare_with``
@@ -171,20 +172,22 @@ def evaluate_and_promote(evaluate: dict, deploy: dict, gaits: dict, alias: str |
     from tasks.deploy import resolve_version
     from tiangou.evaluate.metrics import better
 
-    name = deploy["registry_name"]
+    sections = _config_of(evaluate, deploy, gaits)
+    ev = sections.evaluate
+    name = sections.deploy.registry_name
     if alias is None and version is None and not run_id:
         alias = "candidate"
     mv = resolve_version(name, alias, version, run_id)
     c = client()
     fn = evaluate_fn
-    learning_runs = dict(evaluate.get("learning_runs") or {}) or training_runs_of(mv)
-    common = {"evaluate": evaluate, "deploy": deploy, "gaits": gaits, "_experiment": experiment,
+    learning_runs = dict(ev.learning_runs or {}) or training_runs_of(mv)
+    common = {"evaluate": ev, "deploy": sections.deploy, "gaits": sections.gaits, "_experiment": experiment,
               "_parent_run_id": parent_run_id}
     cand = fn(registry_name=name, version=str(mv.version), bundle_sha256=_sha_of(c, name, mv), label="candidate",
               learning_runs=learning_runs, **common)
     if report:
         _download_report(cand["mlflow_run_id"], report)
-    compare_with, promote = evaluate.get("compare_with"), evaluate.get("promote_alias", "champion")
+    compare_with, promote = ev.compare_with, ev.promote_alias
     champion = None
     if compare_with:
         try:

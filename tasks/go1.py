@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 from tasks.stage_store import stage_task
 from tasks.tracking import tracked_run
-from tiangou.config import stable_hash
+from tiangou.config import section_of, stable_hash
+from tiangou.go1.config import GaitsConfig
 from tiangou.paths import state_dir
 
 
 @stage_task("go1-source")
-def go1_source(gaits: list[str], seconds: float, gaits_config: dict[str, Any], _experiment: str,
+def go1_source(gaits: list[str], seconds: float, gaits_config: GaitsConfig, _experiment: str,
                _parent_run_id: str | None = None) -> str:
     """Simulate the Go1 under MPC through ``gaits`` (``seconds`` each); the clip's parquet path.
 
@@ -19,14 +18,14 @@ def go1_source(gaits: list[str], seconds: float, gaits_config: dict[str, Any], _
     """
     # here, not at the top: a cache hit loads neither the simulator nor the MPC
     from tiangou.go1 import simulate_go1
-    from tiangou.go1.config import GaitsConfig
     from tiangou.go1.log_file import run_summary, write_go1_log
     from tiangou.motion import log_to_clip
 
-    with tracked_run(_experiment, "source:go1-mpc", config={"gaits": gaits_config}, parent_run_id=_parent_run_id,
+    gc = section_of(GaitsConfig, gaits_config)
+    with tracked_run(_experiment, "source:go1-mpc", config={"gaits": gc}, parent_run_id=_parent_run_id,
                      tags={"stage": "source"}) as run:
-        df = simulate_go1(list(gaits), seconds, GaitsConfig.model_validate(gaits_config))
-        name = f"go1_mpc_{stable_hash([gaits, seconds, gaits_config])}"
+        df = simulate_go1(list(gaits), seconds, gc)
+        name = f"go1_mpc_{stable_hash([gaits, seconds, gc.model_dump(mode='json')])}"
         log_path = write_go1_log(df, state_dir() / "source" / f"{name}_log.parquet")
         clip = log_to_clip(df)
         path = clip.save(state_dir() / "source" / f"{name}.parquet")

@@ -13,20 +13,22 @@ from prefect import task
 from tasks.caching import file_hash
 from tasks.stage_store import stage_task
 from tasks.tracking import tracked_run
-from tiangou.config import stable_hash
+from tiangou.config import section_of, stable_hash
 from tiangou.paths import atomic_write, state_dir
+from tiangou.render.settings import VideoSettings
 from tiangou.retarget import RetargetConfig, retarget
 from tiangou.retarget.ablation import ablation_table, cell_row, summary
 from tiangou.retarget.figures import ablation_figures
 from tiangou.retarget.reproduction import reproduction_markdown, reproduction_table
 from tiangou.retarget.sources import load_source
 from tiangou.robots import load_robot
+from tiangou.sim.config import EnvConfig
 
 #: the report's files (under ``ablation/`` of the flow's run), besides the figures
 REPORT_FILES = ("ablation.parquet", "ablation.csv", "ablation_summary.csv", "reproduction.csv", "reproduction.md")
 
 
-def robot_files(retarget_config: dict[str, Any]) -> list[Path]:
+def robot_files(retarget_config: RetargetConfig | dict[str, Any]) -> list[Path]:
     """The description files of the cell's source and target robots that are not shipped in ``conf/robots``
     (a YAML given by path, and the URDF it names), for the cell's cache key: the shipped ones are in every
     stage's key already, these would otherwise be keyed by their path only."""
@@ -35,7 +37,8 @@ def robot_files(retarget_config: dict[str, Any]) -> list[Path]:
 
     shipped = (conf_dir() / "robots").resolve()
     out: list[Path] = []
-    for name in (retarget_config.get("source", "go1"), retarget_config.get("target", "tiangou")):
+    rc = section_of(RetargetConfig, retarget_config)
+    for name in (rc.source, rc.target):
         path = robot_yaml(name)
         if path.resolve().parent != shipped:
             spec = load_robot(path)
@@ -44,10 +47,10 @@ def robot_files(retarget_config: dict[str, Any]) -> list[Path]:
 
 
 @stage_task("retarget-cell")
-def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: dict[str, Any], _experiment: str,
+def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: RetargetConfig, _experiment: str,
                   _parent_run_id: str | None = None, rate_hz: float | None = None,
                   reading: str | None = None, robots: list[Path] | None = None,
-                  env_config: dict[str, Any] | None = None, video: dict[str, Any] | None = None) -> dict[str, Any]:
+                  env_config: EnvConfig | None = None, video: VideoSettings | None = None) -> dict[str, Any]:
     """Retarget the ``gait`` frames of ``source_clip`` with ``variant``; its table row, checks and clip path.
 
     env_config: the env section, for the closed-loop check (zero-action hold) when
@@ -60,7 +63,7 @@ def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: d
     clip, logged under the cell's ``videos/`` (None: none)."""
     from tiangou.motion.resample import resample
 
-    cfg = RetargetConfig.model_validate(retarget_config)
+    cfg = section_of(RetargetConfig, retarget_config)
     source, target = load_robot(cfg.source), load_robot(cfg.target)
     clip = load_source(source_clip, source).select_gait(gait)
     if rate_hz is not None and abs(rate_hz - clip.fps) > 1e-6:
@@ -76,8 +79,8 @@ def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: d
         if env_config is not None:
             from tiangou.retarget.dynamics import closed_loop_check
 
-            res.checks.update(closed_loop_check(res.clip, env_config, cfg.dynamics))
-        folder = state_dir() / "retarget" / stable_hash([file_hash(source_clip), retarget_config, rate_hz])
+            res.checks.update(closed_loop_check(res.clip, section_of(EnvConfig, env_config), cfg.dynamics))
+        folder = state_dir() / "retarget" / stable_hash([file_hash(source_clip), cfg.model_dump(mode="json"), rate_hz])
         path = res.clip.save(folder / f"{gait.replace(' ', '_')}_{variant}.parquet")
         run.log_params({"gait": gait, "variant": variant, **keys, **res.components.model_dump(),
                         "ik.backend": cfg.ik.backend, "rs.weight": cfg.rs.weight, "jl.weight": cfg.jl.weight,
@@ -90,11 +93,10 @@ def retarget_cell(source_clip: Path, gait: str, variant: str, retarget_config: d
         run.log_artifact(path, "clips")
         row = {**cell_row(gait, res, **keys), "checks": res.checks, "clip": str(path), "mlflow_run_id": run.run_id}
         if video is not None:
-            from tiangou.render.settings import VideoSettings
             from tiangou.render.walks import film_retarget
 
             stem = folder / "videos" / f"{gait.replace(' ', '_')}_{variant}"
-            film = film_retarget(clip, res.clip, VideoSettings.model_validate(video), stem.with_suffix(".webm"),
+            film = film_retarget(clip, res.clip, section_of(VideoSettings, video), stem.with_suffix(".webm"),
                                  poster=stem.with_suffix(".png"))
             run.log_artifact(film.video.path, "videos")
             if film.poster is not None:

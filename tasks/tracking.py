@@ -231,6 +231,22 @@ class TrackedRun:
         self.client.set_terminated(self.run_id, status)
 
 
+def _plain(value: Any) -> Any:
+    """``value`` with its config sections (pydantic models) as their JSON data and paths as strings: what a
+    run's ``config.yaml`` and parameters hold."""
+    from pydantic import BaseModel
+
+    if isinstance(value, BaseModel):
+        return value.model_dump(mode="json")
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
 @contextmanager
 def tracked_run(experiment: str, run_name: str, config: Mapping[str, Any] | None = None,
                 parent_run_id: str | None = None, tags: Mapping[str, Any] | None = None) -> Iterator[TrackedRun]:
@@ -246,8 +262,9 @@ def tracked_run(experiment: str, run_name: str, config: Mapping[str, Any] | None
     tracked = TrackedRun(run.info.run_id)
     try:
         if config is not None:
-            tracked.log_params(config)
-            tracked.log_dict(dict(config), "config.yaml")
+            plain = _plain(dict(config))
+            tracked.log_params(plain)
+            tracked.log_dict(plain, "config.yaml")
         yield tracked
     except BaseException as exc:
         try:

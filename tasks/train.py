@@ -16,6 +16,7 @@ from prefect import task
 
 from tasks.stage_store import stage_task
 from tasks.tracking import TrackedRun, tracked_run
+from tiangou.config import section_of
 from tiangou.deploy.bundle import BUNDLE_NAME
 from tiangou.errors import TrainingDiverged
 from tiangou.learn import PPOConfig, TrainConfig
@@ -27,11 +28,13 @@ from tiangou.sim.config import EnvConfig
 WRITER = "tasks.mlflow_writer:MlflowLogWriter"
 
 
-def _configs(ppo: dict, train: dict, env: dict) -> tuple[PPOConfig, TrainConfig, EnvConfig]:
-    return PPOConfig.model_validate(ppo), TrainConfig.model_validate(train), EnvConfig.model_validate(env)
+def _configs(ppo: PPOConfig | dict, train: TrainConfig | dict, env: EnvConfig | dict
+             ) -> tuple[PPOConfig, TrainConfig, EnvConfig]:
+    """The three sections as models (a model passes through; plain data, a BO trial's, is validated)."""
+    return section_of(PPOConfig, ppo), section_of(TrainConfig, train), section_of(EnvConfig, env)
 
 
-def _run_training(run: TrackedRun, ppo: dict, train: dict, env: dict, clip_paths: Sequence[str | Path],
+def _run_training(run: TrackedRun, ppo: PPOConfig | dict, train: TrainConfig | dict, env: EnvConfig | dict, clip_paths: Sequence[str | Path],
                   resume_from: str | Path | None, progress: Callable | None, wall_budget_s: float | None = None
                   ) -> dict[str, Any]:
     import tasks.mlflow_writer  # noqa: F401 - the writer rsl-rl loads by WRITER (and in this stage's cache key)
@@ -55,7 +58,7 @@ def _run_training(run: TrackedRun, ppo: dict, train: dict, env: dict, clip_paths
 
 
 @stage_task("train-policy")
-def train_task(ppo: dict, train: dict, env: dict, clip_paths: list[Path], resume_from: Path | None = None,
+def train_task(ppo: PPOConfig, train: TrainConfig, env: EnvConfig, clip_paths: list[Path], resume_from: Path | None = None,
                _experiment: str = "tiangou-train", _parent_run_id: str | None = None,
                _progress: Callable | None = None) -> dict[str, Any]:
     """Train a policy; returns checkpoints, the learning curve and the MLflow run id. Raises on NaN."""
@@ -64,7 +67,8 @@ def train_task(ppo: dict, train: dict, env: dict, clip_paths: list[Path], resume
         return _run_training(run, ppo, train, env, clip_paths, resume_from, _progress)
 
 
-def _run_evaluation(run: TrackedRun, checkpoint: str | Path, ppo: dict, train: dict, env: dict,
+def _run_evaluation(run: TrackedRun, checkpoint: str | Path, ppo: PPOConfig | dict, train: TrainConfig | dict,
+                    env: EnvConfig | dict,
                     clip_paths: Sequence[str | Path],
                     prefix: str = "eval") -> dict[str, Any]:
     from tiangou.learn import evaluate_checkpoint, reference_clips
@@ -78,7 +82,7 @@ def _run_evaluation(run: TrackedRun, checkpoint: str | Path, ppo: dict, train: d
 
 
 @stage_task("evaluate-policy")
-def evaluate_task(checkpoint: Path, ppo: dict, train: dict, env: dict, clip_paths: list[Path], label: str = "trained",
+def evaluate_task(checkpoint: Path, ppo: PPOConfig, train: TrainConfig, env: EnvConfig, clip_paths: list[Path], label: str = "trained",
                   _experiment: str = "tiangou-train", _parent_run_id: str | None = None) -> dict[str, Any]:
     """Average return over M deterministic episodes and the tracking errors of a checkpoint."""
     with tracked_run(_experiment, f"evaluate:{label}", parent_run_id=_parent_run_id,
@@ -88,7 +92,7 @@ def evaluate_task(checkpoint: Path, ppo: dict, train: dict, env: dict, clip_path
 
 
 @stage_task("export-policy", store_bound=True)
-def export_task(checkpoint: Path, ppo: dict, train: dict, env: dict, clip_paths: list[Path],
+def export_task(checkpoint: Path, ppo: PPOConfig, train: TrainConfig, env: EnvConfig, clip_paths: list[Path],
                 _experiment: str = "tiangou-train", _parent_run_id: str | None = None) -> dict[str, Any]:
     """TorchScript + ONNX (normaliser inside), checked in onnxruntime; MLflow model, registered with an alias."""
     from tasks.policy_registry import log_and_register
@@ -114,7 +118,7 @@ def export_task(checkpoint: Path, ppo: dict, train: dict, env: dict, clip_paths:
                 "mlflow_run_id": run.run_id}
 
 
-def train_and_evaluate(ppo: dict, train: dict, env: dict, clip_paths: list[str], _experiment: str,
+def train_and_evaluate(ppo: PPOConfig | dict, train: TrainConfig | dict, env: EnvConfig | dict, clip_paths: list[str], _experiment: str,
                        _parent_run_id: str | None = None, wall_budget_s: float | None = None,
                        untrained: bool = False) -> dict[str, Any]:
     """The BO trial objective: train, then evaluate, in one MLflow run; never raises on divergence.

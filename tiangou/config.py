@@ -19,7 +19,7 @@ import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
@@ -32,6 +32,17 @@ class Section(BaseModel):
     """Base of every configuration section: unknown keys are errors, values are validated."""
 
     model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+S = TypeVar("S", bound=BaseModel)
+
+
+def section_of(model: type[S], value: S | Mapping[str, Any]) -> S:
+    """``value`` as a ``model``: a model (what the flows pass a task) is copied, so what the task changes
+    stays its own; plain data (a stored trial's settings, a test's dict) is validated."""
+    if isinstance(value, model):
+        return value.model_copy(deep=True)
+    return model.model_validate(value)
 
 
 #: section name -> "module:Class" of its model; each stage of the library adds its own line, a layer above

@@ -120,7 +120,8 @@ def register(app: typer.Typer) -> None:
             agent.run(seconds, should_stop=lambda: flag["stop"])
         finally:
             _write_report(report, {"commands": agent.sent, "modes": modes, "policy": agent.running()[0],
-                                   "version": agent.running()[1], "final_mode": agent.mode, "reason": agent.reason})
+                                   "version": agent.running()[1], "final_mode": agent.mode, "reason": agent.reason,
+                                   "started_monotonic_s": agent.started_at, "link": agent.link.to_dict(agent.started_at)})
 
     def _cpu_backend(backend: str) -> str:
         if backend == "mujoco_warp":

@@ -100,6 +100,8 @@ RT_PRIORITY = 10
 #: how long the rig's programs may take to start or to finish a step before the test gives up on them: a guard
 #: against a hang, not a check (a CLI start-up takes minutes on a 2-core machine busy with trainings)
 PATIENCE_S = 900
+#: the agent's watchdog in the real-time UDP test [s] (the robot's is deploy.agent.watchdog_s, 0.09): see its docstring
+WATCHDOG_S = 0.3
 
 
 class _Program:
@@ -144,10 +146,16 @@ def _realtime(pid: int) -> str:
 def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path):
     """Separate processes on real UDP multicast: the simulated robot and the agent in real time, the push, the
     joystick. The two real-time loops run on SCHED_FIFO once started (their start-up and the other programs do
-    not), as on a robot, and the agent empties its queue before its watchdog looks: a loaded machine no longer
-    reads as a silent robot, and the checks are the ones a quiet machine passes. The forward command lasts 2 s
-    (about 1 m): in real time the committed policy crouched 2.5-4.5 s into a 6 s forward walk in 2 of 4 runs (its
-    README), and this test checks the wire and the loops; the lockstep tests and the evaluation check the policy."""
+    not), as on a robot, and the agent empties its queue before its watchdog looks.
+
+    The timing of the watchdog is the lockstep tests' (tests/deploy/test_safety.py: damping within 100 ms of the
+    last state, one trip recorded, recovery): here the agent's watchdog is ``WATCHDOG_S``, because on a 2-core
+    machine running the suite on both cores the simulated robot process itself was once off the CPU for 91 ms
+    (over the robot's 90 ms), and the re-ramp that followed ate the backward segment. What this test checks is
+    the wire and the loops: the push is accepted, the policy runs, the agent never damps while the joystick
+    drives (its report's ``link.damping``), and the robot walks forward then back without falling. The forward
+    command lasts 2 s (about 1 m): in real time the committed policy crouched 2.5-4.5 s into a 6 s forward walk
+    in 2 of 4 runs (its README); the lockstep tests and the evaluation check the policy."""
     url = "udpm://239.255.76.67:7667?ttl=0"
     env = _namespace_env(tmp_path)
 
@@ -157,7 +165,7 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
     alive = str(3 * PATIENCE_S)  # the loops outlast every step below; SIGTERM ends them
     sim = start("simulated ", "sim-robot", "--seconds", alive, "--report", str(tmp_path / "sim.json"))
     agent = start("robot agent on ", "robot-agent", "--seconds", alive, "--state-dir", str(tmp_path / "agent"),
-                  "--report", str(tmp_path / "agent.json"))
+                  "--report", str(tmp_path / "agent.json"), "--set", f"deploy.agent.watchdog_s={WATCHDOG_S}")
     try:
         notes = ""
         for prog in (sim, agent):
@@ -172,6 +180,7 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
                               "2.5:stand,2:forward,5:backward", "--lcm-url", url], env=env, capture_output=True,
                              text=True, timeout=PATIENCE_S)
         assert joy.returncode == 0, joy.stdout + joy.stderr
+        joystick_done = time.monotonic()  # the agent's clock too (CLOCK_MONOTONIC is the machine's)
         time.sleep(0.5)
         sim_out, agent_out = notes + sim.stop(), agent.stop()
     finally:
@@ -186,6 +195,11 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
     assert forward > 0.3 and backward < -0.3, (forward, backward, sim_out, agent_out)
     agent_report = json.loads((tmp_path / "agent.json").read_text())
     assert agent_report["policy"] == f"tiangou-policy/{registered['version']}", agent_out
+    link, t0 = agent_report["link"], agent_report["started_monotonic_s"]
+    print(f"state link: {link['state_messages']} messages, longest gap {link['max_state_gap_s']} s")
+    assert agent_report["modes"].get("policy", 0) > 100, agent_report["modes"]
+    while_driven = [d for d in link["damping"] if t0 + d["t_s"] < joystick_done]
+    assert not while_driven, (while_driven, link, agent_out)
 
 
 @pytest.mark.slow

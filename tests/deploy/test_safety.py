@@ -116,6 +116,9 @@ def test_watchdog_damps_within_100_ms_and_recovers(fast_cfg, tiangou_spec, tiny_
     assert damping and damping[0] - last_state <= 0.1 + 1e-9, damping[:3]
     assert any(cmd.mode == "active" for t, cmd, *_ in feed.sent if t < last_state)
     assert feed.sent[-1][1].mode == "active", "the agent did not resume after the state came back"
+    link = feed.agent.link.to_dict()  # what the agent's report says of the link
+    assert link["max_state_gap_s"] == pytest.approx(0.2 + DT, abs=1e-6) and link["state_messages"] == 300, link
+    assert [d["reason"][:12] for d in link["damping"]] == ["no state for"], link  # one trip, not one per tick
 
 
 def test_a_late_turn_of_the_agents_loop_is_not_a_silent_robot(fast_cfg, tiangou_spec, tiny_bundle):

@@ -66,6 +66,34 @@ def test_path_typed_inputs_are_hashed_by_content_strings_never(tmp_path):
     assert task_key(retarget_cell, {**base, "source_clip": a, "variant": "ik"}) != key_a
 
 
+def test_a_section_model_is_keyed_by_its_data(tmp_path):
+    """Tasks take the config sections as their models: the key is the model's JSON data (the same key as the
+    dumped dict a stored trial passes), and a changed field is a new key."""
+    from tasks.caching import task_key
+    from tasks.train import train_task
+    from tiangou.config import load_config
+
+    cfg = load_config("quick")
+    base = {"clip_paths": [], "resume_from": None, "_experiment": "e"}
+    models = {"ppo": cfg.ppo, "train": cfg.train, "env": cfg.env}
+    key = task_key(train_task, {**base, **models})
+    assert task_key(train_task, {**base, **{k: m.model_dump(mode="json") for k, m in models.items()}}) == key
+    assert task_key(train_task, {**base, **models, "env": cfg.env.model_copy(update={"kp": 123.0})}) != key
+    tuned = load_config("quick", ["ppo.gamma=0.5"])
+    assert task_key(train_task, {**base, **models, "ppo": tuned.ppo}) != key
+
+
+def test_a_task_given_a_model_works_on_its_own_copy():
+    """What a task changes in the section it was given stays its own (a flow reuses its config's models)."""
+    from tiangou.config import section_of
+    from tiangou.sim.config import EnvConfig
+
+    env = EnvConfig()
+    mine = section_of(EnvConfig, env)
+    mine.kp = 99.0
+    assert env.kp != 99.0 and section_of(EnvConfig, {"kp": 7.0}).kp == 7.0
+
+
 def test_a_missing_input_file_is_a_clear_error(tmp_path):
     from tasks.caching import task_key
     from tasks.retarget import retarget_cell

@@ -32,6 +32,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -75,6 +76,33 @@ from tiangou.transforms import quat_to_matrix, yaw_of
 MAX_BATCH = 2000
 
 
+@dataclass
+class LinkStats:
+    """How the robot's joint state arrived: messages, the longest wait between two (wall clock, as the
+    watchdog sees it) and when; the times and reasons the agent entered damping."""
+
+    messages: int = 0
+    max_gap_s: float = 0.0
+    max_gap_at: float | None = None
+    trips: list[tuple[float, str]] = field(default_factory=list)
+    _last: float | None = field(default=None, repr=False)
+
+    def arrived(self, t: float) -> None:
+        if self._last is not None and t - self._last > self.max_gap_s:
+            self.max_gap_s, self.max_gap_at = t - self._last, t
+        self._last = t
+        self.messages += 1
+
+    def to_dict(self, t0: float | None = None) -> dict[str, Any]:
+        """Plain data; times relative to ``t0`` (the agent's start) when given."""
+        def rel(t: float | None) -> float | None:
+            return None if t is None else round(t - (t0 or 0.0), 4)
+
+        return {"state_messages": self.messages, "max_state_gap_s": round(self.max_gap_s, 4),
+                "max_state_gap_at_s": rel(self.max_gap_at),
+                "damping": [{"t_s": rel(t), "reason": r} for t, r in self.trips]}
+
+
 class RobotAgent:
     """See the module docstring. ``lc``: an ``lcm.LCM``; ``key``: the shared HMAC key;
     ``clock``: seconds, monotonic (a test may pass simulated time)."""
@@ -109,6 +137,8 @@ class RobotAgent:
         self._last_policy_tick = -2
         self._msg_id = 0
         self.sent = 0
+        self.link = LinkStats()  # the state stream's health, for the agent's report
+        self.started_at = clock()
         self.on_command: Callable[[Command, float], None] | None = None  # a hook for tests and the bench
         self.receiver = PushReceiver(key, self.check_layout, self.running, self._load,
                                      lambda ack: lc.publish(ACK, ack.encode()))
@@ -186,7 +216,9 @@ class RobotAgent:
 
     # -- LCM handlers ------------------------------------------------------------------------------
     def _on_leg(self, _channel: str, data: bytes) -> None:
-        apply_leg_control(self.state, leg_control_data_lcmt.decode(data), self.joints, self.clock())
+        now = self.clock()
+        apply_leg_control(self.state, leg_control_data_lcmt.decode(data), self.joints, now)
+        self.link.arrived(now)
 
     def _on_base(self, _channel: str, data: bytes) -> None:
         apply_state_estimator(self.state, state_estimator_lcmt.decode(data), self.clock())
@@ -254,6 +286,8 @@ class RobotAgent:
         return cmd
 
     def _damp(self, now: float, reason: str) -> Command:
+        if self.mode != "damping":
+            self.link.trips.append((now, reason))
         self.mode, self.reason = "damping", reason
         self._ramp = None
         if self.player is not None:
