@@ -17,7 +17,6 @@ from prefect import task
 from tasks.stage_store import stage_task
 from tasks.tracking import TrackedRun, tracked_run
 from tiangou.config import section_of
-from tiangou.deploy.bundle import BUNDLE_NAME
 from tiangou.errors import TrainingDiverged
 from tiangou.learn import PPOConfig, TrainConfig
 from tiangou.paths import state_dir
@@ -96,18 +95,14 @@ def export_task(checkpoint: Path, ppo: PPOConfig, train: TrainConfig, env: EnvCo
                 _experiment: str = "tiangou-train", _parent_run_id: str | None = None) -> dict[str, Any]:
     """TorchScript + ONNX (normaliser inside), checked in onnxruntime; MLflow model, registered with an alias."""
     from tasks.policy_registry import log_and_register
-    from tiangou.deploy.bundle import build_bundle
-    from tiangou.learn import export_checkpoint, reference_clips
-    from tiangou.robots import load_robot
+    from tiangou.deploy.bundle import bundle_checkpoint
 
     p, t, e = _configs(ppo, train, env)
     with tracked_run(_experiment, "export", parent_run_id=_parent_run_id,
                      tags={"stage": "export", "checkpoint": checkpoint}) as run:
         out_dir = state_dir() / "exports" / run.run_id
-        result = export_checkpoint(checkpoint, p, out_dir)
         # what a robot needs beside the weights: the reference clips and the observation/action layout
-        bundle = build_bundle(out_dir / BUNDLE_NAME, result.torchscript, reference_clips(clip_paths, e.robot), e,
-                              load_robot(e.robot), onnx=result.onnx, history=result.history)
+        result, bundle = bundle_checkpoint(checkpoint, p, e, clip_paths, out_dir)
         run.log_artifact(out_dir, "policy_files")
         run.log_metrics({"export.max_abs_diff_onnx": result.max_abs_diff_onnx,
                          "export.max_abs_diff_torchscript": result.max_abs_diff_torchscript,

@@ -17,10 +17,7 @@ import json
 from pathlib import Path
 
 from tiangou.config import load_config
-from tiangou.deploy.bundle import build_bundle
-from tiangou.learn import export_checkpoint
-from tiangou.learn.setup import reference_clips
-from tiangou.robots import load_robot
+from tiangou.deploy.bundle import bundle_checkpoint
 
 
 def main() -> None:
@@ -38,9 +35,7 @@ def main() -> None:
 
         overrides = ppo_file_overrides(Path(args.ppo_file)) + overrides
     cfg = load_config(args.preset, overrides)
-    result = export_checkpoint(args.checkpoint, cfg.ppo, args.out)
-    bundle = build_bundle(f"{args.out}/deploy_bundle.zip", result.torchscript, reference_clips(args.clip, cfg.env.robot),
-                          cfg.env, load_robot(cfg.env.robot), onnx=result.onnx)
+    _, bundle = bundle_checkpoint(args.checkpoint, cfg.ppo, cfg.env, args.clip, args.out)
     print(json.dumps({k: v for k, v in bundle.items() if k != "layout"}, indent=1))
 
 

@@ -103,11 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from tiangou.config import load_config
-    from tiangou.deploy.bundle import build_bundle
+    from tiangou.deploy.bundle import bundle_checkpoint
     from tiangou.evaluate.suite import evaluate_bundle
-    from tiangou.learn import export_checkpoint
-    from tiangou.learn.setup import reference_clips
-    from tiangou.robots import load_robot
 
     overrides = list(args.overrides)
     if args.ppo_file:
@@ -116,8 +113,6 @@ def main(argv: list[str] | None = None) -> int:
         overrides = ppo_file_overrides(Path(args.ppo_file)) + overrides
     cfg = load_config(args.preset, overrides)
     ecfg = load_config(overrides=SEQUENCE_ONLY + list(args.eval_overrides))
-    clips = reference_clips(args.clip, cfg.env.robot)
-    robot = load_robot(cfg.env.robot)
     args.out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
     bundles: dict[int, Path] = {}
@@ -127,9 +122,8 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             try:
                 d = work / str(it)
-                res = export_checkpoint(str(path), cfg.ppo, str(d))
-                zp = d / "deploy_bundle.zip"
-                build_bundle(str(zp), res.torchscript, clips, cfg.env, robot, onnx=res.onnx)
+                _, bundle = bundle_checkpoint(path, cfg.ppo, cfg.env, args.clip, d)
+                zp = Path(bundle["path"])
                 ev = evaluate_bundle(zp.read_bytes(), ecfg)
                 row = row_of(it, ev)
                 bundles[it] = zp

@@ -131,6 +131,7 @@ def test_a_late_turn_of_the_agents_loop_is_not_a_silent_robot(fast_cfg, tiangou_
         feed.publish_state(q, np.zeros(12))
         feed.pump()
     assert feed.sent[-1][1].mode == "active"
+    feed.agent.wake(0)  # a turn of the loop at 199 DT; the next one comes 151 DT later
     for step in range(200, 350):  # queued on the socket, not yet handled
         feed.now = step * DT
         feed.publish_state(q + 0.001 * (step - 199), np.zeros(12))
@@ -138,6 +139,9 @@ def test_a_late_turn_of_the_agents_loop_is_not_a_silent_robot(fast_cfg, tiangou_
     cmd = feed.agent.wake(0)
     assert cmd is not None and cmd.mode == "active", (feed.agent.mode, feed.agent.reason)
     np.testing.assert_allclose(feed.agent.state.q, q + 0.15)  # the newest state, not the first one queued
+    link = feed.agent.link.to_dict()  # the report tells the agent's own late turn from a silent robot
+    assert link["max_loop_turn_s"] == pytest.approx(151 * DT) and link["max_state_gap_s"] <= link["max_loop_turn_s"]
+    assert link["damping"] == [], link
     feed.now += fast_cfg.agent.watchdog_s + 2 * DT  # now the robot is silent
     assert feed.agent.wake(0).mode == "damping" and feed.agent.reason.startswith("no state for")
 

@@ -78,20 +78,31 @@ MAX_BATCH = 2000
 
 @dataclass
 class LinkStats:
-    """How the robot's joint state arrived: messages, the longest wait between two (wall clock, as the
-    watchdog sees it) and when; the times and reasons the agent entered damping."""
+    """How the robot's joint state reached the loop: messages, the longest wait between two as the agent
+    handled them (wall clock, as the watchdog sees it) and when; the longest turn of the agent's own loop (a
+    wait it caused itself: loading a pushed policy, a busy machine; the queued state is handled after it, so
+    a state gap no longer than that turn was not the robot's silence); every entry into damping and why."""
 
     messages: int = 0
     max_gap_s: float = 0.0
     max_gap_at: float | None = None
+    max_turn_s: float = 0.0
+    max_turn_at: float | None = None
     trips: list[tuple[float, str]] = field(default_factory=list)
     _last: float | None = field(default=None, repr=False)
+    _last_turn: float | None = field(default=None, repr=False)
 
     def arrived(self, t: float) -> None:
         if self._last is not None and t - self._last > self.max_gap_s:
             self.max_gap_s, self.max_gap_at = t - self._last, t
         self._last = t
         self.messages += 1
+
+    def turn(self, t: float) -> None:
+        """A turn of the loop starts at ``t``."""
+        if self._last_turn is not None and t - self._last_turn > self.max_turn_s:
+            self.max_turn_s, self.max_turn_at = t - self._last_turn, t
+        self._last_turn = t
 
     def to_dict(self, t0: float | None = None) -> dict[str, Any]:
         """Plain data; times relative to ``t0`` (the agent's start) when given."""
@@ -100,6 +111,7 @@ class LinkStats:
 
         return {"state_messages": self.messages, "max_state_gap_s": round(self.max_gap_s, 4),
                 "max_state_gap_at_s": rel(self.max_gap_at),
+                "max_loop_turn_s": round(self.max_turn_s, 4), "max_loop_turn_at_s": rel(self.max_turn_at),
                 "damping": [{"t_s": rel(t), "reason": r} for t, r in self.trips]}
 
 
@@ -395,6 +407,7 @@ class RobotAgent:
         it, then :meth:`poll`. The queue is emptied before the watchdog looks, so it judges the robot, not
         this loop: after a slow turn (a pushed policy being loaded, a busy machine) the robot's state is
         waiting in the socket, and the tick acts on its newest value instead of damping on the first one."""
+        self.link.turn(self.clock())
         try:
             if self.lc.handle_timeout(timeout_ms) > 0:
                 for _ in range(MAX_BATCH):

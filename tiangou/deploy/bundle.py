@@ -22,9 +22,10 @@ import hashlib
 import io
 import json
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -33,6 +34,11 @@ from tiangou.deploy.layout import PolicyLayout
 from tiangou.deploy.reference import ReferenceClip, loop_frame
 from tiangou.errors import DeployError, RobotSpecError
 from tiangou.paths import atomic_write
+
+if TYPE_CHECKING:
+    from tiangou.learn.config import PPOConfig
+    from tiangou.learn.export import ExportResult
+    from tiangou.sim.config import EnvConfig
 
 #: the deploy bundle's file name, in an export folder and among a registered model's extra files
 BUNDLE_NAME = "deploy_bundle.zip"
@@ -73,6 +79,22 @@ def policy_layout_of(env_cfg: Any, spec: Any, history: int = 1) -> PolicyLayout:
         torque_limit=float(env_cfg.torque_limit if env_cfg.torque_limit is not None else max(spec.torque_limits)),
         safety=safety,
     )
+
+
+def bundle_checkpoint(checkpoint: str | Path, ppo: PPOConfig, env_cfg: EnvConfig, clip_paths: Sequence[str | Path],
+                      out_dir: str | Path) -> tuple[ExportResult, dict[str, Any]]:
+    """A training checkpoint as a robot takes it: TorchScript + ONNX (:func:`tiangou.learn.export_checkpoint`,
+    checked equal) and the bundle beside them (``out_dir/deploy_bundle.zip``, its clips loaded from
+    ``clip_paths`` as the training loaded them, its observation window the exported policy's); the
+    export's result and :func:`build_bundle`'s. What the train stage registers and the tools write."""
+    from tiangou.learn import export_checkpoint
+    from tiangou.learn.setup import reference_clips
+    from tiangou.robots.spec import load_robot
+
+    result = export_checkpoint(checkpoint, ppo, out_dir)
+    bundle = build_bundle(Path(out_dir) / BUNDLE_NAME, result.torchscript, reference_clips(clip_paths, env_cfg.robot),
+                          env_cfg, load_robot(env_cfg.robot), onnx=result.onnx, history=result.history)
+    return result, bundle
 
 
 def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg: Any, spec: Any,
