@@ -196,7 +196,9 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
     agent_report = json.loads((tmp_path / "agent.json").read_text())
     assert agent_report["policy"] == f"tiangou-policy/{registered['version']}", agent_out
     link, t0 = agent_report["link"], agent_report["started_monotonic_s"]
-    print(f"state link: {link['state_messages']} messages, longest gap {link['max_state_gap_s']} s")
+    print(f"state link: {link['state_messages']} messages, longest gap {link['max_state_gap_s']} s at "
+          f"{link['max_state_gap_at_s']} s, longest loop turn {link['max_loop_turn_s']} s at {link['max_loop_turn_at_s']} s,"
+          f" joystick done at {joystick_done - t0:.1f} s")
     assert agent_report["modes"].get("policy", 0) > 100, agent_report["modes"]
     while_driven = [d for d in link["damping"] if t0 + d["t_s"] < joystick_done]
     assert not while_driven, (while_driven, link, agent_out)
