@@ -38,6 +38,8 @@ from tiangou.paths import atomic_write
 if TYPE_CHECKING:
     from tiangou.learn.config import PPOConfig
     from tiangou.learn.export import ExportResult
+    from tiangou.motion.clip import MotionClip
+    from tiangou.robots.spec import RobotSpec
     from tiangou.sim.config import EnvConfig
 
 #: the deploy bundle's file name, in an export folder and among a registered model's extra files
@@ -47,7 +49,7 @@ MAX_MEMBER_BYTES = 512 * 2**20
 _FIXED_TIME = (2020, 1, 1, 0, 0, 0)
 
 
-def policy_layout_of(env_cfg: Any, spec: Any, history: int = 1) -> PolicyLayout:
+def policy_layout_of(env_cfg: EnvConfig, spec: RobotSpec, history: int = 1) -> PolicyLayout:
     """The observation/action contract of a policy trained in env ``env_cfg`` on robot ``spec``.
 
     history: policy observations per policy input (the Transformer's window H; 1 otherwise).
@@ -97,7 +99,7 @@ def bundle_checkpoint(checkpoint: str | Path, ppo: PPOConfig, env_cfg: EnvConfig
     return result, bundle
 
 
-def build_bundle(out: str | Path, torchscript: str | Path, clips: list, env_cfg: Any, spec: Any,
+def build_bundle(out: str | Path, torchscript: str | Path, clips: list[MotionClip], env_cfg: EnvConfig, spec: RobotSpec,
                  onnx: str | Path | None = None, history: int = 1) -> dict[str, Any]:
     """Write the bundle to ``out``; returns ``{"path", "sha256", "size", "layout"}``.
 
