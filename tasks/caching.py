@@ -43,10 +43,8 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel
-
 from tiangou import __version__
-from tiangou.config import stable_hash
+from tiangou.config import plain_data, stable_hash
 from tiangou.errors import DataError
 from tiangou.paths import PROJECT_ROOT
 
@@ -294,21 +292,9 @@ def _hints(fn: Any) -> dict[str, Any]:
             from exc
 
 
-def _value_key(value: Any) -> Any:
-    if isinstance(value, BaseModel):  # a config section: its JSON form, the same key as its dumped dict
-        return _value_key(value.model_dump(mode="json"))
-    if isinstance(value, Path):  # a Path given where the type says otherwise is still a name, not contents
-        return str(value)
-    if isinstance(value, dict):
-        return {str(k): _value_key(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_value_key(v) for v in value]
-    return value
-
-
 def _param_key(kind: str | None, value: Any) -> Any:
     if value is None or kind is None:
-        return _value_key(value)
+        return plain_data(value)
     if kind == "one":
         return {"file": file_hash(value)}
     return [{"file": file_hash(v)} for v in value]

@@ -30,6 +30,7 @@ from mlflow import MlflowClient
 from mlflow.entities import Metric, Param, RunTag
 
 from tasks.settings import artifact_root
+from tiangou.config import plain_data
 
 PREFECT_FLOW_RUN_TAG = "prefect.flow_run_id"
 PARENT_RUN_TAG = "mlflow.parentRunId"
@@ -231,22 +232,6 @@ class TrackedRun:
         self.client.set_terminated(self.run_id, status)
 
 
-def _plain(value: Any) -> Any:
-    """``value`` with its config sections (pydantic models) as their JSON data and paths as strings: what a
-    run's ``config.yaml`` and parameters hold."""
-    from pydantic import BaseModel
-
-    if isinstance(value, BaseModel):
-        return value.model_dump(mode="json")
-    if isinstance(value, Path):
-        return str(value)
-    if isinstance(value, Mapping):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    return value
-
-
 @contextmanager
 def tracked_run(experiment: str, run_name: str, config: Mapping[str, Any] | None = None,
                 parent_run_id: str | None = None, tags: Mapping[str, Any] | None = None) -> Iterator[TrackedRun]:
@@ -262,7 +247,7 @@ def tracked_run(experiment: str, run_name: str, config: Mapping[str, Any] | None
     tracked = TrackedRun(run.info.run_id)
     try:
         if config is not None:
-            plain = _plain(dict(config))
+            plain = plain_data(config)
             tracked.log_params(plain)
             tracked.log_dict(plain, "config.yaml")
         yield tracked

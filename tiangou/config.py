@@ -160,6 +160,20 @@ def _nested(keys: list[str], value: Any) -> dict[str, Any]:
     return out
 
 
+def plain_data(value: Any) -> Any:
+    """``value`` as plain JSON-able data: config sections (pydantic models) as their JSON dump, paths as
+    strings, mappings as dicts with string keys, tuples as lists (what a cache key hashes and a run logs)."""
+    if isinstance(value, BaseModel):
+        return plain_data(value.model_dump(mode="json"))
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, Mapping):
+        return {str(k): plain_data(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [plain_data(v) for v in value]
+    return value
+
+
 def canonical_json(data: Any) -> str:
     """``data`` as JSON with sorted keys and no spaces: the same data always gives the same text."""
     return json.dumps(data, sort_keys=True, separators=(",", ":"), default=str)
