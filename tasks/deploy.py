@@ -54,9 +54,9 @@ def fetch_bundle(name: str, version: str) -> bytes:
 
     import mlflow
 
-    mlflow.set_tracking_uri(tracking_uri())
     with tempfile.TemporaryDirectory(prefix="tiangou-deploy-") as tmp:
-        local = Path(mlflow.artifacts.download_artifacts(f"models:/{name}/{version}", dst_path=tmp))
+        local = Path(mlflow.artifacts.download_artifacts(f"models:/{name}/{version}", dst_path=tmp,
+                                                         tracking_uri=tracking_uri()))
         found = sorted(local.rglob(BUNDLE_NAME))
         if not found:
             raise DeployError(f"{name} version {version} has no {BUNDLE_NAME} (registered before deployment "

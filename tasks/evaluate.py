@@ -229,9 +229,9 @@ def _download_report(run_id: str, dest: str) -> None:
 
     from tasks.tracking import tracking_uri
 
-    mlflow.set_tracking_uri(tracking_uri())
     with tempfile.TemporaryDirectory(prefix="tiangou-report-") as tmp:
-        local = mlflow.artifacts.download_artifacts(run_id=run_id, artifact_path="report.html", dst_path=tmp)
+        local = mlflow.artifacts.download_artifacts(run_id=run_id, artifact_path="report.html", dst_path=tmp,
+                                                    tracking_uri=tracking_uri())
         from tiangou.paths import atomic_write
 
         with atomic_write(dest) as part:

@@ -12,7 +12,7 @@ from typing import Any
 import mlflow
 import numpy as np
 
-from tasks.tracking import client, registry_write, tracking_uri
+from tasks.tracking import client, fluent_tracking, registry_write
 
 
 def log_and_register(run_id: str, export: Any, name: str, alias: str, extra_files: list[str] | None = None,
@@ -24,18 +24,18 @@ def log_and_register(run_id: str, export: Any, name: str, alias: str, extra_file
     import onnx
     from mlflow.models import infer_signature
 
-    mlflow.set_tracking_uri(tracking_uri())
     example = np.zeros((1, export.obs_dim), dtype=np.float32)
     signature = infer_signature(example, np.zeros((1, export.num_actions), dtype=np.float32))
-    # log_model needs an active run in this thread; resume the task's run by id (no nesting) and
-    # leave its status to the task, which ends it by outcome
-    with mlflow.start_run(run_id=run_id):
-        info = mlflow.onnx.log_model(onnx.load(export.onnx), name="policy", signature=signature,
-                                     input_example=example, save_as_external_data=False,
-                                     extra_files=[export.torchscript, *(extra_files or [])])
-    c = client()
-    c.update_run(run_id, status="RUNNING")  # start_run's exit marked it FINISHED; the task decides
-    version = mlflow.register_model(info.model_uri, name)
+    with fluent_tracking():
+        # log_model needs an active run in this thread; resume the task's run by id (no nesting) and
+        # leave its status to the task, which ends it by outcome
+        with mlflow.start_run(run_id=run_id):
+            info = mlflow.onnx.log_model(onnx.load(export.onnx), name="policy", signature=signature,
+                                         input_example=example, save_as_external_data=False,
+                                         extra_files=[export.torchscript, *(extra_files or [])])
+        c = client()
+        c.update_run(run_id, status="RUNNING")  # start_run's exit marked it FINISHED; the task decides
+        version = mlflow.register_model(info.model_uri, name)
     registry_write("set_registered_model_alias", name, alias, version.version)
     registry_write("set_model_version_tag", name, version.version, "source_run", run_id)
     for k, v in (tags or {}).items():

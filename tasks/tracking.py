@@ -55,6 +55,29 @@ def tracking_uri() -> str:
     return os.environ.get("MLFLOW_TRACKING_URI", default_tracking_uri())
 
 
+@contextmanager
+def fluent_tracking() -> Iterator[str]:
+    """MLflow's fluent API (``mlflow.start_run``, ``mlflow.register_model``, ``log_model``) pointed at
+    :func:`tracking_uri` for this block only; yields the URI.
+
+    ``mlflow.set_tracking_uri`` sets a process-wide global (and the ``MLFLOW_TRACKING_URI`` variable) that
+    outlives its caller: a stage run in-process under one store would leave every later fluent call and
+    ``MlflowClient()`` of the process on it. The global and the variable are put back as they were.
+    """
+    import mlflow
+    from mlflow.tracking._tracking_service import utils as _mlflow_uri
+
+    uri = tracking_uri()
+    before, env_before = getattr(_mlflow_uri, "_tracking_uri", None), os.environ.get("MLFLOW_TRACKING_URI")
+    mlflow.set_tracking_uri(uri)
+    try:
+        yield uri
+    finally:
+        mlflow.set_tracking_uri(before)  # None clears the variable too
+        if env_before is not None:
+            os.environ["MLFLOW_TRACKING_URI"] = env_before
+
+
 def client() -> MlflowClient:
     from tasks.timings import timed_client
 

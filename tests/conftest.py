@@ -43,6 +43,34 @@ def pytest_sessionfinish(session, exitstatus):
     stop_local_server()
 
 
+def _mlflow_fluent_uri() -> object:
+    import sys
+
+    if "mlflow" not in sys.modules:
+        return None
+    from mlflow.tracking._tracking_service import utils
+
+    return getattr(utils, "_tracking_uri", None)
+
+
+@pytest.fixture(autouse=True)
+def _mlflow_uri_does_not_leak():
+    """A test leaves MLflow's process-wide tracking URI as it found it. ``mlflow.set_tracking_uri`` sets a
+    global that outlives ``monkeypatch.setenv``: a leak points every later ``MlflowClient()`` of the worker at
+    another store (a finished test's server), and the test that fails is an innocent one. Here the leak fails
+    its own test."""
+    before, env = _mlflow_fluent_uri(), os.environ.get("MLFLOW_TRACKING_URI")
+    yield
+    after = _mlflow_fluent_uri()
+    if after != before:
+        import mlflow
+
+        mlflow.set_tracking_uri(before)  # type: ignore[arg-type]
+        if env is not None:
+            os.environ["MLFLOW_TRACKING_URI"] = env
+        pytest.fail(f"the test changed MLflow's process-wide tracking URI from {before!r} to {after!r}")
+
+
 @pytest.fixture(scope="session")
 def state_dir() -> Path:
     """The session's state folder (TIANGOU_HOME)."""

@@ -64,5 +64,6 @@ def test_ablation_cli_on_a_subset_of_gaits_prints_na_cells(trot_pace_file, tmp_p
     md = (out / "reproduction.md").read_text()
     assert md.count(NOT_IN_RUN) >= 2 * 4 and "nan" not in md
     run_id = re.search(r"MLflow parent run: (\w+)", res.stdout).group(1)
-    note = MlflowClient().get_run(run_id).data.tags["mlflow.note.content"]
+    # the store the CLI wrote to (the one its environment names), not whatever this process last used
+    note = MlflowClient(os.environ["MLFLOW_TRACKING_URI"]).get_run(run_id).data.tags["mlflow.note.content"]
     assert "### Reproduction of §IV-A" in note and NOT_IN_RUN in note
