@@ -18,11 +18,12 @@ import re
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
 
-from tiangou.config import describe_validation_error, read_yaml
+from tiangou.config import deep_merge, describe_validation_error, read_yaml
 from tiangou.errors import RobotSpecError
 from tiangou.paths import atomic_write, conf_dir, state_dir
 from tiangou.robots.description import (  # noqa: F401 - the schema's names, importable from here as before
@@ -261,6 +262,33 @@ def check_names(spec: RobotSpec) -> None:
                 raise RobotSpecError(f"{src}: legs.{leg}.{fieldname}: link {link!r} not in {urdf.path.name}")
 
 
+def robot_data(path: Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """The YAML data of a robot description, with an ``extends:`` base merged in.
+
+    A variant (``extends: tiangou``, a robot name or a YAML path relative to this file) is its base with the
+    variant's fields in place: mappings merge key by key, anything else (a list, a number) replaces the base's.
+    A base's relative ``urdf:`` path stays relative to the base's file. Used for a reading of the same robot
+    (``conf/robots/tiangou_calf15.yaml``: Tiangou with a geared knee), which keeps the base's ``name``.
+    """
+    data = read_yaml(path)
+    base = data.pop("extends", None)
+    if base is None:
+        return data
+    if not isinstance(base, str) or not base:
+        raise RobotSpecError(f"{path}: extends: expected a robot name or a YAML path, got {base!r}")
+    base_path = (path.parent / base).resolve() if Path(base).suffix in (".yaml", ".yml") else robot_yaml(base)
+    if not base_path.exists():
+        raise RobotSpecError(f"{path}: extends: file {base_path} does not exist")
+    if base_path in (*_seen, path):
+        chain = " -> ".join(str(p.name) for p in (*_seen, path, base_path))
+        raise RobotSpecError(f"{path}: extends: a cycle ({chain})")
+    inherited = robot_data(base_path, (*_seen, path))
+    urdf = inherited.get("urdf")
+    if isinstance(urdf, str) and "urdf" not in data and not _PACKAGE_PATH.match(urdf):
+        inherited["urdf"] = str((base_path.parent / urdf).resolve())
+    return deep_merge(inherited, data)
+
+
 def load_robot(name_or_path: str | Path) -> RobotSpec:
     """Load and validate a robot description; errors name the file and the field.
 
@@ -268,7 +296,7 @@ def load_robot(name_or_path: str | Path) -> RobotSpec:
     URDF is written here (:func:`write_urdf`), so the loaded spec's ``urdf_path`` is a plain file.
     """
     path = robot_yaml(name_or_path)
-    data = read_yaml(path)
+    data = robot_data(path)
     try:
         model = RobotSpecFile.model_validate(data)
     except ValidationError as exc:
