@@ -73,7 +73,7 @@ def fluent_tracking() -> Iterator[str]:
     try:
         yield uri
     finally:
-        mlflow.set_tracking_uri(before)  # None clears the variable too
+        mlflow.set_tracking_uri(before)  # type: ignore[arg-type]  # None (typed str | Path) clears it and the variable
         if env_before is not None:
             os.environ["MLFLOW_TRACKING_URI"] = env_before
 
