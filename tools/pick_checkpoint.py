@@ -73,6 +73,12 @@ def row_of(it: int, ev) -> dict:
         for _, r in s2s[s2s["role"] != "evaluation"].iterrows():
             row[f"{r['simulator']}.survival"] = float(r["survival"])
             row[f"{r['simulator']}.tracking_error"] = float(r["tracking_error"])
+    mob = ev.tables.get("mobility")
+    if mob is not None:  # --eval-set evaluate.mobility.enabled=true: the Fig. 16-17 walks (40 kg) too
+        for _, r in mob.iterrows():
+            row[f"{r['walk']}.survival"] = float(r["survival"])
+            if "peak_mps" in r and pd.notna(r["peak_mps"]):
+                row[f"{r['walk']}.peak_mps"] = float(r["peak_mps"])
     return row
 
 
@@ -83,6 +89,8 @@ def rank_key(rule: str):
             return (-1, -1.0, float("-inf"))
         if rule == "tracked":
             return (r["tracked"], r["survival"], -r["tracking_error"])
+        if rule == "load":
+            return (r.get("load.survival", 0.0), r["survival"], r.get("load.peak_mps", 0.0), -r["tracking_error"])
         return (r["survival"], -r["tracking_error"], 0)
     return key
 
@@ -99,7 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--every", type=int, default=1, help="every N-th iteration (default: all)")
     ap.add_argument("--from", type=int, default=0, dest="start", help="first iteration to walk")
     ap.add_argument("--checkpoint", type=int, action="append", default=[], help="only these iterations")
-    ap.add_argument("--rule", choices=["champion", "tracked"], default="champion")
+    ap.add_argument("--rule", choices=["champion", "tracked", "load"], default="champion",
+                    help="champion: survival, then tracking error; tracked: segments tracked first; load: the "
+                         "loaded walk's survival and peak speed first (needs evaluate.mobility.enabled=true)")
     args = ap.parse_args(argv)
 
     from tiangou.config import load_config

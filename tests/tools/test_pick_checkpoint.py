@@ -44,3 +44,30 @@ def test_champion_rule_puts_survival_first_and_tracked_rule_the_segments():
     rows = [falls_tracks, walks_stands, walks_better, broken]
     assert max(rows, key=pick.rank_key("champion"))["iteration"] == 3
     assert max(rows, key=pick.rank_key("tracked"))["iteration"] == 1
+
+
+def test_load_rule_puts_the_loaded_walk_first():
+    carries = {"iteration": 1, "survival": 0.9, "tracking_error": 0.4, "tracked": 2, "load.survival": 1.0,
+               "load.peak_mps": 0.3}
+    carries_faster = {**carries, "iteration": 2, "load.peak_mps": 0.6}
+    drops_it = {"iteration": 3, "survival": 1.0, "tracking_error": 0.1, "tracked": 4, "load.survival": 0.2,
+                "load.peak_mps": 0.9}
+    not_walked = {"iteration": 4, "survival": 1.0, "tracking_error": 0.1, "tracked": 4}  # mobility off
+    rows = [carries, carries_faster, drops_it, not_walked]
+    assert max(rows, key=pick.rank_key("load"))["iteration"] == 2
+    assert max(rows, key=pick.rank_key("champion"))["iteration"] in (3, 4)
+
+
+def test_a_row_carries_the_mobility_walks():
+    import pandas as pd
+
+    class Ev:
+        key = {"survival": 1.0, "tracking_error": 0.2}
+        tables = {"tracking": pd.DataFrame([{"robot": "tiangou", "segment": "forward", "tracked": True,
+                                             "achieved": 0.8}]),
+                  "mobility": pd.DataFrame([{"walk": "load", "survival": 0.5, "peak_mps": 0.61},
+                                            {"walk": "turn", "survival": 1.0}])}
+
+    row = pick.row_of(7, Ev())
+    assert row["load.survival"] == 0.5 and row["load.peak_mps"] == 0.61 and row["turn.survival"] == 1.0
+    assert "turn.peak_mps" not in row and row["forward"] == 0.8 and row["tracked"] == 1
