@@ -177,3 +177,26 @@ def test_policy_layout_round_trip_and_bad_fields(tiny_bundle):
     broken, _ = _with_layout(data, lambda lay: {**lay, "obs_dim": "many"})
     with pytest.raises(BundleLayoutError, match=r"push x: deploy\.json layout: malformed layout: obs_dim"):
         read_bundle(broken, where="push x")
+
+
+def test_a_policy_trained_on_the_geared_knee_reading_runs_only_on_that_reading(deploy_cfg, tiangou_spec):
+    import lcm
+
+    from tiangou.deploy.agent import RobotAgent
+
+    geared = load_robot("tiangou_calf15")
+    env = load_config(overrides=["env.robot=tiangou_calf15"]).env
+    layout = policy_layout_of(env, geared).model_dump()
+    assert layout["safety"]["torque_limit"] == pytest.approx(86.25) and layout["robot"] == "tiangou"
+    direct = RobotAgent(lcm.LCM("memq://"), deploy_cfg, KEY, tiangou_spec)
+    try:
+        reason = direct.check_layout(layout)
+        assert reason and "torque limit 86.25 N·m, this agent enforces 57.5 N·m" in reason, reason
+    finally:
+        direct.close()
+    cfg = deploy_cfg.model_copy(update={"agent": deploy_cfg.agent.model_copy(update={"robot": "tiangou_calf15"})})
+    agent = RobotAgent(lcm.LCM("memq://"), cfg, KEY, geared)
+    try:
+        assert agent.check_layout(layout) is None
+    finally:
+        agent.close()
