@@ -18,7 +18,6 @@ import re
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
@@ -262,7 +261,7 @@ def check_names(spec: RobotSpec) -> None:
                 raise RobotSpecError(f"{src}: legs.{leg}.{fieldname}: link {link!r} not in {urdf.path.name}")
 
 
-def robot_data(path: Path, _seen: tuple[Path, ...] = ()) -> dict[str, Any]:
+def robot_data(path: Path, _seen: tuple[Path, ...] = ()) -> dict[str, object]:
     """The YAML data of a robot description, with an ``extends:`` base merged in.
 
     A variant (``extends: tiangou``, a robot name or a YAML path relative to this file) is its base with the
