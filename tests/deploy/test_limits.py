@@ -188,15 +188,19 @@ def test_a_policy_trained_on_the_geared_knee_reading_runs_only_on_that_reading(d
     env = load_config(overrides=["env.robot=tiangou_calf15"]).env
     layout = policy_layout_of(env, geared).model_dump()
     assert layout["safety"]["torque_limit"] == pytest.approx(86.25) and layout["robot"] == "tiangou"
+    # the committed policy of that reading (data/policies/command_calf15) records its window
+    committed = bundle_info((BUNDLE.parents[1] / "command_calf15" / "deploy_bundle.zip").read_bytes())["layout"]
+    assert committed["safety"] == layout["safety"] and committed["robot"] == "tiangou"
     direct = RobotAgent(lcm.LCM("memq://"), deploy_cfg, KEY, tiangou_spec)
     try:
-        reason = direct.check_layout(layout)
-        assert reason and "torque limit 86.25 N·m, this agent enforces 57.5 N·m" in reason, reason
+        for lay in (layout, committed):
+            reason = direct.check_layout(lay)
+            assert reason and "torque limit 86.25 N·m, this agent enforces 57.5 N·m" in reason, reason
     finally:
         direct.close()
     cfg = deploy_cfg.model_copy(update={"agent": deploy_cfg.agent.model_copy(update={"robot": "tiangou_calf15"})})
     agent = RobotAgent(lcm.LCM("memq://"), cfg, KEY, geared)
     try:
-        assert agent.check_layout(layout) is None
+        assert agent.check_layout(layout) is None and agent.check_layout(committed) is None
     finally:
         agent.close()
