@@ -65,17 +65,30 @@ def fluent_tracking() -> Iterator[str]:
     ``MlflowClient()`` of the process on it. The global and the variable are put back as they were.
     """
     import mlflow
-    from mlflow.tracking._tracking_service import utils as _mlflow_uri
 
     uri = tracking_uri()
-    before, env_before = getattr(_mlflow_uri, "_tracking_uri", None), os.environ.get("MLFLOW_TRACKING_URI")
+    before, env_before = fluent_uri(), os.environ.get("MLFLOW_TRACKING_URI")
     mlflow.set_tracking_uri(uri)
     try:
         yield uri
     finally:
-        mlflow.set_tracking_uri(before)  # type: ignore[arg-type]  # None (typed str | Path) clears it and the variable
-        if env_before is not None:
-            os.environ["MLFLOW_TRACKING_URI"] = env_before
+        restore_fluent_uri(before, env_before)
+
+
+def fluent_uri() -> str | None:
+    """MLflow's process-wide tracking URI as ``mlflow.set_tracking_uri`` left it (None: never set)."""
+    from mlflow.tracking._tracking_service import utils as _mlflow_uri
+
+    return getattr(_mlflow_uri, "_tracking_uri", None)
+
+
+def restore_fluent_uri(uri: str | None, env: str | None) -> None:
+    """Put MLflow's process-wide URI back to ``uri`` and ``MLFLOW_TRACKING_URI`` to ``env`` (None: left unset)."""
+    import mlflow
+
+    mlflow.set_tracking_uri(uri)  # type: ignore[arg-type]  # None (typed str | Path) clears it and the variable
+    if env is not None:
+        os.environ["MLFLOW_TRACKING_URI"] = env
 
 
 def client() -> MlflowClient:

@@ -43,14 +43,14 @@ def pytest_sessionfinish(session, exitstatus):
     stop_local_server()
 
 
-def _mlflow_fluent_uri() -> object:
+def _mlflow_fluent_uri() -> str | None:
     import sys
 
     if "mlflow" not in sys.modules:
         return None
-    from mlflow.tracking._tracking_service import utils
+    from tasks.tracking import fluent_uri
 
-    return getattr(utils, "_tracking_uri", None)
+    return fluent_uri()
 
 
 @pytest.fixture(autouse=True)
@@ -63,11 +63,9 @@ def _mlflow_uri_does_not_leak():
     yield
     after = _mlflow_fluent_uri()
     if after != before:
-        import mlflow
+        from tasks.tracking import restore_fluent_uri
 
-        mlflow.set_tracking_uri(before)  # type: ignore[arg-type]
-        if env is not None:
-            os.environ["MLFLOW_TRACKING_URI"] = env
+        restore_fluent_uri(before, env)
         pytest.fail(f"the test changed MLflow's process-wide tracking URI from {before!r} to {after!r}")
 
 
