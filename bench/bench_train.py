@@ -17,17 +17,32 @@ on a shared machine does not skew the ratio, and per wall second.
 
 With several backends (``env.backend``) the same loops run on each, and the training rates are set
 side by side (goal: MuJoCo's training env-steps/s ≥ 2.5× PyBullet's at the quick preset's sizes).
+
+``--compare`` measures the training speed-up instead (issue goal: ≥ 2× at h*'s sizes): at the baseline's sizes
+and at BO's h* (``bench_train_profile.SIZES``), on each backend, a trainer per variant (``--variant``; default:
+``before`` = the update as it was, per-tensor Adam on one thread; ``after`` = as configured now;
+``after+threads`` = also ``train.update_threads=workers``), with ``train.workers`` processes (2) and 64 envs
+× 24 steps on the synthetic trot clip. Their iterations are interleaved (A, B, C, A, B, C, ...), so load on a
+shared machine slows them alike; the figure is env steps per wall second, medians over iterations.
+
+    .venv/bin/python bench/bench_train.py --compare                    # both sizes, both backends, ~6 min
+    .venv/bin/python bench/bench_train.py --compare --sizes hstar --backends mujoco --iterations 6
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 
 import torch
 
 from tiangou.config import load_config
 from tiangou.learn import PolicyTrainer, make_env, reference_clips
+
+#: the speed-up comparison's variants: the update before the speed work, as configured, and with the workers' cores
+COMPARE_VARIANTS = ["before:train.fused_adam=false;train.update_threads=1", "after",
+                    "after+threads:train.update_threads=workers"]
 
 
 def timed(fn) -> tuple[float, float]:
@@ -59,6 +74,49 @@ def measure(cfg, iterations: int) -> dict:
             "plan": trainer.plan, "ppo": ppo, "train": train}
 
 
+def compare(sizes: list[str], backends: list[str], variants: list[str], iterations: int, workers: int,
+            num_envs: int, overrides: list[str]) -> dict[tuple[str, str, str], float]:
+    """Env steps per wall second of each (backend, size, variant), iterations interleaved (module docstring)."""
+    from bench_train_profile import SIZES, parse_variant
+
+    parsed = [parse_variant(v) for v in variants]
+    out: dict[tuple[str, str, str], float] = {}
+    for backend in backends:
+        for size in sizes:
+            common = SIZES[size] + [f"env.backend={backend}", f"train.workers={workers}",
+                                    f"train.num_envs={num_envs}"] + overrides
+            runs = []
+            try:
+                for name, extra in parsed:
+                    cfg = load_config(None, common + extra)
+                    env = make_env(cfg.env, reference_clips(cfg.train.clips, cfg.env.robot), cfg.train.num_envs,
+                                   cfg.train.seed, cfg.train.workers, cfg.train.device, cfg.ppo.history)
+                    runs.append((name, env, PolicyTrainer(env, cfg.ppo, cfg.train), []))
+                for _, _, trainer, _ in runs:
+                    trainer.learn(1)  # warm-up
+                for _ in range(iterations):
+                    for _, _, trainer, walls in runs:
+                        t = time.perf_counter()
+                        trainer.learn(1)
+                        walls.append(time.perf_counter() - t)
+            finally:
+                for _, env, _, _ in runs:
+                    env.close()
+            first = None
+            plan, cfg = runs[0][2].plan, runs[0][2].train
+            print(f"# bench_train --compare [{backend}, {size}]: {workers} workers, {num_envs} envs x "
+                  f"{cfg.num_steps_per_env} steps, {plan.num_mini_batches} mini-batches of {plan.mini_batch_size}; "
+                  f"medians of {iterations} iterations")
+            print(f"{'variant':<16}{'s/iteration':>12}{'steps/wall-s':>14}{'vs first':>10}  update threads")
+            for name, _, trainer, walls in runs:
+                rate = plan.rollout / statistics.median(walls)
+                first = first or rate
+                out[(backend, size, name)] = rate
+                print(f"{name:<16}{statistics.median(walls):>12.3f}{rate:>14.1f}{rate / first:>9.2f}x  "
+                      f"{trainer.update_threads}")
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--preset", default="quick")
@@ -66,7 +124,22 @@ def main() -> None:
     ap.add_argument("--iterations", type=int, default=5)
     ap.add_argument("--threads", type=int, default=None, help="torch threads (default: train.torch_threads)")
     ap.add_argument("--backends", default="pybullet,mujoco", help="comma-separated env.backend values")
+    ap.add_argument("--compare", action="store_true", help="the speed-up at the baseline's and h*'s sizes")
+    ap.add_argument("--sizes", default="baseline,hstar", help="--compare: comma-separated, of bench_train_profile.SIZES")
+    ap.add_argument("--variant", action="append", default=[],
+                    help="--compare: name:section.key=value;... (repeatable; default: before, after, after+threads)")
+    ap.add_argument("--workers", type=int, default=2, help="--compare: train.workers")
+    ap.add_argument("--num-envs", type=int, default=64, help="--compare: train.num_envs")
     args = ap.parse_args()
+    if args.compare:
+        out = compare(args.sizes.split(","), args.backends.split(","), args.variant or COMPARE_VARIANTS,
+                      args.iterations, args.workers, args.num_envs, args.overrides)
+        names = list(dict.fromkeys(k[2] for k in out))
+        print("# speed-up over the first variant, env steps per wall second")
+        for backend, size in dict.fromkeys((k[0], k[1]) for k in out):
+            base = out[(backend, size, names[0])]
+            print(f"{backend:<10}{size:<10}" + "  ".join(f"{n} {out[(backend, size, n)] / base:.2f}x" for n in names[1:]))
+        return
     out = {}
     for b in args.backends.split(","):
         cfg = load_config(args.preset, args.overrides + [f"env.backend={b}"]

@@ -12,5 +12,5 @@ clips: []                    # reference clip files; empty: the synthetic trot r
 register_name: tiangou-policy
 register_alias: candidate
 torch_threads: 1             # the simulator shares the process: torch's extra threads only compete with it
-update_threads: null         # torch threads of the PPO update alone; null: torch_threads (2 pays only on otherwise idle cores)
+update_threads: null         # torch threads of the PPO update alone; null: torch_threads; workers: as many as train.workers (pays only on otherwise idle cores)
 fused_adam: true             # Adam's fused kernel (~4x faster step on the CPU); false: the per-tensor loop's numerics bit for bit

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 import torch
 
 from tiangou.config import load_config
 from tiangou.errors import ConfigError
 from tiangou.learn import EnvConfig, PolicyTrainer, PPOConfig, TrainConfig, make_env
+from tiangou.learn import config as config_mod
 from tiangou.learn.trainer import torch_threads
 
 TINY_PPO = PPOConfig(actor_hidden_dims=[32, 32], critic_hidden_dims=[32, 32], learning_rate=1e-3, batch_size=8)
@@ -34,6 +37,22 @@ def test_update_threads_resolve_and_validate():
         load_config(overrides=["train.update_threads=0"])
     with pytest.raises(ConfigError, match="train.fused_adam"):
         load_config(overrides=["train.fused_adam=maybe"])
+
+
+def test_update_threads_workers_reading_follows_the_workers_and_the_cpus(monkeypatch):
+    """'workers': the update takes the cores of the training's own simulators, never more than it may run on."""
+    monkeypatch.setattr(config_mod, "usable_cpus", lambda: 2)
+    assert TrainConfig(update_threads="workers", workers=1).effective_update_threads == 1  # a BO trial: 1 thread
+    assert TrainConfig(update_threads="workers", workers=2).effective_update_threads == 2
+    assert TrainConfig(update_threads="workers", workers=4).effective_update_threads == 2  # capped at the CPUs
+    assert load_config(overrides=["train.update_threads=workers", "train.workers=2"]).train.effective_update_threads == 2
+    with pytest.raises(ConfigError, match="train.update_threads"):
+        load_config(overrides=["train.update_threads=all"])
+
+
+def test_usable_cpus_counts_this_process_affinity():
+    n = config_mod.usable_cpus()
+    assert 1 <= n <= (os.cpu_count() or 1)
 
 
 def test_torch_threads_block_restores_even_on_error(restore_threads):

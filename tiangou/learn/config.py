@@ -9,7 +9,8 @@ from ``conf/ppo/baseline.yaml`` (Tables I/II baseline); ``conf/ppo/paper_optimum
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+import os
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, SerializerFunctionWrapHandler, field_validator, model_serializer, model_validator
 
@@ -106,6 +107,13 @@ class PPOConfig(Section):
         return self.transformer.history if self.arch == "transformer" else None
 
 
+def usable_cpus() -> int:
+    """CPUs this process may run on (its affinity mask where the OS has one, else the machine's count)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 class TrainConfig(Section):
     """Training budget, seeding, checkpoints and evaluation."""
 
@@ -118,11 +126,12 @@ class TrainConfig(Section):
         "torch intra-op threads (0: torch's default). The simulator steps in the same process; on a "
         "few cores torch's spinning worker threads take CPU from it (2.3x slower rollouts on 2 cores)."))
     workers: int = Field(1, ge=1, description="Subprocess workers of the vectorised env.")
-    update_threads: int | None = Field(None, ge=1, description=(
+    update_threads: Annotated[int, Field(ge=1)] | Literal["workers"] | None = Field(None, description=(
         "torch intra-op threads during the PPO update only (GAE, the epochs of mini-batches, the normaliser); "
-        "the rollout keeps torch_threads. None: as torch_threads left them. With workers > 1 their "
-        "simulators idle during the update, so 2 may pay on cores nothing else uses; on a loaded 2-core machine "
-        "2 threads made the update 8x slower (README, Training speed). 1 and 2 trained bitwise alike in our checks."))
+        "the rollout keeps torch_threads. None: as torch_threads left them. 'workers': as many as train.workers "
+        "(capped at the CPUs this process may run on): with workers > 1 their simulators idle during the update, "
+        "so the update takes their cores, which pays on cores nothing else uses; on a loaded 2-core machine 2 "
+        "threads made the update 8x slower (README, Training speed). 1 and 2 trained bitwise alike in our checks."))
     fused_adam: bool = Field(True, description=(
         "Adam's fused kernel (one pass over the parameters per step, ~4x faster on the CPU than torch's "
         "per-tensor loop): the same update up to float rounding; false gives the loop's numerics bit for bit."))
@@ -141,7 +150,11 @@ class TrainConfig(Section):
     @property
     def effective_update_threads(self) -> int:
         """The torch threads of the PPO update (``update_threads`` resolved; 0: as torch_threads left them)."""
-        return self.torch_threads if self.update_threads is None else self.update_threads
+        if self.update_threads is None:
+            return self.torch_threads
+        if self.update_threads == "workers":
+            return max(1, min(self.workers, usable_cpus()))
+        return self.update_threads
 
     @property
     def iterations(self) -> int:
