@@ -7,6 +7,8 @@ ablation: true         # the 6 gaits x 7 variants ablation of retarget.ablation
 ppo_from: baseline     # the final training's PPO configuration: baseline (the ppo section) | bo (run or resume the
                        # bo section's study on the training clips, train its h*) | study:<name-or-path> (h* of a
                        # finished study under <state>/bo/, no trials run)
+ppo_keep: []           # ppo fields the final training keeps from the ppo section over h* (beyond the paper),
+                       # e.g. [gamma] with ppo.gamma=0.99; recorded as the ppo.kept tag
 optimise: false        # the older switch for ppo_from: bo
 register_policy: true         # export (TorchScript + ONNX) and register the policy as train.register_name@alias
 evaluate_policy: true  # the registered policy through the robot agent on the paper's tests (section evaluate); 'champion' moves to it when better

@@ -36,6 +36,11 @@ class TransferConfig(Section):
         "the final training takes its best configuration h* (highest posterior mean); study:<name-or-path>: h* of a "
         "study already run, read from its file (<state>/bo/<name>-<hash>.json by study name, or a path), no trial "
         "run. The source is recorded on the train stage's run and the flow's run (ppo.source* and hstar.* tags)."))
+    ppo_keep: list[str] = Field(default_factory=list, description=(
+        "PPO fields (of the ppo section) that the final training keeps as the ppo section has them instead of "
+        "taking h*'s value, with ppo_from bo or study:<ref>. Beyond the paper, whose final training takes h* "
+        "whole. Example: [gamma] with ppo.gamma=0.99 keeps a 2 s horizon where a study at 1e5 env steps per "
+        "trial prefers a short one (docs/training.md). Recorded as the ppo.kept tag."))
     optimise: bool = Field(False, description="The older switch for ppo_from: bo (true with ppo_from: baseline runs the bo stage).")
     register_policy: bool = Field(True, description="Export the final policy and register it (train.register_name, alias).")
     evaluate_policy: bool = Field(True, description="Evaluate the registered policy through the robot agent on the paper's "
@@ -53,6 +58,17 @@ class TransferConfig(Section):
         if v in ("baseline", "bo") or (v.startswith("study:") and v[len("study:"):].strip()):
             return v
         raise ValueError("expected baseline, bo or study:<name-or-path>")
+
+    @field_validator("ppo_keep")
+    @classmethod
+    def _known_ppo_fields(cls, v: list[str]) -> list[str]:
+        from tiangou.learn import PPOConfig
+
+        unknown = [k for k in v if k not in PPOConfig.model_fields]
+        if unknown:
+            raise ValueError(f"unknown PPO field(s) {', '.join(unknown)}; expected fields of the ppo section "
+                             f"({', '.join(sorted(PPOConfig.model_fields))})")
+        return v
 
     @property
     def ppo_source(self) -> str:

@@ -35,6 +35,14 @@ def source_tags(source: str, best: StudyBest | None = None) -> dict[str, Any]:
     return tags
 
 
+def kept_tags(cfg: Config, keep: list[str]) -> dict[str, Any]:
+    """``ppo.kept``: the ppo fields that ``transfer.ppo_keep`` held at the ppo section's values over h*, with them."""
+    if not keep:
+        return {}
+    ppo = cfg.ppo.model_dump(mode="json")
+    return {"ppo.kept": ", ".join(f"{k} {ppo[k]}" for k in keep)}
+
+
 def source_text(source: str, best: StudyBest | None) -> str:
     """The source in a line of the stage table."""
     if not best:
@@ -95,8 +103,8 @@ def bo_stage(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
         hint = (" (every trial failed or none ran: see the study's MLflow run)" if source == "bo" else
                 "; run it first (tiangou bo with its configuration, or transfer.ppo_from=bo)")
         raise ConfigError(f"transfer.ppo_from={tr.ppo_from}: {exc}{hint}") from None
-    sets = retrain_overrides(best["ppo"])
-    st.ppo_source = tags = source_tags(source, best)
+    sets = retrain_overrides({k: v for k, v in best["ppo"].items() if k not in tr.ppo_keep})
+    st.ppo_source = tags = source_tags(source, best) | kept_tags(cfg, tr.ppo_keep)
     parent.set_tags(tags)
     if summary is not None:  # the study's run is this stage's run
         TrackedRun(summary["parent_run_id"]).set_tags(tags)
@@ -104,6 +112,8 @@ def bo_stage(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     out = StageOutcome("bo", st.bo, False, time.perf_counter() - start)
     out.metrics = {"ppo.source": source_text(source, best), "trials": best["trials"], "complete": best["complete"],
                    "h*": hstar_text(best["ppo"])}
+    if "ppo.kept" in tags:
+        out.metrics["kept over h*"] = tags["ppo.kept"]
     if best["complete"]:
         out.metrics["posterior_mean"] = round(best["posterior_mean"], 3)
     if summary is None:

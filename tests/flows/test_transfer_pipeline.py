@@ -167,3 +167,40 @@ def test_a_study_that_is_missing_or_unfinished_is_a_clear_error():
         assert out.skipped and out.result["overrides"] == [] and st.ppo_source == {"ppo.source": "baseline"}
         assert st.bo == {"overrides": [], "source": "baseline"}
     assert client().get_run(parent.run_id).data.tags["ppo.source"] == "baseline"
+
+
+def test_ppo_keep_holds_named_fields_over_hstar_and_records_them():
+    """transfer.ppo_keep: the final training takes h* but for the named fields, which keep the ppo section's values."""
+    from flows.transfer_bo import bo_stage as _bo
+    from flows.transfer_state import RetargetResult, StageMode, TransferState
+    from tasks.tracking import tracked_run
+    from tiangou.bo import SearchSpace, Study
+    from tiangou.config import load_config
+    from tiangou.paths import state_dir
+
+    path = state_dir() / "bo" / "kept-0123456789abcdef.json"
+    study = Study(SearchSpace.from_yaml(), path=path)
+    (trial,) = study.suggest_trials(1)
+    study.observe(trial.config, 10.0)
+    study.save()
+    base = ["transfer.ppo_from=study:kept", "ppo.gamma=0.99"]
+    mode = StageMode(refresh=False, require_cached=False)
+    with tracked_run("tiangou-test-pipeline", "parent") as parent:
+        def stage(extra):
+            st = TransferState(experiment="tiangou-test-pipeline", parent_run_id=parent.run_id, preset=None,
+                               overrides=[], retarget=RetargetResult(clips=[], rows=[]))
+            out = _bo(load_config(None, base + extra), st, mode)
+            return out, st
+        whole, st_whole = stage([])
+        kept, st_kept = stage(["transfer.ppo_keep=[gamma]"])
+    keys = lambda sets: {s.split("=", 1)[0] for s in sets}  # noqa: E731
+    assert "ppo.gamma" in keys(whole.result["overrides"]) and "ppo.kept" not in st_whole.ppo_source
+    assert keys(kept.result["overrides"]) == keys(whole.result["overrides"]) - {"ppo.gamma"}
+    assert st_kept.ppo_source["ppo.kept"] == "gamma 0.99" and kept.metrics["kept over h*"] == "gamma 0.99"
+    # the final training's configuration: h*'s values, and the ppo section's gamma
+    tuned = load_config(None, base + ["transfer.ppo_keep=[gamma]", *kept.result["overrides"]])
+    assert tuned.ppo.gamma == 0.99
+    assert tuned.ppo.learning_rate == load_config(None, base + whole.result["overrides"]).ppo.learning_rate
+    assert client().get_run(parent.run_id).data.tags["ppo.kept"] == "gamma 0.99"
+    with pytest.raises(ConfigError, match=r"transfer.ppo_keep.*unknown PPO field\(s\) gama"):
+        load_config(None, ["transfer.ppo_keep=[gama]"])
