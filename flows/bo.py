@@ -71,6 +71,9 @@ def trial_settings(cfg: Any, space: SearchSpace) -> dict[str, Any]:
     if bo.objective == "synthetic":
         return {"space": space.to_dict(), "synthetic": bo.synthetic.model_dump(mode="json")}
     train = {**cfg.train.model_dump(mode="json"), **bo.train}
+    # a trial's update runs on torch_threads (bo.workers trials fill the cores; update_threads trains bitwise
+    # alike), so the final training's train.update_threads neither reaches the trials nor changes the study's hash
+    train["update_threads"] = None
     settings = {"ppo": cfg.ppo.model_dump(mode="json"), "train": train, "env": trial_env(cfg),
                 "clips": [str(c) for c in train.get("clips", [])]}
     if bo.cost != "none":  # absent at the default: the settings (and the study's hash) are what they were

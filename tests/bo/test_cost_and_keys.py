@@ -56,6 +56,16 @@ def test_cost_env_and_batch_reading_make_other_studies():
     assert _path("quick", ["ppo.batch_reading=samples"])[1] == base
 
 
+def test_update_threads_keeps_the_study_and_stays_off_the_trials():
+    """The final training's train.update_threads (bitwise the same training) is not the trials' setting."""
+    from flows.bo import trial_settings
+    from tiangou.bo import SearchSpace
+
+    cfg, path = _path("command", ["train.update_threads=workers"])
+    assert cfg.train.update_threads == "workers" and path == _path("command", [])[1]
+    assert trial_settings(cfg, SearchSpace.from_yaml(cfg.bo.space))["train"]["update_threads"] is None
+
+
 def test_bo_env_reaches_the_trials_only():
     from flows.bo import trial_settings
     from tiangou.bo import SearchSpace
