@@ -48,7 +48,7 @@ RUN_ONLY_KEYS = ("trials", "workers", "dask_address", "resume", "retrain_best")
 #: bo keys that change what a trial does, hashed through the trial settings (:func:`trial_settings`) instead of
 #: the ``bo`` section: there they appear only when they do something (``bo.env`` merged into ``env``, ``cost``
 #: only when it is not ``none``), so a study made before they existed keeps its file name
-SETTINGS_KEYS = ("env", "cost", "wall_budget_s")
+SETTINGS_KEYS = ("env", "cost", "wall_budget_s", "clip_reduce")
 
 
 def trial_env(cfg: Any) -> dict[str, Any]:
@@ -78,6 +78,8 @@ def trial_settings(cfg: Any, space: SearchSpace) -> dict[str, Any]:
                 "clips": [str(c) for c in train.get("clips", [])]}
     if bo.cost != "none":  # absent at the default: the settings (and the study's hash) are what they were
         settings["cost"] = {"mode": bo.cost, **({"wall_budget_s": bo.wall_budget_s} if bo.cost == "wall_budget" else {})}
+    if bo.clip_reduce != "mean":  # absent at the default, likewise
+        settings["clip_reduce"] = bo.clip_reduce
     return settings
 
 
@@ -186,6 +188,12 @@ def space_file(cfg: Any) -> Path:
 def check_study_config(cfg: Any, space: SearchSpace) -> None:
     """Errors every trial would hit, before any runs: the objective's name, the space's PPO keys."""
     check_objective(cfg.bo.objective)
+    if cfg.bo.clip_reduce != "mean" and cfg.bo.objective != "train":
+        raise ConfigError(f"bo.clip_reduce={cfg.bo.clip_reduce} needs bo.objective=train (a trial evaluated on clips), "
+                          f"not {cfg.bo.objective}")
+    if cfg.bo.clip_reduce != "mean" and cfg.bo.cost == "per_second":
+        raise ConfigError(f"bo.clip_reduce={cfg.bo.clip_reduce} with bo.cost=per_second: the untrained policy's "
+                          f"return is an average over clips; use clip_reduce mean, or cost none or wall_budget")
     if cfg.bo.cost != "none" and cfg.bo.objective != "train":
         raise ConfigError(f"bo.cost={cfg.bo.cost} needs bo.objective=train (a trial that trains), "
                           f"not {cfg.bo.objective!r}")

@@ -8,6 +8,8 @@ Objectives (``bo.objective``):
   settings as ``cost`` when it is not ``none``) changes the budget or the value: ``wall_budget``
   trains for ``wall_budget_s`` wall-clock seconds instead of an env-step count; ``per_second``
   makes the value (average return − the untrained policy's) / the training's wall seconds.
+  ``bo.clip_reduce: min`` (in the settings as ``clip_reduce``) makes the value the lowest of the clips'
+  average returns instead of the average over all episodes.
 - ``synthetic``: a known function of the grid (:mod:`tiangou.bo.synthetic`) — for the flow's tests
   and the benchmarks only; it says nothing about PPO.
 
@@ -84,14 +86,31 @@ def _train(trial: int, config: dict[str, Any], settings: dict[str, Any], experim
     if out["status"] != "ok":
         return {"value": float("nan"), "error": out.get("reason") or "failed", "mlflow_run_id": out.get("mlflow_run_id")}
     value = float(out["average_return"])
+    reduce = settings.get("clip_reduce", "mean")  # absent: the default, as in studies made before bo.clip_reduce
+    if reduce == "min":
+        value = worst_clip_return(out["metrics"])
     if cost["mode"] == "per_second":
         value = (value - float(out["untrained_return"])) / max(float(out["learn_seconds"]), 1e-9)
-    if run is not None and cost["mode"] != "none":
+    if run is not None and (cost["mode"] != "none" or reduce != "mean"):
         run.log_metrics({"objective_value": value})
+        run.set_tags({"bo.clip_reduce": reduce})
     return {"value": value, "average_return": float(out["average_return"]), "mlflow_run_id": out["mlflow_run_id"],
             "env_steps": out.get("env_steps"), "learn_seconds": out.get("learn_seconds"),
             "checkpoint": out.get("checkpoint"),
             **({"untrained_return": out["untrained_return"]} if "untrained_return" in out else {})}
+
+
+def worst_clip_return(metrics: dict[str, Any]) -> float:
+    """The lowest per-clip average return of an evaluation's metrics (``clip.<name>.return``): ``bo.clip_reduce: min``.
+
+    With one clip it is that clip's return; an evaluation without per-clip figures is a :class:`ConfigError`.
+    """
+    from tiangou.learn.clip_metrics import per_clip_from_metrics
+
+    returns = [f["return"] for f in per_clip_from_metrics(metrics).values() if "return" in f]
+    if not returns:
+        raise ConfigError("bo.clip_reduce=min: the trial's evaluation has no per-clip returns (clip.<name>.return)")
+    return float(min(returns))
 
 
 @task(name="bo-trial")

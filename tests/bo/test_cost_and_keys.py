@@ -7,7 +7,7 @@ import pytest
 from tiangou.errors import ConfigError
 
 #: the bo keys that came with bo.env and bo.cost
-NEW_BO_KEYS = ("env", "cost", "wall_budget_s")
+NEW_BO_KEYS = ("env", "cost", "wall_budget_s", "clip_reduce")
 
 
 def _path(preset, overrides):
@@ -46,7 +46,7 @@ def test_cost_env_and_batch_reading_make_other_studies():
     _, base = _path("quick", [])
     seen = {base.name}
     for overrides in (["bo.cost=per_second"], ["bo.cost=wall_budget"], ["bo.cost=wall_budget", "bo.wall_budget_s=60"],
-                      ["bo.env={backend: mujoco}"], ["ppo.batch_reading=minibatches"]):
+                      ["bo.env={backend: mujoco}"], ["ppo.batch_reading=minibatches"], ["bo.clip_reduce=min"]):
         _, path = _path("quick", overrides)
         assert path.name not in seen, overrides
         seen.add(path.name)
@@ -54,6 +54,7 @@ def test_cost_env_and_batch_reading_make_other_studies():
     assert _path("quick", ["bo.wall_budget_s=60"])[1] == base
     assert _path("quick", ["bo.env={backend: pybullet}"])[1] == base
     assert _path("quick", ["ppo.batch_reading=samples"])[1] == base
+    assert _path("quick", ["bo.clip_reduce=mean"])[1] == base
 
 
 def test_update_threads_keeps_the_study_and_stays_off_the_trials():
@@ -91,6 +92,30 @@ def test_cost_needs_the_train_objective():
         load_config(None, ["bo.cost=seconds"]).section("bo")
 
 
+def test_clip_reduce_needs_a_trial_on_clips_and_no_per_second_cost():
+    from flows.bo import check_study_config
+    from tiangou.bo import SearchSpace
+    from tiangou.config import load_config
+
+    for overrides, message in ((["bo.objective=synthetic"], "bo.clip_reduce=min needs bo.objective=train"),
+                               (["bo.cost=per_second"], "bo.clip_reduce=min with bo.cost=per_second")):
+        cfg = load_config(None, ["bo.clip_reduce=min", *overrides])
+        with pytest.raises(ConfigError, match=message):
+            check_study_config(cfg, SearchSpace.from_yaml(cfg.bo.space))
+    with pytest.raises(ConfigError, match="bo.clip_reduce"):
+        load_config(None, ["bo.clip_reduce=median"]).section("bo")
+
+
+def test_worst_clip_return_reads_the_per_clip_returns():
+    from tasks.bo import worst_clip_return
+
+    metrics = {"average_return": 30.0, "clip.stand.return": 50.0, "clip.stand.survival": 1.0,
+               "clip.trot.return": 10.0, "clip.turn_left.return": 30.0}
+    assert worst_clip_return(metrics) == 10.0
+    with pytest.raises(ConfigError, match="no per-clip returns"):
+        worst_clip_return({"average_return": 3.0})
+
+
 #: a trial at its smallest: 32x32 networks, 2 envs x 8 steps, one short evaluation episode
 TINY_SETTINGS = {"train": {"num_envs": 2, "num_steps_per_env": 8, "total_env_steps": 16, "save_interval": 1000,
                            "eval_episodes": 1, "eval_max_steps": 10}}
@@ -98,14 +123,17 @@ TRIAL = {"activation": "relu", "actor_hidden": [32, 32], "critic_hidden": [32, 3
          "clip": 0.2, "epochs": 1, "batch_size": 8, "gamma": 0.95, "lam": 0.95}
 
 
-def _trial(cost: dict | None):
+def _trial(cost: dict | None, clips: list[str] | None = None, **extra):
     from tasks.bo import bo_trial
     from tasks.tracking import tracked_run
     from tiangou.config import load_config
 
     cfg = load_config(None, [f"train.{k}={v}" for k, v in TINY_SETTINGS["train"].items()])
     settings = {"ppo": cfg.ppo.model_dump(mode="json"), "train": cfg.train.model_dump(mode="json"),
-                "env": cfg.env.model_dump(mode="json"), "clips": []}
+                "env": cfg.env.model_dump(mode="json"), "clips": clips or [], **extra}
+    if clips:
+        settings["train"]["clips"] = clips
+        settings["train"]["eval_episodes"] = 2  # one episode per clip
     if cost:
         settings["cost"] = cost
     with tracked_run("tiangou-test-bo-cost", "study") as parent:
@@ -133,3 +161,24 @@ def test_wall_budget_cost_trains_for_seconds_not_steps():
     assert out["value"] == out["average_return"]
     plain = _trial(None)  # no cost: the step budget, the return as the value
     assert plain["env_steps"] == 16 and plain["value"] == plain["average_return"] and "untrained_return" not in plain
+
+
+def test_clip_reduce_min_scores_a_trial_by_its_worst_clip(tmp_path, tiangou_spec):
+    from tasks.tracking import client
+    from tiangou.learn.clip_metrics import per_clip_from_metrics
+    from tiangou.sim.reference import synthetic_trot_clip
+
+    clips = []
+    for name, speed in (("stand", 0.0), ("trot", 0.6)):
+        clip = synthetic_trot_clip(tiangou_spec, seconds=1.5, fps=50.0, speed=speed)
+        clips.append(str(clip.save(tmp_path / f"{name}.parquet")))
+    out = _trial(None, clips, clip_reduce="min")
+    assert out["status"] == "ok", out
+    run = client().get_run(out["mlflow_run_id"])
+    returns = {k: v["return"] for k, v in per_clip_from_metrics(
+        {k[len("eval."):]: v for k, v in run.data.metrics.items() if k.startswith("eval.")}).items()}
+    assert len(returns) == 2 and len(set(returns.values())) == 2
+    assert out["value"] == pytest.approx(min(returns.values())) and out["value"] < max(returns.values())
+    assert out["average_return"] == pytest.approx(run.data.metrics["eval.average_return"])
+    assert run.data.metrics["objective_value"] == pytest.approx(out["value"])
+    assert run.data.tags["bo.clip_reduce"] == "min"

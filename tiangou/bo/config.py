@@ -94,3 +94,8 @@ class BOConfig(Section):
         "finishes), then is evaluated; per_second: the value is the average return's gain over the untrained "
         "policy divided by the training's wall seconds (the untrained policy is evaluated too)"))
     wall_budget_s: float = Field(300.0, gt=0, description="cost wall_budget: training seconds per trial")
+    clip_reduce: Literal["mean", "min"] = Field("mean", description=(
+        "how a trial's evaluation over several clips becomes its value (objective train only). mean: the "
+        "average return over all evaluation episodes, as the paper's y; min: the lowest of the clips' average "
+        "returns, so a configuration scores by the command it learns worst (beyond the paper: with a Stand clip, "
+        "whose episodes last, the mean favours configurations that learn to stand). Not with cost per_second"))
