@@ -77,7 +77,7 @@ def measure(cfg, iterations: int) -> dict:
 def compare(sizes: list[str], backends: list[str], variants: list[str], iterations: int, workers: int,
             num_envs: int, overrides: list[str]) -> dict[tuple[str, str, str], float]:
     """Env steps per wall second of each (backend, size, variant), iterations interleaved (module docstring)."""
-    from bench_train_profile import SIZES, parse_variant
+    from bench_train_profile import SIZES, build_trainer, parse_variant
 
     parsed = [parse_variant(v) for v in variants]
     out: dict[tuple[str, str, str], float] = {}
@@ -88,10 +88,8 @@ def compare(sizes: list[str], backends: list[str], variants: list[str], iteratio
             runs = []
             try:
                 for name, extra in parsed:
-                    cfg = load_config(None, common + extra)
-                    env = make_env(cfg.env, reference_clips(cfg.train.clips, cfg.env.robot), cfg.train.num_envs,
-                                   cfg.train.seed, cfg.train.workers, cfg.train.device, cfg.ppo.history)
-                    runs.append((name, env, PolicyTrainer(env, cfg.ppo, cfg.train), []))
+                    env, trainer = build_trainer(load_config(None, common + extra))
+                    runs.append((name, env, trainer, []))
                 for _, _, trainer, _ in runs:
                     trainer.learn(1)  # warm-up
                 for _ in range(iterations):
@@ -102,16 +100,14 @@ def compare(sizes: list[str], backends: list[str], variants: list[str], iteratio
             finally:
                 for _, env, _, _ in runs:
                     env.close()
-            first = None
             plan, cfg = runs[0][2].plan, runs[0][2].train
             print(f"# bench_train --compare [{backend}, {size}]: {workers} workers, {num_envs} envs x "
                   f"{cfg.num_steps_per_env} steps, {plan.num_mini_batches} mini-batches of {plan.mini_batch_size}; "
                   f"medians of {iterations} iterations")
             print(f"{'variant':<16}{'s/iteration':>12}{'steps/wall-s':>14}{'vs first':>10}  update threads")
+            first = plan.rollout / statistics.median(runs[0][3])
             for name, _, trainer, walls in runs:
-                rate = plan.rollout / statistics.median(walls)
-                first = first or rate
-                out[(backend, size, name)] = rate
+                rate = out[(backend, size, name)] = plan.rollout / statistics.median(walls)
                 print(f"{name:<16}{statistics.median(walls):>12.3f}{rate:>14.1f}{rate / first:>9.2f}x  "
                       f"{trainer.update_threads}")
     return out

@@ -121,15 +121,20 @@ def _patch_globals() -> None:
     CLOCK.wrap(torch.nn.utils, "clip_grad_norm_", "clip")
 
 
+def build_trainer(cfg) -> tuple[Any, PolicyTrainer]:
+    """The env (``train.workers`` processes) and the trainer of one configuration, as the benches run them."""
+    ppo, train, env_cfg = cfg.ppo, cfg.train, cfg.env
+    env = make_env(env_cfg, reference_clips(train.clips, env_cfg.robot), train.num_envs, train.seed,
+                   train.workers, train.device, ppo.history)
+    return env, PolicyTrainer(env, ppo, train)
+
+
 class Profiled:
     """One trainer (own env and workers) with its calls wrapped; ``iterate`` runs and splits one iteration."""
 
     def __init__(self, name: str, cfg) -> None:
         self.name, self.cfg = name, cfg
-        ppo, train, env_cfg = cfg.ppo, cfg.train, cfg.env
-        self.env = make_env(env_cfg, reference_clips(train.clips, env_cfg.robot), train.num_envs, train.seed,
-                            train.workers, train.device, ppo.history)
-        self.trainer = PolicyTrainer(self.env, ppo, train)
+        self.env, self.trainer = build_trainer(cfg)
         self.acc: dict[str, float] = defaultdict(float)
         self.rows: list[dict[str, float]] = []
         alg = self.trainer.runner.alg

@@ -39,7 +39,7 @@ def kept_tags(cfg: Config, keep: list[str]) -> dict[str, Any]:
     """``ppo.kept``: the ppo fields that ``transfer.ppo_keep`` held at the ppo section's values over h*, with them."""
     if not keep:
         return {}
-    ppo = cfg.ppo.model_dump(mode="json")
+    ppo = cfg.ppo.model_dump(mode="json", include=set(keep))
     return {"ppo.kept": ", ".join(f"{k} {ppo[k]}" for k in keep)}
 
 
