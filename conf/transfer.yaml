@@ -12,6 +12,12 @@ ppo_keep: []           # ppo fields the final training keeps from the ppo sectio
 optimise: false        # the older switch for ppo_from: bo
 register_policy: true         # export (TorchScript + ONNX) and register the policy as train.register_name@alias
 evaluate_policy: true  # the registered policy through the robot agent on the paper's tests (section evaluate); 'champion' moves to it when better
+pick:                  # the pick stage (beyond the paper): the final training's checkpoints walked through the agent
+  enabled: false       # false: the last checkpoint is registered, as the paper's pipeline does
+  every: 100           # every 100th iteration's checkpoint (a multiple of train.save_interval), and the last
+  start: 0             # first iteration walked
+  rule: all_sims       # champion (survival, tracking error) | tracked (segments first) | all_sims (worst simulator) | load
+  cross_check: [mujoco]  # simulators the sequence is walked in besides evaluate.backend
 deploy: false          # push the registered policy to the robot agent at deploy.lcm_url (one must be running)
 retarget_video:        # per training gait, Go1 (source) beside Tiangou (retargeted), feet contacts drawn: the cell's videos/
   enabled: true

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pydantic import Field, field_validator
 
 from tiangou.config import Config, Section, register_section
+from tiangou.evaluate.pick import PickConfig
 from tiangou.render.settings import VideoSettings
 
 
@@ -47,6 +48,9 @@ class TransferConfig(Section):
                                                     "tests (section evaluate) and move 'champion' to it when it is better.")
     deploy: bool = Field(False, description="Push the registered policy to the robot agent at deploy.lcm_url "
                                             "(`tiangou robot-agent` must be running there) and alias it 'deployed'.")
+    pick: PickConfig = Field(default_factory=PickConfig, description=(
+        "The pick stage (beyond the paper): walk the final training's checkpoints through the robot agent and "
+        "register the best instead of the last (tiangou.evaluate.pick)."))
     retarget_video: VideoSettings = Field(
         default_factory=VideoSettings,
         description="Videos of the retarget stage: per training gait, Go1 (source) beside Tiangou (retargeted) with "

@@ -4,7 +4,8 @@ robots → source (Go1 under MPC, or an ingested log) → retarget (CAR clips of
 → ablation (readings × rates × gaits × variants, table, reproduction table and Fig. 3–6) → bo (``transfer.ppo_from``:
 run or resume the study of the ``bo`` section, or read a finished one; skipped for the baseline) → train (on the
 bo stage's h*, recorded as the ``ppo.source*`` and ``hstar.*`` tags of the train stage's run and the parent run)
-→ register (export, MLflow model ``train.register_name`` with ``train.register_alias``, with the deploy
+→ pick (when ``transfer.pick.enabled``: every ``every``-th checkpoint walked through the robot agent on the joystick
+sequence, the best by ``transfer.pick.rule`` kept instead of the last: :mod:`tasks.pick`) → register (export, MLflow model ``train.register_name`` with ``train.register_alias``, with the deploy
 bundle) → evaluate (average return, trained vs untrained, in the env; then, when ``transfer.evaluate_policy``,
 the registered policy through the robot agent on the paper's tests, compared with the ``champion``,
 which moves to it only when it is better: :mod:`tasks.evaluate`) → deploy (when ``transfer.deploy``: push the registered version to the robot agent at
@@ -34,7 +35,15 @@ from flows.transfer_state import (
     TrainSections,
     TransferState,
 )
-from tasks.results import DeployResult, PolicyEvaluation, RegisterResult, RetargetRow, RobotCard, TrainResult
+from tasks.results import (
+    DeployResult,
+    PickResult,
+    PolicyEvaluation,
+    RegisterResult,
+    RetargetRow,
+    RobotCard,
+    TrainResult,
+)
 from tasks.robots import robot_card
 from tasks.tracking import flow_experiment, stage_run, stage_summary_markdown, tracked_run
 from tiangou.config import Config, load_config
@@ -43,7 +52,8 @@ from tiangou.render.settings import VideoSettings
 from tiangou.robots.spec import robot_yaml
 
 #: stage names in pipeline order
-STAGES: tuple[str, ...] = ("robots", "source", "retarget", "ablation", "bo", "train", "register", "evaluate", "deploy")
+STAGES: tuple[str, ...] = ("robots", "source", "retarget", "ablation", "bo", "train", "pick", "register", "evaluate",
+                           "deploy")
 
 
 def _combine(name: str, outcomes: list[StageOutcome], result: Any) -> StageOutcome:
@@ -198,6 +208,32 @@ def _train(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     return out
 
 
+def _final_checkpoint(st: TransferState) -> str:
+    """The checkpoint the register and evaluate stages take: the pick stage's when it ran, else the last."""
+    return st.pick["checkpoint"] if st.pick else st.need(st.train, "train")["checkpoint"]
+
+
+def _pick(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
+    from pathlib import Path
+
+    from tasks.pick import pick_task
+    from tiangou.evaluate.pick import checkpoints, describe
+
+    pc = transfer_of(cfg).pick
+    if not pc.enabled:
+        return StageOutcome("pick", None, False, 0.0, {"skipped": "transfer.pick.enabled=false (the last checkpoint)"},
+                            skipped=True)
+    ts = _train_sections(cfg, st)
+    trained = st.need(st.train, "train")
+    found = checkpoints(Path(trained["checkpoint"]).parent, pc.every, pc.start)
+    out = run_stage("pick", pick_task, checkpoints=[p for _, p in found], iterations=[i for i, _ in found],
+                    ppo=ts.ppo, env=ts.env, clip_paths=ts.clips, pick=pc, evaluate=cfg.evaluate, deploy=cfg.deploy,
+                    gaits=cfg.gaits, _experiment=st.experiment, _parent_run_id=st.parent_run_id, **mode)
+    st.pick = result = cast(PickResult, out.result)
+    out.metrics = {"walked": len(result["rows"]), "rule": result["rule"], "picked": describe(result["best"])}
+    return out
+
+
 def _evaluate(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     from tasks.evaluate import bundle_evaluation_task, evaluate_and_promote
     from tasks.train import evaluate_task
@@ -207,7 +243,7 @@ def _evaluate(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     with stage_run(st.experiment, "evaluate", st.parent_run_id) as stage:
         common: dict[str, Any] = {"ppo": ts.ppo, "train": ts.train, "env": ts.env, "clip_paths": ts.clips,
                                   "_experiment": st.experiment, "_parent_run_id": stage.run_id, **mode}
-        outs = [run_stage("evaluate", evaluate_task, checkpoint=trained["checkpoint"], label="trained", **common)]
+        outs = [run_stage("evaluate", evaluate_task, checkpoint=_final_checkpoint(st), label="trained", **common)]
         if trained.get("initial_checkpoint"):
             outs.append(run_stage("evaluate", evaluate_task, checkpoint=trained["initial_checkpoint"],
                                   label="untrained", **common))
@@ -261,7 +297,7 @@ def _register(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     if not transfer_of(cfg).register_policy:
         return StageOutcome("register", None, False, 0.0, {"skipped": "transfer.register_policy=false"}, skipped=True)
     ts = _train_sections(cfg, st)
-    out = run_stage("register", export_task, checkpoint=st.need(st.train, "train")["checkpoint"], ppo=ts.ppo,
+    out = run_stage("register", export_task, checkpoint=_final_checkpoint(st), ppo=ts.ppo,
                     train=ts.train, env=ts.env, clip_paths=ts.clips, _experiment=st.experiment,
                     _parent_run_id=st.parent_run_id, **mode)
     st.register = result = cast(RegisterResult, out.result)
@@ -291,7 +327,7 @@ def _deploy(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
 
 
 STAGE_FUNCS: dict[str, Callable[[Config, TransferState, StageMode], StageOutcome]] = {"robots": _robots, "source": _source, "retarget": _retarget, "ablation": _ablation, "bo": bo_stage,
-               "train": _train, "evaluate": _evaluate, "register": _register, "deploy": _deploy}
+               "train": _train, "pick": _pick, "evaluate": _evaluate, "register": _register, "deploy": _deploy}
 
 
 def _run_ids(result: Any) -> list[str]:

@@ -13,7 +13,15 @@ from typing import Any, TypedDict, TypeVar
 
 from typing_extensions import NotRequired
 
-from tasks.results import DeployResult, PolicyEvaluation, RegisterResult, RetargetRow, RobotCard, TrainResult
+from tasks.results import (
+    DeployResult,
+    PickResult,
+    PolicyEvaluation,
+    RegisterResult,
+    RetargetRow,
+    RobotCard,
+    TrainResult,
+)
 from tiangou.errors import ConfigError
 from tiangou.learn.config import PPOConfig, TrainConfig
 from tiangou.sim.config import EnvConfig
@@ -99,6 +107,7 @@ class TransferState:
     ablation: dict[str, Any] | None = None
     bo: BoResult | None = None
     train: TrainResult | None = None
+    pick: PickResult | None = None
     register: RegisterResult | None = None
     evaluate: EvaluateResult | None = None
     deploy: DeployResult | None = None

@@ -58,6 +58,18 @@ class TrainResult(TypedDict):
     mlflow_run_id: str
 
 
+class PickResult(TypedDict):
+    """:func:`tasks.pick.pick_task`: the checkpoint kept (its iteration and row), every walked row and the run."""
+
+    checkpoint: str
+    iteration: int
+    rule: str
+    best: dict[str, Any]
+    rows: list[dict[str, Any]]
+    seconds: float
+    mlflow_run_id: str
+
+
 class PolicyEvaluation(TypedDict):
     """:func:`tasks.train.evaluate_task`: the average return, per-clip figures (``clip.<name>.<figure>``) and run."""
 

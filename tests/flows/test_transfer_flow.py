@@ -22,7 +22,7 @@ def test_second_run_is_all_cache_hits_and_refresh_reruns():
 
     first = transfer_flow("quick", TINY_TRANSFER)
     assert [r["stage"] for r in first["stages"]] == ["robots", "source", "retarget", "ablation", "bo", "train",
-                                                     "register", "evaluate", "deploy"]
+                                                     "pick", "register", "evaluate", "deploy"]
     assert first["registered"]["alias"] == "candidate"
     c = client()
     parent = c.get_run(first["parent_run_id"])
@@ -45,13 +45,54 @@ def test_second_run_is_all_cache_hits_and_refresh_reruns():
     again = transfer_flow("quick", TINY_TRANSFER)
     assert all(r["cached"] for r in again["stages"] if not r["skipped"]), again["stages"]
     # transfer.optimise is off in quick, and no robot agent is asked for
-    assert [r["stage"] for r in again["stages"] if r["skipped"]] == ["bo", "deploy"]
+    assert [r["stage"] for r in again["stages"] if r["skipped"]] == ["bo", "pick", "deploy"]
     assert again["registered"]["version"] == first["registered"]["version"]  # no new registry version
     children = client().search_runs([client().get_run(again["parent_run_id"]).info.experiment_id],
                                     f"tags.mlflow.parentRunId = '{again['parent_run_id']}'")
     assert {r.data.tags["cached"] for r in children} == {"true"}  # cached stages still show under the parent
     refreshed = transfer_flow("quick", [*TINY_TRANSFER, "transfer.register_policy=false"], refresh=["robots"])
     assert not _stages(refreshed)["robots"]["cached"]
+
+
+def test_pick_stage_walks_the_checkpoints_and_registers_the_best():
+    from flows.transfer import transfer_flow
+    from tiangou.evaluate.pick import rank_key
+
+    picking = [*TINY_TRANSFER, "transfer.ablation=false", "transfer.pick.enabled=true", "transfer.pick.every=1",
+               "transfer.pick.cross_check=[mujoco]"]
+    first = transfer_flow("quick", picking, until="evaluate")
+    rows = _stages(first)
+    assert not rows["pick"]["skipped"] and not rows["pick"]["cached"]
+    c = client()
+    kids = c.search_runs([c.get_run(first["parent_run_id"]).info.experiment_id],
+                         f"tags.mlflow.parentRunId = '{first['parent_run_id']}'")
+    by_stage = {r.data.tags.get("stage"): r for r in kids}
+    pick_run = by_stage["pick"]
+    picked = pick_run.data.tags["pick.checkpoint"]
+    run_dir = Path(picked).parent
+    walked = sorted(int(p.stem[len("model_"):]) for p in run_dir.glob("model_*.pt") if p.stem[len("model_"):].isdigit())
+    assert rows["pick"]["metrics"]["walked"] == len(walked) >= 2  # every checkpoint of the run, every=1
+    # the table of every walk, in PyBullet and in MuJoCo, and the pick is its best by the all_sims rule
+    table = c.download_artifacts(pick_run.info.run_id, "pick/checkpoints.csv")
+    import pandas as pd
+
+    df = pd.read_csv(table)
+    assert list(df["iteration"]) == walked and {"survival", "tracking_error", "mujoco.survival",
+                                                  "mujoco.tracking_error", "forward"} <= set(df.columns)
+    best = max(df.to_dict("records"), key=rank_key("all_sims"))
+    assert int(pick_run.data.tags["pick.iteration"]) == best["iteration"]
+    assert picked == str(run_dir / f"model_{best['iteration']}.pt")
+    history = c.get_metric_history(pick_run.info.run_id, "pick.mujoco.tracking_error")
+    assert sorted(m.step for m in history) == walked
+    # the register stage exported the picked checkpoint, and the evaluate stage evaluated it
+    export = [r for r in kids if r.data.tags.get("stage") == "export"]
+    assert export and export[0].data.tags["checkpoint"] == picked
+    env_eval = [r for r in c.search_runs([pick_run.info.experiment_id],
+                                         f"tags.stage = 'evaluate' and tags.checkpoint = '{picked}'")]
+    assert env_eval, "the evaluate stage did not evaluate the picked checkpoint"
+    # a second run reads the pick from the cache
+    again = _stages(transfer_flow("quick", picking, until="pick"))
+    assert again["pick"]["cached"] and again["pick"]["metrics"]["picked"] == rows["pick"]["metrics"]["picked"]
 
 
 def test_unknown_stage_is_a_clear_error():

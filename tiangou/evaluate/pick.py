@@ -1,0 +1,224 @@
+"""Pick a training run's checkpoint by walking it through the robot agent (beyond the paper).
+
+The env's evaluation (nominal episodes from reference state initialisation) does not see what the agent does:
+a start from the stand pose, the leash, the joystick's switches. On the command clips the agent's walks change a
+lot from one checkpoint to the next (at 20-iteration spacing a checkpoint that tracks all four segments sits
+beside one that stands still under "forward"), so the last checkpoint, or the best by training return, is a
+poor pick. This module bundles every ``every``-th checkpoint, walks the paper's joystick sequence only (Go1,
+mobility, robustness and videos off) in ``evaluate.backend`` and in the ``cross_check`` simulators, and picks one
+by ``rule``:
+
+- ``champion``: survival over the sequence, then tracking error, in ``evaluate.backend`` (the rule that moves
+  the ``champion`` alias: :func:`tiangou.evaluate.metrics.better`);
+- ``tracked``: the number of segments tracked within ``evaluate.tolerance`` first, then as ``champion``;
+- ``all_sims``: the worst simulator's survival, then the worst simulator's tracking error (a checkpoint that
+  walks in one simulator only loses);
+- ``load``: the loaded walk's survival and peak speed first (needs ``evaluate.mobility.enabled``).
+
+A checkpoint that fails to bundle or walk is a row with its error, never the pick.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import Field, model_validator
+
+from tiangou.config import Section
+from tiangou.errors import ConfigError
+from tiangou.evaluate.config import EVAL_BACKENDS, EvalBackend, EvaluateConfig
+
+PickRule = Literal["champion", "tracked", "all_sims", "load"]
+PICK_RULES: tuple[str, ...] = ("champion", "tracked", "all_sims", "load")
+#: :func:`sequence_only` as ``--set`` overrides of the evaluate section (``tools/pick_checkpoint.py``)
+SEQUENCE_ONLY = ["evaluate.go1=false", "evaluate.mobility.enabled=false", "evaluate.robustness.enabled=false",
+                 "evaluate.cross_check=[]", "evaluate.video.enabled=false"]
+
+
+class PickConfig(Section):
+    """Which checkpoints of the final training are walked through the agent, and which one is kept."""
+
+    enabled: bool = Field(False, description=(
+        "Walk the final training's checkpoints through the robot agent and register the best one instead of "
+        "the last (beyond the paper, whose final policy is the last checkpoint)."))
+    every: int = Field(100, ge=1, description=(
+        "Walk every every-th iteration's checkpoint (model_<it>.pt with it % every == 0; the last always). "
+        "Checkpoints exist every train.save_interval iterations, so use a multiple of it."))
+    start: int = Field(0, ge=0, description="First iteration walked (the early ones do not walk).")
+    rule: PickRule = Field("all_sims", description=(
+        "champion: survival, then tracking error, in evaluate.backend; tracked: segments tracked first; "
+        "all_sims: the worst simulator's survival, then its tracking error; load: the 40 kg walk first."))
+    cross_check: list[EvalBackend] = Field(
+        default_factory=lambda: list[EvalBackend](["mujoco"]),
+        description="Simulators the sequence is walked in besides evaluate.backend ([] for that one only).")
+
+    @model_validator(mode="after")
+    def _rule_needs(self) -> PickConfig:
+        if self.rule == "all_sims" and not self.cross_check:
+            raise ValueError("rule all_sims needs at least one cross_check simulator (or rule: champion)")
+        return self
+
+
+def checkpoints(run_dir: str | Path, every: int = 1, start: int = 0, only: list[int] | None = None
+                ) -> list[tuple[int, Path]]:
+    """``model_<it>.pt`` in ``run_dir``, by iteration: those in ``only``, else every ``every``-th from ``start``
+    (the last one always)."""
+    run_dir = Path(run_dir)
+    found = sorted((int(m.group(1)), p) for p in run_dir.glob("model_*.pt")
+                   if (m := re.fullmatch(r"model_(\d+)\.pt", p.name)))
+    if not found:
+        raise ConfigError(f"{run_dir}: no model_<iteration>.pt checkpoints")
+    if only:
+        have = dict(found)
+        missing = [i for i in only if i not in have]
+        if missing:
+            raise ConfigError(f"{run_dir}: no checkpoint for iteration(s) {missing}; found {[i for i, _ in found]}")
+        return [(i, have[i]) for i in only]
+    picked = [(i, p) for i, p in found if i >= start and (every <= 1 or i % every == 0)]
+    if found[-1] not in picked:
+        picked.append(found[-1])
+    return picked
+
+
+def sequence_only(ecfg: EvaluateConfig, cross_check: Sequence[str] | None = None) -> EvaluateConfig:
+    """``ecfg`` reduced to the joystick sequence walked through the agent: Go1, mobility, robustness and videos
+    off; the sequence walked again in ``cross_check`` (None: none)."""
+    return ecfg.model_copy(deep=True, update={
+        "go1": False, "cross_check": list(cross_check or []),
+        "mobility": ecfg.mobility.model_copy(update={"enabled": False}),
+        "robustness": ecfg.robustness.model_copy(update={"enabled": False}),
+        "video": ecfg.video.model_copy(update={"enabled": False})})
+
+
+def row_of(it: int, ev: Any) -> dict[str, Any]:
+    """One table row from an :class:`~tiangou.evaluate.suite.Evaluation` of the sequence."""
+    import pandas as pd
+
+    tab = ev.tables["tracking"]
+    tab = tab[tab["robot"] == "tiangou"]
+    row: dict[str, Any] = {"iteration": it, "survival": float(ev.key["survival"]),
+                           "tracking_error": float(ev.key["tracking_error"]),
+                           "tracked": int(tab["tracked"].astype(bool).sum()), "segments": len(tab)}
+    for _, r in tab.iterrows():
+        row[str(r["segment"])] = float(r["achieved"]) if pd.notna(r["achieved"]) else float("nan")
+    s2s = ev.tables.get("sim_to_sim")
+    if s2s is not None:  # the sequence walked in the cross-check simulators too
+        for _, r in s2s[s2s["role"] != "evaluation"].iterrows():
+            row[f"{r['simulator']}.survival"] = float(r["survival"])
+            row[f"{r['simulator']}.tracking_error"] = float(r["tracking_error"])
+    mob = ev.tables.get("mobility")
+    if mob is not None:  # evaluate.mobility.enabled: the Fig. 16-17 walks (40 kg) too
+        for _, r in mob.iterrows():
+            row[f"{r['walk']}.survival"] = float(r["survival"])
+            if "peak_mps" in r and pd.notna(r["peak_mps"]):
+                row[f"{r['walk']}.peak_mps"] = float(r["peak_mps"])
+    return row
+
+
+def _worst(row: dict[str, Any]) -> tuple[float, float]:
+    """(lowest survival, highest tracking error) over the simulators of a row."""
+    sims = [f"{b}." for b in EVAL_BACKENDS]
+    surv = [row["survival"], *[row[s + "survival"] for s in sims if s + "survival" in row]]
+    err = [row["tracking_error"], *[row[s + "tracking_error"] for s in sims if s + "tracking_error" in row]]
+    err = [e if e == e else math.inf for e in err]
+    return min(surv), max(err)
+
+
+def rank_key(rule: str) -> Callable[[dict[str, Any]], tuple]:
+    """Sort key (higher is better) for a row under ``rule``."""
+    if rule not in PICK_RULES:
+        raise ConfigError(f"pick rule {rule!r}: expected one of {', '.join(PICK_RULES)}")
+
+    def key(r: dict[str, Any]) -> tuple:
+        if "error" in r:
+            return (-1, -1.0, -math.inf, -math.inf)
+        if rule == "tracked":
+            return (r["tracked"], r["survival"], -r["tracking_error"], 0)
+        if rule == "load":
+            return (r.get("load.survival", 0.0), r["survival"], r.get("load.peak_mps", 0.0), -r["tracking_error"])
+        if rule == "all_sims":
+            surv, err = _worst(r)
+            return (surv, -err, r["survival"], -r["tracking_error"])
+        return (r["survival"], -r["tracking_error"], 0, 0)
+    return key
+
+
+@dataclass
+class PickOutcome:
+    rows: list[dict[str, Any]]
+    best: dict[str, Any]
+    rule: str
+    checkpoint: Path
+    bundle: Path
+    seconds: float
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def iteration(self) -> int:
+        return int(self.best["iteration"])
+
+
+def pick_checkpoint(candidates: list[tuple[int, Path]], walk: Callable[[int, Path, Path], tuple[Path, Any]],
+                    work_dir: str | Path, rule: str = "champion",
+                    on_row: Callable[[dict[str, Any]], None] | None = None) -> PickOutcome:
+    """Walk each ``(iteration, checkpoint)`` and return the table and the best by ``rule``.
+
+    ``walk(iteration, checkpoint, out_dir) -> (bundle path, Evaluation)`` bundles and walks one checkpoint
+    (:func:`walk_checkpoint`); an exception there is the row's ``error``. ``on_row`` sees each row as it is made.
+    Raises :class:`ConfigError` when no checkpoint could be walked."""
+    key = rank_key(rule)
+    if not candidates:
+        raise ConfigError("no checkpoints to walk")
+    work_dir = Path(work_dir)
+    rows: list[dict[str, Any]] = []
+    bundles: dict[int, Path] = {}
+    paths = dict(candidates)
+    start = time.perf_counter()
+    for it, path in candidates:
+        t0 = time.perf_counter()
+        try:
+            bundle, ev = walk(it, path, work_dir / str(it))
+            row = row_of(it, ev)
+            bundles[it] = bundle
+        except Exception as exc:  # a broken checkpoint is a row, not the end of the table
+            row = {"iteration": it, "error": f"{type(exc).__name__}: {exc}"}
+        row["wall_s"] = round(time.perf_counter() - t0, 1)
+        rows.append(row)
+        if on_row:
+            on_row(row)
+    ok = [r for r in rows if "error" not in r]
+    if not ok:
+        raise ConfigError("no checkpoint could be walked: " + "; ".join(f"{r['iteration']}: {r['error']}" for r in rows))
+    best = max(ok, key=key)
+    it = int(best["iteration"])
+    return PickOutcome(rows=rows, best=best, rule=rule, checkpoint=paths[it], bundle=bundles[it],
+                       seconds=time.perf_counter() - start)
+
+
+def walk_checkpoint(checkpoint: str | Path, ppo: Any, env: Any, clip_paths: list[str] | list[Path],
+                    sections: Any, out_dir: str | Path) -> tuple[Path, Any]:
+    """Bundle ``checkpoint`` (as the register stage does) into ``out_dir`` and walk it under ``sections``
+    (``evaluate``, ``deploy``, ``gaits``; :func:`sequence_only` for the sequence alone)."""
+    from tiangou.deploy.bundle import bundle_checkpoint
+    from tiangou.evaluate.suite import evaluate_bundle
+
+    _, bundle = bundle_checkpoint(checkpoint, ppo, env, clip_paths, out_dir)
+    zp = Path(bundle["path"])
+    return zp, evaluate_bundle(zp.read_bytes(), sections)
+
+
+def describe(best: dict[str, Any]) -> str:
+    """One line on a picked row."""
+    text = (f"iteration {best['iteration']}: survival {best['survival']:.3f}, tracking error "
+            f"{best['tracking_error']:.3f}, {best['tracked']}/{best['segments']} segments tracked")
+    for k, v in best.items():
+        if k.endswith(".tracking_error"):
+            sim = k.split(".")[0]
+            text += f"; {sim} survival {best.get(sim + '.survival', float('nan')):.3f}, tracking error {v:.3f}"
+    return text
