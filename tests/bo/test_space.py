@@ -39,3 +39,19 @@ def test_encodings_normalised_log_and_categorical(paper_space):
     act = paper_space.factor("activation").encoding()
     d = ((act[:, None] - act[None]) ** 2).sum(-1)
     assert np.allclose(d[~np.eye(3, dtype=bool)], 2.0)  # every pair equally far apart
+
+
+def test_command_space_is_the_papers_with_gamma_held_at_a_2s_horizon(paper_space):
+    from tiangou.bo.space import SearchSpace
+    from tiangou.paths import conf_dir
+
+    space = SearchSpace.from_yaml(conf_dir() / "search_space_command.yaml")
+    assert space.size == 64512 // 4 == 16128
+    assert space.factor("gamma").values == [0.99]
+    for f in paper_space.factors:
+        if f.name != "gamma":
+            assert space.factor(f.name).values == f.values and space.factor(f.name).kind == f.kind, f.name
+    # a one-level factor encodes as a constant: it takes no part in the GP's distances
+    enc = space.encode(np.arange(space.size)[:50])
+    assert enc.shape[0] == 50 and np.isfinite(enc).all()
+    assert space.config(0)["gamma"] == 0.99 and space.baseline_levels()["gamma"] == 0
