@@ -25,7 +25,7 @@ class RunConfig(Section):
 
 
 class TransferConfig(Section):
-    """Choices of the end-to-end transfer flow (source → retarget → ablation → BO → train → register → evaluate → deploy)."""
+    """Choices of the end-to-end transfer flow (source → retarget → ablation → BO → train → pick → register → evaluate → deploy)."""
 
     source: str = Field("mpc", description="'mpc': simulate the Go1 under MPC; else a Go1 log file to ingest.")
     train_gaits: list[str] = Field(default_factory=lambda: ["Trot"], description="Gaits whose retargeted clips train the policy.")
