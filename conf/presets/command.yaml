@@ -8,8 +8,12 @@ transfer:
   train_gaits: [Stand, Trot, Backward Trot, Turn Left, Turn Right]
   ablation: false
   ppo_from: bo         # the paper's pipeline: BO on the command clips first, then the final training with its h*
+  pick: {enabled: true, every: 40, start: 200}   # walk every 40th checkpoint from 200 through the agent (PyBullet
+                       # and MuJoCo) and register the one whose worst simulator tracks best (beyond the paper)
 bo:                    # the study of the bo stage: resumed by rerunning the command (same configuration, same file)
-  study: command
+  study: command-min   # docs/bo-study-command-min.json is this study as it ran here (docs/bo.md)
+  space: search_space_command.yaml   # Tables I and II with gamma held at 0.99: a 2 s horizon (beyond the paper)
+  clip_reduce: min     # a trial scores by its worst clip, not the average that Stand rules (beyond the paper)
   trials: 20           # 6 Latin trials, then 14 by Thompson sampling in the trust region
   workers: 2           # two trials at once (a Dask LocalCluster of 2 single-threaded processes)
   env: {backend: mujoco}   # trials train and evaluate on MuJoCo (~2x PyBullet's training per CPU second); the final training on env.backend
@@ -38,4 +42,5 @@ env:
     payload_kg: [0.0, 40.0]                  # and a payload, capped where 4 legs carry it (docs/feasibility.md)
     payload_cap: feasible
     push: {enabled: true, interval_s: [3.0, 6.0], max_velocity: 0.3}
+ppo: {gamma: 0.99}     # the final training's horizon, as the study's space holds it
 train: {num_envs: 64, workers: 2, total_env_steps: 1500000, save_interval: 20, eval_episodes: 10}
