@@ -24,9 +24,9 @@ import math
 import re
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Literal
 
 from pydantic import Field, model_validator
 
@@ -34,7 +34,14 @@ from tiangou.config import Section
 from tiangou.errors import ConfigError
 from tiangou.evaluate.config import EVAL_BACKENDS, EvalBackend, EvaluateConfig
 
+if TYPE_CHECKING:
+    from tiangou.evaluate.suite import Evaluation, EvaluationSections
+    from tiangou.learn.config import PPOConfig
+    from tiangou.sim.config import EnvConfig
+
 PickRule = Literal["champion", "tracked", "all_sims", "load"]
+#: one walked checkpoint: its iteration, figures (floats), counts, or the error it failed with
+Row = dict[str, float | int | str]
 PICK_RULES: tuple[str, ...] = ("champion", "tracked", "all_sims", "load")
 #: :func:`sequence_only` as ``--set`` overrides of the evaluate section (``tools/pick_checkpoint.py``)
 SEQUENCE_ONLY = ["evaluate.go1=false", "evaluate.mobility.enabled=false", "evaluate.robustness.enabled=false",
@@ -96,13 +103,13 @@ def sequence_only(ecfg: EvaluateConfig, cross_check: Sequence[str] | None = None
         "video": ecfg.video.model_copy(update={"enabled": False})})
 
 
-def row_of(it: int, ev: Any) -> dict[str, Any]:
+def row_of(it: int, ev: Evaluation) -> Row:
     """One table row from an :class:`~tiangou.evaluate.suite.Evaluation` of the sequence."""
     import pandas as pd
 
     tab = ev.tables["tracking"]
     tab = tab[tab["robot"] == "tiangou"]
-    row: dict[str, Any] = {"iteration": it, "survival": float(ev.key["survival"]),
+    row: Row = {"iteration": it, "survival": float(ev.key["survival"]),
                            "tracking_error": float(ev.key["tracking_error"]),
                            "tracked": int(tab["tracked"].astype(bool).sum()), "segments": len(tab)}
     for _, r in tab.iterrows():
@@ -121,52 +128,57 @@ def row_of(it: int, ev: Any) -> dict[str, Any]:
     return row
 
 
-def _worst(row: dict[str, Any]) -> tuple[float, float]:
-    """(lowest survival, highest tracking error) over the simulators of a row."""
-    sims = [f"{b}." for b in EVAL_BACKENDS]
-    surv = [row["survival"], *[row[s + "survival"] for s in sims if s + "survival" in row]]
-    err = [row["tracking_error"], *[row[s + "tracking_error"] for s in sims if s + "tracking_error" in row]]
-    err = [e if e == e else math.inf for e in err]
+def _num(row: Row, key: str, default: float = 0.0) -> float:
+    """A figure of a row as a float (NaN, an error marker, reads as ``default``)."""
+    v = row.get(key, default)
+    return float(v) if isinstance(v, int | float) and v == v else default
+
+
+def _worst(row: Row) -> tuple[float, float]:
+    """(lowest survival, highest tracking error) over the simulators of a row (a missing error counts as inf)."""
+    prefixes = ["", *[f"{b}." for b in EVAL_BACKENDS]]
+    surv = [_num(row, p + "survival") for p in prefixes if p + "survival" in row]
+    err = [_num(row, p + "tracking_error", math.inf) for p in prefixes if p + "tracking_error" in row]
     return min(surv), max(err)
 
 
-def rank_key(rule: str) -> Callable[[dict[str, Any]], tuple]:
+def rank_key(rule: str) -> Callable[[Row], tuple[float, ...]]:
     """Sort key (higher is better) for a row under ``rule``."""
     if rule not in PICK_RULES:
         raise ConfigError(f"pick rule {rule!r}: expected one of {', '.join(PICK_RULES)}")
 
-    def key(r: dict[str, Any]) -> tuple:
+    def key(r: Row) -> tuple[float, ...]:
         if "error" in r:
-            return (-1, -1.0, -math.inf, -math.inf)
+            return (-1.0, -1.0, -math.inf, -math.inf)
+        surv, err = _num(r, "survival"), _num(r, "tracking_error", math.inf)
         if rule == "tracked":
-            return (r["tracked"], r["survival"], -r["tracking_error"], 0)
+            return (_num(r, "tracked"), surv, -err, 0.0)
         if rule == "load":
-            return (r.get("load.survival", 0.0), r["survival"], r.get("load.peak_mps", 0.0), -r["tracking_error"])
+            return (_num(r, "load.survival"), surv, _num(r, "load.peak_mps"), -err)
         if rule == "all_sims":
-            surv, err = _worst(r)
-            return (surv, -err, r["survival"], -r["tracking_error"])
-        return (r["survival"], -r["tracking_error"], 0, 0)
+            worst_surv, worst_err = _worst(r)
+            return (worst_surv, -worst_err, surv, -err)
+        return (surv, -err, 0.0, 0.0)
     return key
 
 
 @dataclass
 class PickOutcome:
-    rows: list[dict[str, Any]]
-    best: dict[str, Any]
+    rows: list[Row]
+    best: Row
     rule: str
     checkpoint: Path
     bundle: Path
     seconds: float
-    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def iteration(self) -> int:
         return int(self.best["iteration"])
 
 
-def pick_checkpoint(candidates: list[tuple[int, Path]], walk: Callable[[int, Path, Path], tuple[Path, Any]],
+def pick_checkpoint(candidates: list[tuple[int, Path]], walk: Callable[[int, Path, Path], tuple[Path, Evaluation]],
                     work_dir: str | Path, rule: str = "champion",
-                    on_row: Callable[[dict[str, Any]], None] | None = None) -> PickOutcome:
+                    on_row: Callable[[Row], None] | None = None) -> PickOutcome:
     """Walk each ``(iteration, checkpoint)`` and return the table and the best by ``rule``.
 
     ``walk(iteration, checkpoint, out_dir) -> (bundle path, Evaluation)`` bundles and walks one checkpoint
@@ -176,7 +188,7 @@ def pick_checkpoint(candidates: list[tuple[int, Path]], walk: Callable[[int, Pat
     if not candidates:
         raise ConfigError("no checkpoints to walk")
     work_dir = Path(work_dir)
-    rows: list[dict[str, Any]] = []
+    rows: list[Row] = []
     bundles: dict[int, Path] = {}
     paths = dict(candidates)
     start = time.perf_counter()
@@ -201,8 +213,8 @@ def pick_checkpoint(candidates: list[tuple[int, Path]], walk: Callable[[int, Pat
                        seconds=time.perf_counter() - start)
 
 
-def walk_checkpoint(checkpoint: str | Path, ppo: Any, env: Any, clip_paths: list[str] | list[Path],
-                    sections: Any, out_dir: str | Path) -> tuple[Path, Any]:
+def walk_checkpoint(checkpoint: str | Path, ppo: PPOConfig, env: EnvConfig, clip_paths: Sequence[str | Path],
+                    sections: EvaluationSections, out_dir: str | Path) -> tuple[Path, Evaluation]:
     """Bundle ``checkpoint`` (as the register stage does) into ``out_dir`` and walk it under ``sections``
     (``evaluate``, ``deploy``, ``gaits``; :func:`sequence_only` for the sequence alone)."""
     from tiangou.deploy.bundle import bundle_checkpoint
@@ -213,7 +225,7 @@ def walk_checkpoint(checkpoint: str | Path, ppo: Any, env: Any, clip_paths: list
     return zp, evaluate_bundle(zp.read_bytes(), sections)
 
 
-def describe(best: dict[str, Any]) -> str:
+def describe(best: Row) -> str:
     """One line on a picked row."""
     text = (f"iteration {best['iteration']}: survival {best['survival']:.3f}, tracking error "
             f"{best['tracking_error']:.3f}, {best['tracked']}/{best['segments']} segments tracked")
