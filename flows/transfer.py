@@ -214,8 +214,6 @@ def _final_checkpoint(st: TransferState) -> str:
 
 
 def _pick(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
-    from pathlib import Path
-
     from tasks.pick import pick_task
     from tiangou.evaluate.pick import checkpoints, describe
 
@@ -225,7 +223,7 @@ def _pick(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
                             skipped=True)
     ts = _train_sections(cfg, st)
     trained = st.need(st.train, "train")
-    found = checkpoints(Path(trained["checkpoint"]).parent, pc.every, pc.start)
+    found = checkpoints(trained["log_dir"], pc.every, pc.start)
     out = run_stage("pick", pick_task, checkpoints=[p for _, p in found], iterations=[i for i, _ in found],
                     ppo=ts.ppo, env=ts.env, clip_paths=ts.clips, pick=pc, evaluate=cfg.evaluate, deploy=cfg.deploy,
                     gaits=cfg.gaits, _experiment=st.experiment, _parent_run_id=st.parent_run_id, **mode)

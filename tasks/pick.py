@@ -37,26 +37,19 @@ def pick_task(checkpoints: list[Path], iterations: list[int], ppo: PPOConfig, en
     p, e, pc = section_of(PPOConfig, ppo), section_of(EnvConfig, env), section_of(PickConfig, pick)
     sections = EvaluationSections(evaluate=sequence_only(section_of(EvaluateConfig, evaluate), pc.cross_check),
                                   deploy=section_of(DeployConfig, deploy), gaits=section_of(GaitsConfig, gaits))
-    if len(checkpoints) != len(iterations):
-        raise ValueError(f"pick: {len(checkpoints)} checkpoints but {len(iterations)} iterations")
     with tracked_run(_experiment, "pick", parent_run_id=_parent_run_id,
                      tags={"stage": "pick", "pick.rule": pc.rule, "pick.walked": len(checkpoints)}) as run:
         def on_row(row: dict[str, Any]) -> None:
             if "error" in row:
                 return
             run.log_metrics({f"pick.{k}": float(v) for k, v in row.items()
-                             if k == "survival" or k.endswith("survival") or k.endswith("tracking_error")
-                             or k == "tracked"}, step=int(row["iteration"]))
+                             if k == "tracked" or k.endswith(("survival", "tracking_error"))}, step=int(row["iteration"]))
 
         with tempfile.TemporaryDirectory(prefix="pick_") as work:
             out = pick_checkpoint(list(zip(iterations, [Path(c) for c in checkpoints], strict=True)),
                                   lambda it, path, d: walk_checkpoint(path, p, e, clip_paths, sections, d),
                                   work, pc.rule, on_row=on_row)
-        table = pd.DataFrame(out.rows)
-        with tempfile.TemporaryDirectory(prefix="pick_table_") as d:
-            path = Path(d) / "checkpoints.csv"
-            table.to_csv(path, index=False)
-            run.log_artifact(path, "pick")
+        run.log_text(pd.DataFrame(out.rows).to_csv(index=False), "pick/checkpoints.csv")
         run.set_tags({"pick.iteration": out.iteration, "pick.checkpoint": str(out.checkpoint),
                       "pick.best": describe(out.best)})
         run.log_metrics({"pick.seconds": out.seconds})

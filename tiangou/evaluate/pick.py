@@ -44,8 +44,9 @@ PickRule = Literal["champion", "tracked", "all_sims", "load"]
 Row = dict[str, float | int | str]
 PICK_RULES: tuple[str, ...] = ("champion", "tracked", "all_sims", "load")
 #: :func:`sequence_only` as ``--set`` overrides of the evaluate section (``tools/pick_checkpoint.py``)
-SEQUENCE_ONLY = ["evaluate.go1=false", "evaluate.mobility.enabled=false", "evaluate.robustness.enabled=false",
-                 "evaluate.cross_check=[]", "evaluate.video.enabled=false"]
+#: the evaluate subsections :func:`sequence_only` turns off (with Go1 and the cross-check)
+_OFF = ("mobility", "robustness", "video")
+SEQUENCE_ONLY = ["evaluate.go1=false", "evaluate.cross_check=[]", *[f"evaluate.{k}.enabled=false" for k in _OFF]]
 
 
 class PickConfig(Section):
@@ -96,11 +97,8 @@ def checkpoints(run_dir: str | Path, every: int = 1, start: int = 0, only: list[
 def sequence_only(ecfg: EvaluateConfig, cross_check: Sequence[str] | None = None) -> EvaluateConfig:
     """``ecfg`` reduced to the joystick sequence walked through the agent: Go1, mobility, robustness and videos
     off; the sequence walked again in ``cross_check`` (None: none)."""
-    return ecfg.model_copy(deep=True, update={
-        "go1": False, "cross_check": list(cross_check or []),
-        "mobility": ecfg.mobility.model_copy(update={"enabled": False}),
-        "robustness": ecfg.robustness.model_copy(update={"enabled": False}),
-        "video": ecfg.video.model_copy(update={"enabled": False})})
+    off = {k: getattr(ecfg, k).model_copy(update={"enabled": False}) for k in _OFF}
+    return ecfg.model_copy(deep=True, update={"go1": False, "cross_check": list(cross_check or []), **off})
 
 
 def row_of(it: int, ev: Evaluation) -> Row:
