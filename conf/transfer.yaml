@@ -7,6 +7,8 @@ ablation: true         # the 6 gaits x 7 variants ablation of retarget.ablation
 ppo_from: baseline     # the final training's PPO configuration: baseline (the ppo section) | bo (run or resume the
                        # bo section's study on the training clips, train its h*) | study:<name-or-path> (h* of a
                        # finished study under <state>/bo/, no trials run)
+bo_gaits: null         # the gaits whose clips the bo stage's trials train on, a subset of train_gaits (null: all);
+                       # beyond the paper (docs/training.md)
 ppo_keep: []           # ppo fields the final training keeps from the ppo section over h* (beyond the paper),
                        # e.g. [gamma] with ppo.gamma=0.99; recorded as the ppo.kept tag
 optimise: false        # the older switch for ppo_from: bo

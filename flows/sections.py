@@ -7,7 +7,7 @@ adds these, and ``flows/__init__.py`` calls it, so any import of :mod:`flows` (t
 
 from __future__ import annotations
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from tiangou.config import Config, Section, register_section
 from tiangou.evaluate.pick import PickConfig
@@ -37,6 +37,12 @@ class TransferConfig(Section):
         "the final training takes its best configuration h* (highest posterior mean); study:<name-or-path>: h* of a "
         "study already run, read from its file (<state>/bo/<name>-<hash>.json by study name, or a path), no trial "
         "run. The source is recorded on the train stage's run and the flow's run (ppo.source* and hstar.* tags)."))
+    bo_gaits: list[str] | None = Field(None, description=(
+        "Gaits whose retargeted clips the bo stage's trials train and are evaluated on, a subset of train_gaits "
+        "(null: all of them, as the paper's BO on its training data). Beyond the paper: a study on a clip that a "
+        "trial's short budget can learn (e.g. [Trot]) tells configurations apart where one over every clip at "
+        "the same budget cannot (docs/training.md). The final training always takes every train_gaits clip. "
+        "Recorded as the bo.gaits tag."))
     ppo_keep: list[str] = Field(default_factory=list, description=(
         "PPO fields (of the ppo section) that the final training keeps as the ppo section has them instead of "
         "taking h*'s value, with ppo_from bo or study:<ref>. Beyond the paper, whose final training takes h* "
@@ -62,6 +68,19 @@ class TransferConfig(Section):
         if v in ("baseline", "bo") or (v.startswith("study:") and v[len("study:"):].strip()):
             return v
         raise ValueError("expected baseline, bo or study:<name-or-path>")
+
+    @model_validator(mode="after")
+    def _bo_gaits_are_training_gaits(self) -> TransferConfig:
+        if self.bo_gaits is not None:
+            if not self.bo_gaits:
+                raise ValueError("bo_gaits: expected null (every train_gaits clip) or at least one gait")
+            stray = [g for g in self.bo_gaits if g not in self.train_gaits]
+            if stray:
+                raise ValueError(f"bo_gaits: {', '.join(stray)} not in train_gaits ({', '.join(self.train_gaits)}); "
+                                 "the study's clips are a subset of the training clips")
+            if len(set(self.bo_gaits)) != len(self.bo_gaits):
+                raise ValueError(f"bo_gaits: a gait named twice in {self.bo_gaits}")
+        return self
 
     @field_validator("ppo_keep")
     @classmethod

@@ -8,7 +8,7 @@ from typing import Any
 
 from flows.sections import transfer_of
 from flows.stage_runner import StageOutcome, close_stage
-from flows.transfer_state import BoResult, StageMode, StudyBest, TransferState
+from flows.transfer_state import BoResult, RetargetResult, StageMode, StudyBest, TransferState
 from tasks.tracking import stage_run
 from tiangou.config import Config
 from tiangou.errors import ConfigError
@@ -61,6 +61,18 @@ def set_override(key: str, value: Any) -> str:
     return f"{key}={json.dumps(value)}"
 
 
+def study_clips(retarget: RetargetResult, gaits: list[str] | None) -> list[str]:
+    """The clips the bo stage's trials train on: the retarget stage's clips of ``gaits`` in that order (None: all)."""
+    if gaits is None:
+        return list(retarget["clips"])
+    by_gait = {row["gait"]: row["clip"] for row in retarget["rows"]}
+    missing = [g for g in gaits if g not in by_gait]
+    if missing:
+        raise ConfigError(f"transfer.bo_gaits: no retargeted clip of {', '.join(missing)} "
+                          f"(the retarget stage made {', '.join(by_gait) or 'none'})")
+    return [by_gait[g] for g in gaits]
+
+
 def bo_stage(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
     """The PPO configuration of the final training (``transfer.ppo_from``): the baseline, the best of the study
     this stage runs or resumes (``bo``), or the best of a study already run (``study:<ref>``)."""
@@ -84,7 +96,7 @@ def bo_stage(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
         raise ConfigError(f"transfer.optimise=true and transfer.ppo_from={tr.ppo_from} contradict each other: "
                           f"set one (ppo_from: bo runs the study, study:<ref> reads one)")
     start = time.perf_counter()
-    clips = st.need(st.retarget, "retarget")["clips"]
+    clips = study_clips(st.need(st.retarget, "retarget"), tr.bo_gaits)
     bo_overrides = [*st.overrides, set_override("train.clips", clips), "bo.retrain_best=false"]
     summary: dict[str, Any] | None = None
     if source == "study":
@@ -105,6 +117,8 @@ def bo_stage(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
         raise ConfigError(f"transfer.ppo_from={tr.ppo_from}: {exc}{hint}") from None
     sets = retrain_overrides({k: v for k, v in best["ppo"].items() if k not in tr.ppo_keep})
     st.ppo_source = tags = source_tags(source, best) | kept_tags(cfg, tr.ppo_keep)
+    if source == "bo" and tr.bo_gaits is not None:
+        tags["bo.gaits"] = ", ".join(tr.bo_gaits)
     parent.set_tags(tags)
     if summary is not None:  # the study's run is this stage's run
         TrackedRun(summary["parent_run_id"]).set_tags(tags)
