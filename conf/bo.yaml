@@ -53,6 +53,8 @@ cost: none                     # none: a trial trains train.total_env_steps, its
                                # wall_budget: a trial trains for wall_budget_s wall-clock seconds instead, then is evaluated
                                # per_second: value = (average return - the untrained policy's) / the PPO loop's wall seconds
 wall_budget_s: 300.0           # cost wall_budget only: training seconds per trial
+hstar: grid                    # where h* is looked for: grid (every candidate, Algorithm 2 step 8) | trials (only the
+                               # configurations completed trials ran; beyond the paper). Not part of the study's file
 clip_reduce: mean              # mean: a trial's value is the average return over its evaluation episodes (the paper's y)
                                # min: the lowest of the clips' average returns (beyond the paper; not with per_second)
 # At their defaults env, cost, wall_budget_s and clip_reduce leave the study's file name as it was before they existed.

@@ -31,6 +31,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, cast
 
+import numpy as np
 from prefect import flow
 from prefect.futures import as_completed
 
@@ -44,7 +45,7 @@ from tiangou.errors import ConfigError, DataError
 from tiangou.paths import conf_dir, state_dir
 
 #: bo keys that do not change what a study is (so changing them continues the same study)
-RUN_ONLY_KEYS = ("trials", "workers", "dask_address", "resume", "retrain_best")
+RUN_ONLY_KEYS = ("trials", "workers", "dask_address", "resume", "retrain_best", "hstar")
 #: bo keys that change what a trial does, hashed through the trial settings (:func:`trial_settings`) instead of
 #: the ``bo`` section: there they appear only when they do something (``bo.env`` merged into ``env``, ``cost``
 #: only when it is not ``none``), so a study made before they existed keeps its file name
@@ -138,11 +139,11 @@ def find_study(ref: str) -> Path:
     return mine[0]
 
 
-def study_best(path: Path) -> StudyBest:
+def study_best(path: Path, among: str = "grid") -> StudyBest:
     """What the final training takes from the study at ``path``: h* (the highest posterior mean, as the study's
     summary reports it) as PPO fields, and where it came from: the study's name and file, the completed trial
     that observed h* (the best of them when it ran more than once; None when h* was never run) and its value,
-    h*'s posterior mean, the trial counts.
+    h*'s posterior mean, the trial counts. ``among``: where h* is looked for (``bo.hstar``, :meth:`Study.best_index`).
 
     :class:`ConfigError` naming the study when the file cannot be read or has no completed trial.
     """
@@ -156,7 +157,7 @@ def study_best(path: Path) -> StudyBest:
         raise ConfigError(f"study {name!r} ({path}) has no completed trial ({len(study.trials)} trials: "
                           f"{len(study.failed())} failed, {len(study.pending())} pending), so it has no best "
                           f"configuration")
-    index = study.best_index()
+    index = study.best_index(among)
     best = study.space.config(index)
     runs = [t for t in study.completed() if t.index == index]
     trial = max(runs, key=lambda t: cast(float, t.value)) if runs else None  # a complete trial has a value
@@ -323,11 +324,12 @@ def _run_study(cfg: Any, preset: str | None, overrides: Sequence[str], study: St
                                    "complete": len(study.completed()), "failed": len(study.failed()),
                                    "trials": len(study.trials)}
         if study.completed():
-            table = study.posterior_table(1)[0]
-            summary |= {"best": study.best(), "best_posterior_mean": table["posterior_mean"],
-                        "best_posterior_sd": table["posterior_sd"],
+            index = study.best_index(bo.hstar)
+            summary |= {"best": study.space.config(index), "hstar": bo.hstar,
+                        "best_posterior_mean": float(study.gp.mean()[index]),
+                        "best_posterior_sd": float(np.sqrt(study.gp.variance(np.array([index]))[0])),
                         "best_observed": max(cast(float, t.value) for t in study.completed())}
-            parent.log_metrics({"best_posterior_mean": table["posterior_mean"],
+            parent.log_metrics({"best_posterior_mean": summary["best_posterior_mean"],
                                 "best_observed": summary["best_observed"]})
             parent.log_dict(summary["best"], "best_config.json")
         parent.log_metrics({"trials_complete": summary["complete"], "trials_failed": summary["failed"]})

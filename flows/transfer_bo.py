@@ -110,13 +110,14 @@ def bo_stage(cfg: Config, st: TransferState, mode: StageMode) -> StageOutcome:
         summary = run_bo(st.preset, bo_overrides, experiment=st.experiment, parent_run_id=st.parent_run_id)
         path = Path(summary["study_path"])
     try:
-        best = study_best(path)
+        best = study_best(path, cfg.bo.hstar)
     except ConfigError as exc:
         hint = (" (every trial failed or none ran: see the study's MLflow run)" if source == "bo" else
                 "; run it first (tiangou bo with its configuration, or transfer.ppo_from=bo)")
         raise ConfigError(f"transfer.ppo_from={tr.ppo_from}: {exc}{hint}") from None
     sets = retrain_overrides({k: v for k, v in best["ppo"].items() if k not in tr.ppo_keep})
     st.ppo_source = tags = source_tags(source, best) | kept_tags(cfg, tr.ppo_keep)
+    tags["hstar.among"] = cfg.bo.hstar
     if source == "bo" and tr.bo_gaits is not None:
         tags["bo.gaits"] = ", ".join(tr.bo_gaits)
     parent.set_tags(tags)

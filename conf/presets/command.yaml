@@ -17,6 +17,8 @@ bo:                    # the study of the bo stage: resumed by rerunning the com
   study: command-trot  # docs/bo-study-command-trot.json is this study as it ran here (docs/bo.md)
   space: search_space_command.yaml   # Tables I and II with gamma held at 0.99: a 2 s horizon (beyond the paper)
   clip_reduce: min     # a trial scores by its worst clip, not the average that Stand rules (beyond the paper)
+  hstar: trials        # h*: the highest posterior mean among the configurations trials ran, not an unvisited corner
+                       # of the grid the GP extrapolates to (beyond the paper; docs/bo.md)
   trials: 16           # 6 Latin trials, then 10 by Thompson sampling in the trust region
   workers: 2           # two trials at once (a Dask LocalCluster of 2 single-threaded processes)
   env: {backend: mujoco, start: {stand: 0.0}}   # trials train and evaluate on MuJoCo (~2x PyBullet's training per CPU

@@ -61,6 +61,11 @@ def _train_run(parent_run_id):
     return runs[0]
 
 
+def _clips(run):
+    """The clip paths a training run was given (its train.clips param)."""
+    return json.loads(run.data.params["train.clips"])
+
+
 def _assert_trained_on(run, best):
     """The run's ppo params are h*'s (the config the training was given)."""
     params = run.data.params
@@ -75,7 +80,8 @@ def test_command_pipeline_trains_the_studys_best_and_records_its_source():
     from tiangou.config import load_config
 
     cfg = load_config("command", TINY_COMMAND)
-    assert cfg.transfer.ppo_source == "bo" and cfg.bo.env == {"backend": "mujoco"} and cfg.env.backend == "pybullet"
+    assert cfg.transfer.ppo_source == "bo" and cfg.env.backend == "pybullet"
+    assert cfg.bo.env == {"backend": "mujoco", "start": {"stand": 0.0}} and cfg.transfer.bo_gaits == ["Trot"]
     first = transfer_flow("command", [*TINY_COMMAND, "bo.resume=false"], until="train")
     rows = _stages(first)
     assert not rows["bo"]["skipped"], rows["bo"]
@@ -92,6 +98,10 @@ def test_command_pipeline_trains_the_studys_best_and_records_its_source():
     study_run = [r for r in _children(first["parent_run_id"]) if r.data.tags.get("stage") == "bo"][0]
     trials = _children(study_run.info.run_id)
     assert len(trials) == 2 and {r.data.params["env.backend"] for r in trials} == {"mujoco"}
+    # transfer.bo_gaits: the trials trained on the Trot clip alone, the final training on Stand and Trot
+    assert {r.data.params["train.clips"] for r in trials} == {json.dumps([c for c in _clips(train) if "Trot" in c])}
+    assert [c.rsplit("/", 1)[-1].split("_")[0] for c in _clips(train)] == ["Stand", "Trot"]
+    assert study_run.data.tags["bo.gaits"] == "Trot"
 
     # MLflow says where the configuration came from: the train stage's run, the flow's run, the study's run
     parent = client().get_run(first["parent_run_id"])
@@ -167,6 +177,31 @@ def test_a_study_that_is_missing_or_unfinished_is_a_clear_error():
         assert out.skipped and out.result["overrides"] == [] and st.ppo_source == {"ppo.source": "baseline"}
         assert st.bo == {"overrides": [], "source": "baseline"}
     assert client().get_run(parent.run_id).data.tags["ppo.source"] == "baseline"
+
+
+def test_bo_gaits_picks_the_studys_clips_from_the_training_clips():
+    """transfer.bo_gaits: the study's clips are the named training gaits' clips, in that order; anything else is an
+    error that names the setting."""
+    from flows.transfer_bo import study_clips
+    from flows.transfer_state import RetargetResult
+    from tiangou.config import load_config
+
+    rows = [{"gait": g, "variant": "car-jl", "checks": {}, "clip": f"/c/{g}.parquet", "mlflow_run_id": ""}
+            for g in ("Stand", "Trot", "Turn Left")]
+    retarget = RetargetResult(clips=[r["clip"] for r in rows], rows=rows)  # type: ignore[typeddict-item]
+    assert study_clips(retarget, None) == ["/c/Stand.parquet", "/c/Trot.parquet", "/c/Turn Left.parquet"]
+    assert study_clips(retarget, ["Turn Left", "Trot"]) == ["/c/Turn Left.parquet", "/c/Trot.parquet"]
+    with pytest.raises(ConfigError, match=r"transfer.bo_gaits: no retargeted clip of Walk \(the retarget stage made "
+                                          r"Stand, Trot, Turn Left\)"):
+        study_clips(retarget, ["Walk"])
+    gaits = "transfer.train_gaits=[Stand, Trot]"
+    assert load_config(None, [gaits, "transfer.bo_gaits=[Trot]"]).transfer.bo_gaits == ["Trot"]
+    assert load_config(None, [gaits]).transfer.bo_gaits is None
+    for value, message in (("[Walk]", r"bo_gaits: Walk not in train_gaits \(Stand, Trot\)"),
+                           ("[]", r"bo_gaits: expected null .* or at least one gait"),
+                           ("[Trot, Trot]", r"bo_gaits: a gait named twice")):
+        with pytest.raises(ConfigError, match=r"transfer: .*" + message):
+            load_config(None, [gaits, f"transfer.bo_gaits={value}"])
 
 
 def test_ppo_keep_holds_named_fields_over_hstar_and_records_them():

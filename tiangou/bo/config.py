@@ -94,6 +94,11 @@ class BOConfig(Section):
         "finishes), then is evaluated; per_second: the value is the average return's gain over the untrained "
         "policy divided by the training's wall seconds (the untrained policy is evaluated too)"))
     wall_budget_s: float = Field(300.0, gt=0, description="cost wall_budget: training seconds per trial")
+    hstar: Literal["grid", "trials"] = Field("grid", description=(
+        "where h* (the configuration the final training takes: the highest posterior mean) is looked for. grid: "
+        "every candidate, Algorithm 2 step 8 as printed, so h* may be a configuration no trial ran (the GP's "
+        "extrapolation); trials: the configurations completed trials ran (beyond the paper). A reading of the "
+        "finished study: it does not change the trials or the study's file"))
     clip_reduce: Literal["mean", "min"] = Field("mean", description=(
         "how a trial's evaluation over several clips becomes its value (objective train only). mean: the "
         "average return over all evaluation episodes, as the paper's y; min: the lowest of the clips' average "

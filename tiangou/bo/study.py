@@ -82,6 +82,9 @@ def _length_scales(space: SearchSpace, gp: GPConfig) -> np.ndarray:
     return np.full(len(space.factors), float(gp.length_scale))
 
 
+#: where h* is looked for (:meth:`Study.best_index`): every candidate (the paper) or the configurations trials ran
+HSTAR_AMONG = ("grid", "trials")
+
 class Study:
     """Thompson-sampling BO over ``space`` (all of it in ``mode="full"``, phased in ``"hierarchical"``).
 
@@ -254,13 +257,27 @@ class Study:
         """Where h* is looked for: the whole grid (full) or the explored phases (hierarchical)."""
         return None if self.schedule is None else self.schedule.region(self)
 
-    def best_index(self) -> int:
+    def best_index(self, among: str = "grid") -> int:
         """Grid index of h*: the highest posterior mean in :meth:`region`, never a configuration whose trial
-        failed (the GP knows nothing of failures, so its mean can peak on a diverging corner)."""
+        failed (the GP knows nothing of failures, so its mean can peak on a diverging corner).
+
+        among: ``grid`` (Algorithm 2, step 8: every candidate, so h* may be a configuration no trial ran) or
+        ``trials`` (beyond the paper: only configurations a completed trial ran, so h* is never the surrogate's
+        extrapolation into a corner nothing measured).
+        """
+        if among not in HSTAR_AMONG:
+            raise ValueError(f"best_index: among={among!r}, expected one of {', '.join(HSTAR_AMONG)}")
         if not self.completed():
             raise DataError("bo study: no completed trial yet, so there is no best configuration")
         mean = self.gp.mean()
-        failed = [t.index for t in self.failed() if t.index not in {c.index for c in self.completed()}]
+        ran = {c.index for c in self.completed()}
+        if among == "trials":
+            region = self.region()
+            allowed = np.array(sorted(ran if region is None else ran & set(region.tolist())), dtype=int)
+            if allowed.size == 0:  # a hierarchical region without a completed trial in it: all that ran
+                allowed = np.array(sorted(ran), dtype=int)
+            return int(allowed[np.argmax(mean[allowed])])
+        failed = [t.index for t in self.failed() if t.index not in ran]
         if failed:
             mean = mean.copy()
             mean[failed] = -np.inf
@@ -269,9 +286,9 @@ class Study:
             return int(np.argmax(mean))
         return int(region[np.argmax(mean[region])])
 
-    def best(self) -> dict[str, Any]:
-        """h*: the configuration with the highest posterior mean (Algorithm 2, step 8)."""
-        return self.space.config(self.best_index())
+    def best(self, among: str = "grid") -> dict[str, Any]:
+        """h*: the configuration with the highest posterior mean (Algorithm 2, step 8; ``among``: :meth:`best_index`)."""
+        return self.space.config(self.best_index(among))
 
     def posterior_table(self, top: int = 28) -> list[dict[str, Any]]:
         """The ``top`` configurations by posterior mean (region of :meth:`region`): mean, sd, visits."""
