@@ -67,6 +67,15 @@ def test_update_threads_keeps_the_study_and_stays_off_the_trials():
     assert trial_settings(cfg, SearchSpace.from_yaml(cfg.bo.space))["train"]["update_threads"] is None
 
 
+def test_hstar_is_a_reading_of_the_study_not_part_of_it():
+    """bo.hstar picks h* from a finished study: the same file under either reading."""
+    cfg, path = _path("command", ["bo.hstar=grid"])
+    assert cfg.bo.hstar == "grid" and path == _path("command", [])[1] == _path("command", ["bo.hstar=trials"])[1]
+    assert _path("command", [])[0].bo.hstar == "trials"  # the preset's reading
+    with pytest.raises(ConfigError, match=r"bo.*hstar"):
+        _path(None, ["bo.hstar=best"])
+
+
 def test_bo_env_reaches_the_trials_only():
     from flows.bo import trial_settings
     from tiangou.bo import SearchSpace

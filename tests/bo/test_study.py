@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 from scipy.stats import spearmanr
 
 from tiangou.bo import GPConfig, HierarchicalConfig, Study, SyntheticObjective
@@ -97,6 +98,28 @@ def test_full_mode_finds_good_configs_and_best_is_posterior_argmax(paper_space):
     table = study.posterior_table(top=5)
     assert [r["rank"] for r in table] == [1, 2, 3, 4, 5]
     assert table[0]["posterior_mean"] >= table[-1]["posterior_mean"]
+
+
+def test_hstar_among_the_trials_is_the_best_posterior_mean_a_trial_ran(paper_space):
+    """best_index("trials"): the highest posterior mean among configurations completed trials ran, where the
+    grid's argmax (Algorithm 2 as printed) may be one no trial ran; a failed trial's configuration is never h*."""
+    obj = SyntheticObjective(paper_space, "ppo_like", seed=0, noise_sd=0.05, divergence=True)
+    study = Study(paper_space, GPConfig(fit=True, refit_every=5), seed=0)
+    noise = np.random.default_rng(0)
+    for _ in range(8):
+        for c in study.suggest(q=2):
+            study.observe(c, obj(c, noise))
+    ran = sorted({t.index for t in study.completed()})
+    mean = study.gp.mean()
+    among = study.best_index("trials")
+    assert among in ran and among == ran[int(np.argmax(mean[ran]))]
+    assert study.best("trials") == paper_space.config(among)
+    grid = study.best_index("grid")
+    assert mean[grid] >= mean[among]
+    assert grid not in ran  # 16 trials on 64,512 points: the grid's best is an extrapolation here
+    assert among not in {t.index for t in study.failed()} - set(ran)
+    with pytest.raises(ValueError, match="among='best'"):
+        study.best_index("best")
 
 
 def test_hierarchical_phases(paper_space, tmp_path):

@@ -62,8 +62,8 @@ def _train_run(parent_run_id):
 
 
 def _clips(run):
-    """The clip paths a training run was given (its train.clips param)."""
-    return json.loads(run.data.params["train.clips"])
+    """The clip paths a training run trained on (its clips param)."""
+    return json.loads(run.data.params["clips"])
 
 
 def _assert_trained_on(run, best):
@@ -86,7 +86,8 @@ def test_command_pipeline_trains_the_studys_best_and_records_its_source():
     rows = _stages(first)
     assert not rows["bo"]["skipped"], rows["bo"]
     path = find_study(STUDY)
-    best = study_best(path)
+    best = study_best(path, cfg.bo.hstar)  # the preset's reading: h* among the configurations trials ran
+    assert cfg.bo.hstar == "trials" and best["trial"] is not None
     assert best["complete"] >= 1 and best["trials"] == 2
     assert rows["bo"]["metrics"]["ppo.source"].startswith(f"bo: study {STUDY} ({path.name})")
     assert rows["train"]["metrics"]["ppo.source"] == rows["bo"]["metrics"]["ppo.source"]
@@ -99,9 +100,9 @@ def test_command_pipeline_trains_the_studys_best_and_records_its_source():
     trials = _children(study_run.info.run_id)
     assert len(trials) == 2 and {r.data.params["env.backend"] for r in trials} == {"mujoco"}
     # transfer.bo_gaits: the trials trained on the Trot clip alone, the final training on Stand and Trot
-    assert {r.data.params["train.clips"] for r in trials} == {json.dumps([c for c in _clips(train) if "Trot" in c])}
+    assert {r.data.params["clips"] for r in trials} == {json.dumps([c for c in _clips(train) if "Trot" in c])}
     assert [c.rsplit("/", 1)[-1].split("_")[0] for c in _clips(train)] == ["Stand", "Trot"]
-    assert study_run.data.tags["bo.gaits"] == "Trot"
+    assert study_run.data.tags["bo.gaits"] == "Trot" and study_run.data.tags["hstar.among"] == "trials"
 
     # MLflow says where the configuration came from: the train stage's run, the flow's run, the study's run
     parent = client().get_run(first["parent_run_id"])
