@@ -8,22 +8,21 @@ transfer:
   train_gaits: [Stand, Trot, Backward Trot, Turn Left, Turn Right]
   ablation: false
   ppo_from: bo         # the paper's pipeline: BO on the command clips first, then the final training with its h*
-  bo_gaits: [Trot]     # the study's trials train on the forward Trot alone, which 2e5 env steps can learn; over all
-                       # five at 1e5-3e5 every trial's trots end within 0.7 s and the study cannot tell them apart
-                       # (docs/training.md; beyond the paper). The final training takes all five.
   pick: {enabled: true, every: 40, start: 200}   # walk every 40th checkpoint from 200 through the agent (PyBullet
                        # and MuJoCo) and register the one whose worst simulator tracks best (beyond the paper)
 bo:                    # the study of the bo stage: resumed by rerunning the command (same configuration, same file)
-  study: command-trot  # docs/bo-study-command-trot.json is this study as it ran here (docs/bo.md)
+  study: command-min   # docs/bo-study-command-min.json is this study as it ran here (docs/bo.md)
   space: search_space_command.yaml   # Tables I and II with gamma held at 0.99: a 2 s horizon (beyond the paper)
   clip_reduce: min     # a trial scores by its worst clip, not the average that Stand rules (beyond the paper)
-  hstar: trials        # h*: the highest posterior mean among the configurations trials ran, not an unvisited corner
-                       # of the grid the GP extrapolates to (beyond the paper; docs/bo.md)
-  trials: 16           # 6 Latin trials, then 10 by Thompson sampling in the trust region
+  trials: 20           # 6 Latin trials, then 14 by Thompson sampling in the trust region
   workers: 2           # two trials at once (a Dask LocalCluster of 2 single-threaded processes)
-  env: {backend: mujoco, start: {stand: 0.0}}   # trials train and evaluate on MuJoCo (~2x PyBullet's training per CPU
-                       # second); the final training on env.backend. No starts from Stand: the study has no Stand clip
-  train: {total_env_steps: 200000, num_envs: 32, workers: 1, save_interval: 1000, eval_episodes: 5, eval_max_steps: 250}   # per trial: 2e5 env steps on the one clip
+  env: {backend: mujoco}   # trials train and evaluate on MuJoCo (~2x PyBullet's training per CPU second); the final training on env.backend
+  train: {total_env_steps: 100000, num_envs: 32, workers: 1, save_interval: 1000, eval_episodes: 5, eval_max_steps: 250}   # per trial: the paper's 1e5 env steps
+  # The study on the forward Trot alone, h* among the trials (transfer.bo_gaits, bo.hstar; docs/bo-study-command-trot.json)
+  # tells its configurations apart (values 34-94, not 6-23) but its policy walked no better through the agent
+  # (tracking error 0.401, not 0.349; docs/training.md, "The forward Trot's study"). Its settings, as --set:
+  #   "transfer.bo_gaits=[Trot]" bo.study=command-trot bo.hstar=trials bo.trials=16 bo.env.start.stand=0.0
+  #   bo.train.total_env_steps=200000
 gaits:
   seconds: 5.0
   physics: {log_hz: 100}

@@ -12,9 +12,13 @@ from tiangou.errors import ConfigError
 
 STUDY = "pipeline-test"
 #: the command preset at its smallest: one short gait, tiny networks and trainings, 2 BO trials of 128 env steps
-#: on one worker, no retarget video; the final training as small as the transfer flow's tests make it
+#: on one worker, no retarget video; the final training as small as the transfer flow's tests make it. The study
+#: as the command-trot reading runs it (docs/bo.md): its trials on the Trot clip alone, h* among the trials
 TINY_COMMAND = [
     "transfer.train_gaits=[Stand, Trot]",   # the preset's Stand starts need a Stand clip
+    "transfer.bo_gaits=[Trot]",
+    "bo.hstar=trials",
+    "bo.env.start.stand=0.0",                # no Stand clip in the study, so no starts from Stand there
     "env.backend=pybullet",                  # the final training here, the trials on bo.env's MuJoCo
     "transfer.retarget_video.enabled=false",
     "gaits.seconds=1.5",
@@ -86,7 +90,7 @@ def test_command_pipeline_trains_the_studys_best_and_records_its_source():
     rows = _stages(first)
     assert not rows["bo"]["skipped"], rows["bo"]
     path = find_study(STUDY)
-    best = study_best(path, cfg.bo.hstar)  # the preset's reading: h* among the configurations trials ran
+    best = study_best(path, cfg.bo.hstar)  # h* among the configurations trials ran
     assert cfg.bo.hstar == "trials" and best["trial"] is not None
     assert best["complete"] >= 1 and best["trials"] == 2
     assert rows["bo"]["metrics"]["ppo.source"].startswith(f"bo: study {STUDY} ({path.name})")
