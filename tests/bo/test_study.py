@@ -81,13 +81,19 @@ def test_killed_study_resumes_without_losing_or_repeating(small_space, tmp_path)
     assert len(data["trials"]) == 13 and sum(t["status"] == "complete" for t in data["trials"]) == 8
 
 
-def test_full_mode_finds_good_configs_and_best_is_posterior_argmax(paper_space):
-    obj = SyntheticObjective(paper_space, "ppo_like", seed=0, noise_sd=0.05, divergence=True)
-    study = Study(paper_space, GPConfig(fit=True, refit_every=5), seed=0)
+def _synthetic_study(space, rounds):
+    """A full-mode study after ``rounds`` batches of 2 on the ppo-like synthetic objective (which diverges)."""
+    obj = SyntheticObjective(space, "ppo_like", seed=0, noise_sd=0.05, divergence=True)
+    study = Study(space, GPConfig(fit=True, refit_every=5), seed=0)
     noise = np.random.default_rng(0)
-    for _ in range(12):
+    for _ in range(rounds):
         for c in study.suggest(q=2):
             study.observe(c, obj(c, noise))
+    return study, obj
+
+
+def test_full_mode_finds_good_configs_and_best_is_posterior_argmax(paper_space):
+    study, obj = _synthetic_study(paper_space, 12)
     best = study.best()
     mean = study.gp.mean()
     mean[[t.index for t in study.failed()]] = -np.inf  # h* is never a configuration that failed
@@ -103,12 +109,7 @@ def test_full_mode_finds_good_configs_and_best_is_posterior_argmax(paper_space):
 def test_hstar_among_the_trials_is_the_best_posterior_mean_a_trial_ran(paper_space):
     """best_index("trials"): the highest posterior mean among configurations completed trials ran, where the
     grid's argmax (Algorithm 2 as printed) may be one no trial ran; a failed trial's configuration is never h*."""
-    obj = SyntheticObjective(paper_space, "ppo_like", seed=0, noise_sd=0.05, divergence=True)
-    study = Study(paper_space, GPConfig(fit=True, refit_every=5), seed=0)
-    noise = np.random.default_rng(0)
-    for _ in range(8):
-        for c in study.suggest(q=2):
-            study.observe(c, obj(c, noise))
+    study, _ = _synthetic_study(paper_space, 8)
     ran = sorted({t.index for t in study.completed()})
     mean = study.gp.mean()
     among = study.best_index("trials")
