@@ -31,7 +31,6 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, cast
 
-import numpy as np
 from prefect import flow
 from prefect.futures import as_completed
 
@@ -39,6 +38,7 @@ from flows.transfer_state import StudyBest
 from tasks.bo import TRACEBACK_ATTR, bo_trial, check_objective, ppo_overrides
 from tasks.tracking import flow_experiment, markdown_table, tracked_run
 from tiangou.bo import SearchSpace, Study
+from tiangou.bo.answer import posterior_at
 from tiangou.bo.report import convergence_plot, sampling_heatmap, write_posterior_table
 from tiangou.config import deep_merge, load_config, stable_hash
 from tiangou.errors import ConfigError, DataError
@@ -164,7 +164,7 @@ def study_best(path: Path, among: str = "grid") -> StudyBest:
     return StudyBest(study=name, file=str(path), config=best, ppo=ppo_overrides(best, source=str(path)),
                      trial=trial.id if trial else None, value=trial.value if trial else None,
                      average_return=(trial.extra.get("average_return", trial.value) if trial else None),
-                     posterior_mean=float(study.gp.mean()[index]),
+                     posterior_mean=posterior_at(study, index)[0],
                      complete=len(study.completed()), failed=len(study.failed()), trials=len(study.trials))
 
 
@@ -325,9 +325,9 @@ def _run_study(cfg: Any, preset: str | None, overrides: Sequence[str], study: St
                                    "trials": len(study.trials)}
         if study.completed():
             index = study.best_index(bo.hstar)
+            mean, sd = posterior_at(study, index)
             summary |= {"best": study.space.config(index), "hstar": bo.hstar,
-                        "best_posterior_mean": float(study.gp.mean()[index]),
-                        "best_posterior_sd": float(np.sqrt(study.gp.variance(np.array([index]))[0])),
+                        "best_posterior_mean": mean, "best_posterior_sd": sd,
                         "best_observed": max(cast(float, t.value) for t in study.completed())}
             parent.log_metrics({"best_posterior_mean": summary["best_posterior_mean"],
                                 "best_observed": summary["best_observed"]})

@@ -8,6 +8,9 @@ from pydantic import Field
 
 from tiangou.config import Section
 
+#: where h* is looked for (BOConfig.hstar, :func:`tiangou.bo.answer.best_index`)
+HStarAmong = Literal["grid", "trials"]
+
 
 class GPConfig(Section):
     """Surrogate model: RBF product kernel, noise, prior (Algorithm 2 or standardised outputs)."""
@@ -94,7 +97,7 @@ class BOConfig(Section):
         "finishes), then is evaluated; per_second: the value is the average return's gain over the untrained "
         "policy divided by the training's wall seconds (the untrained policy is evaluated too)"))
     wall_budget_s: float = Field(300.0, gt=0, description="cost wall_budget: training seconds per trial")
-    hstar: Literal["grid", "trials"] = Field("grid", description=(
+    hstar: HStarAmong = Field("grid", description=(
         "where h* (the configuration the final training takes: the highest posterior mean) is looked for. grid: "
         "every candidate, Algorithm 2 step 8 as printed, so h* may be a configuration no trial ran (the GP's "
         "extrapolation); trials: the configurations completed trials ran (beyond the paper). A reading of the "

@@ -40,6 +40,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from tiangou.bo import answer
 from tiangou.bo.acquisition import initial_batch, logei_batch, replay_radius, thompson_trust_region
 from tiangou.bo.config import GPConfig, HierarchicalConfig
 from tiangou.bo.fit import bounds_for, fit_hyperparameters
@@ -81,9 +82,6 @@ def _length_scales(space: SearchSpace, gp: GPConfig) -> np.ndarray:
         return np.array([gp.length_scale.get(f.name, 0.5) for f in space.factors], dtype=float)
     return np.full(len(space.factors), float(gp.length_scale))
 
-
-#: where h* is looked for (:meth:`Study.best_index`): every candidate (the paper) or the configurations trials ran
-HSTAR_AMONG = ("grid", "trials")
 
 class Study:
     """Thompson-sampling BO over ``space`` (all of it in ``mode="full"``, phased in ``"hierarchical"``).
@@ -258,52 +256,16 @@ class Study:
         return None if self.schedule is None else self.schedule.region(self)
 
     def best_index(self, among: str = "grid") -> int:
-        """Grid index of h*: the highest posterior mean in :meth:`region`, never a configuration whose trial
-        failed (the GP knows nothing of failures, so its mean can peak on a diverging corner).
-
-        among: ``grid`` (Algorithm 2, step 8: every candidate, so h* may be a configuration no trial ran) or
-        ``trials`` (beyond the paper: only configurations a completed trial ran, so h* is never the surrogate's
-        extrapolation into a corner nothing measured).
-        """
-        if among not in HSTAR_AMONG:
-            raise ValueError(f"best_index: among={among!r}, expected one of {', '.join(HSTAR_AMONG)}")
-        if not self.completed():
-            raise DataError("bo study: no completed trial yet, so there is no best configuration")
-        mean = self.gp.mean()
-        ran = {c.index for c in self.completed()}
-        if among == "trials":
-            region = self.region()
-            allowed = np.array(sorted(ran if region is None else ran & set(region.tolist())), dtype=int)
-            if allowed.size == 0:  # a hierarchical region without a completed trial in it: all that ran
-                allowed = np.array(sorted(ran), dtype=int)
-            return int(allowed[np.argmax(mean[allowed])])
-        failed = [t.index for t in self.failed() if t.index not in ran]
-        if failed:
-            mean = mean.copy()
-            mean[failed] = -np.inf
-        region = self.region()
-        if region is None:
-            return int(np.argmax(mean))
-        return int(region[np.argmax(mean[region])])
+        """Grid index of h* (:func:`tiangou.bo.answer.best_index`; ``among``: grid or trials)."""
+        return answer.best_index(self, among)
 
     def best(self, among: str = "grid") -> dict[str, Any]:
         """h*: the configuration with the highest posterior mean (Algorithm 2, step 8; ``among``: :meth:`best_index`)."""
         return self.space.config(self.best_index(among))
 
     def posterior_table(self, top: int = 28) -> list[dict[str, Any]]:
-        """The ``top`` configurations by posterior mean (region of :meth:`region`): mean, sd, visits."""
-        mean = self.gp.mean()
-        region = self.region()
-        idx = np.arange(self.space.size) if region is None else region
-        order = idx[np.argsort(-mean[idx], kind="stable")[:top]]
-        sd = np.sqrt(self.gp.variance(order))
-        visits: dict[int, list[float]] = {}
-        for t in self.completed():
-            visits.setdefault(t.index, []).append(cast(float, t.value))  # a complete trial has a value
-        return [{"rank": r + 1, "index": int(i), **self.space.config(int(i)), "posterior_mean": float(mean[i]),
-                 "posterior_sd": float(s), "visits": len(visits.get(int(i), [])),
-                 "observed_mean": float(np.mean(visits[int(i)])) if int(i) in visits else None}
-                for r, (i, s) in enumerate(zip(order, sd, strict=True))]
+        """The ``top`` configurations by posterior mean (:func:`tiangou.bo.answer.posterior_table`)."""
+        return answer.posterior_table(self, top)
 
     # ---- persistence ----------------------------------------------------------------------------
     def state(self) -> dict[str, Any]:
