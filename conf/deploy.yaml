@@ -25,6 +25,7 @@ agent:
   yaw_weight: 0.5
   root_leash_m: 0.3             # the reference root runs ahead of the robot at most this far (0: re-anchor every tick)
   yaw_leash_rad: 0.5
+  reverse_via_stand_s: 0.5      # forward <-> backward plays Stand this long first [s]; 0: every switch direct
   state_dir: null
   key_env: TIANGOU_DEPLOY_KEY
   key_file: null

@@ -106,20 +106,25 @@ def register(app: typer.Typer) -> None:
         lim = agent.limits
         console.print(f"limits ({agent.spec.name}): torque {lim.torque_limit:g} N·m, target rate {lim.max_target_rate:g} rad/s")
         modes: dict[str, int] = {}
-        last: dict[str, str | None] = {"mode": None}
+        clips: list[str] = []  # the reference clips the policy played, in order (a pass through Stand included)
+        last: dict[str, str | None] = {"mode": None, "clip": None}
 
         def watch(cmd, _now) -> None:
             modes[agent.mode] = modes.get(agent.mode, 0) + 1
             if agent.mode != last["mode"]:
                 console.print(f"mode {agent.mode}" + (f" ({agent.reason})" if agent.mode == "damping" else ""))
                 last["mode"] = agent.mode
+            clip = agent.player.current.name if agent.mode == "policy" and agent.player is not None else None
+            if clip is not None and clip != last["clip"]:
+                clips.append(clip)
+            last["clip"] = clip
 
         agent.on_command = watch
         flag = _stop_on_signals()
         try:
             agent.run(seconds, should_stop=lambda: flag["stop"])
         finally:
-            _write_report(report, {"commands": agent.sent, "modes": modes, "policy": agent.running()[0],
+            _write_report(report, {"commands": agent.sent, "modes": modes, "clips": clips, "policy": agent.running()[0],
                                    "version": agent.running()[1], "final_mode": agent.mode, "reason": agent.reason,
                                    "started_monotonic_s": agent.started_at, "link": agent.link.to_dict(agent.started_at)})
 

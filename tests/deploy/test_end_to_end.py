@@ -153,9 +153,10 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
     machine running the suite on both cores the simulated robot process itself was once off the CPU for 91 ms
     (over the robot's 90 ms), and the re-ramp that followed ate the backward segment. What this test checks is
     the wire and the loops: the push is accepted, the policy runs, the agent never damps while the joystick
-    drives (its report's ``link.damping``), and the robot walks forward then back without falling. The forward
-    command lasts 2 s (about 1 m): in real time the committed policy crouched 2.5-4.5 s into a 6 s forward walk
-    in 2 of 4 runs (its README); the lockstep tests and the evaluation check the policy."""
+    drives (its report's ``link.damping``), the reversal passes through Stand (its report's ``clips``), and the
+    robot walks forward then back without falling. The forward command lasts 2 s (about 1.5 m): in real time the
+    committed policy crouched 2.5-4.5 s into a 6 s forward walk in 2 of 4 runs (its README); the lockstep tests and
+    the evaluation check the policy."""
     url = "udpm://239.255.76.67:7667?ttl=0"
     env = _namespace_env(tmp_path)
 
@@ -192,6 +193,7 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
     x = np.array([s["pos"][0] for s in report["samples"]])
     top = int(np.argmax(x))
     forward, backward = x[top] - x[:top + 1].min(), x[top:].min() - x[top]
+    print(f"base: {forward:.2f} m forward, then {backward:.2f} m")
     assert forward > 0.3 and backward < -0.3, (forward, backward, sim_out, agent_out)
     agent_report = json.loads((tmp_path / "agent.json").read_text())
     assert agent_report["policy"] == f"tiangou-policy/{registered['version']}", agent_out
@@ -200,6 +202,9 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
           f"{link['max_state_gap_at_s']} s, longest loop turn {link['max_loop_turn_s']} s at {link['max_loop_turn_at_s']} s,"
           f" joystick done at {joystick_done - t0:.1f} s")
     assert agent_report["modes"].get("policy", 0) > 100, agent_report["modes"]
+    # the reversal passed through Stand (deploy.agent.reverse_via_stand_s): the direct switch crouched the robot at
+    # 3 of 12 switch times in lockstep, and this test in 4 of 12 runs under load (README "Command switches")
+    assert agent_report["clips"][:4] == ["Stand", "Trot", "Stand", "Backward Trot"], agent_report["clips"]
     while_driven = [d for d in link["damping"] if t0 + d["t_s"] < joystick_done]
     assert not while_driven, (while_driven, link, agent_out)
 

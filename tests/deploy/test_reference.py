@@ -52,3 +52,44 @@ def test_selection_and_switching():
     fixed, future = p.rows(np.array([5.0, 1.0, 0.5]), 0.0)
     assert fixed.shape == (5 + 24,) and future.shape == (2, 3)
     assert 0 < future[0, 0] - 5.0 < future[1, 0] - 5.0  # ahead of the robot, in its heading
+
+
+def _gaits():
+    return [_clip("Stand", 0.5, vx=0.0), _clip("Trot", 0.36, vx=0.8), _clip("Backward Trot", 0.36, vx=-0.6),
+            _clip("Turn Left", 0.36, vx=0.05, yaw_rate=0.9), _clip("Turn Right", 0.36, vx=0.05, yaw_rate=-0.9)]
+
+
+def test_a_reversal_passes_through_stand_for_its_steps():
+    forward, backward, left, right = np.array([0.9, 0, 0]), np.array([-0.8, 0, 0]), np.array([0, 0, 1.0]), np.array([0, 0, -1.0])
+    p = ReferencePlayer(_gaits(), [1, 2], via_stand_steps=5)
+    assert p.still == 0
+    assert p.reverses(1, 2) and p.reverses(2, 1)
+    assert not any(p.reverses(a, b) for a, b in [(3, 4), (4, 3), (1, 3), (2, 3), (3, 2), (0, 2), (1, 0)])
+    assert p.set_command(forward) and p.current.name == "Trot"  # from Stand: direct
+    for _ in range(20):
+        p.advance()
+    assert p.set_command(backward) and p.current.name == "Stand" and p.passing == 5
+    names = []
+    for _ in range(7):
+        p.set_command(backward)
+        names.append(p.current.name)
+        p.advance()
+    assert names == ["Stand"] * 5 + ["Backward Trot"] * 2  # five control steps of Stand, then the new clip
+    assert p.set_command(forward) and p.current.name == "Stand"  # the way back passes through Stand too
+    assert p.set_command(left) and p.current.name == "Turn Left" and p.passing == 0  # a new command ends the pass
+    assert p.set_command(right) and p.current.name == "Turn Right"  # a turn reversal is direct
+    p.set_command(backward)
+    assert p.set_command(forward) and p.current.name == "Stand" and p.passing == 5
+    assert not p.set_command(np.zeros(3)) and p.passing == 0 and p.current.name == "Stand"  # stand: stays, pass over
+    assert p.set_command(forward) and p.current.name == "Trot"  # from Stand: direct
+
+
+def test_reversals_are_direct_with_no_steps_or_no_still_clip():
+    backward = np.array([-0.8, 0, 0])
+    direct = ReferencePlayer(_gaits(), [1, 2])
+    direct.set_command(np.array([0.9, 0, 0]))
+    assert direct.set_command(backward) and direct.current.name == "Backward Trot"
+    moving = ReferencePlayer(_gaits()[1:], [1, 2], via_stand_steps=5)
+    assert moving.still is None
+    moving.set_command(np.array([0.9, 0, 0]))
+    assert moving.current.name == "Trot" and moving.set_command(backward) and moving.current.name == "Backward Trot"

@@ -218,7 +218,8 @@ class RobotAgent:
         lay = self.bundle.layout
         self.safety = self._safety(self.acfg.kp or lay.kp, self.acfg.kd if self.acfg.kd is not None else lay.kd)
         self.player = ReferencePlayer(self.bundle.clips, lay.ref_horizon, self.acfg.yaw_weight,
-                                      self.acfg.root_leash_m, self.acfg.yaw_leash_rad)
+                                      self.acfg.root_leash_m, self.acfg.yaw_leash_rad,
+                                      round(self.acfg.reverse_via_stand_s * self.acfg.control_hz))
         self._obs = np.zeros((1, critic_size(len(lay.ref_horizon))), dtype=np.float32)
         self._prev_action = np.zeros(12)
         window = lay.history

@@ -59,6 +59,10 @@ class AgentConfig(Section):
                                 "training env ends an episode at 0.6 m); 0: re-anchor at the robot every tick. "
                                 "A bridge whose state_estimator p is all zeros gets 0 automatically.")
     yaw_leash_rad: float = Field(0.5, ge=0, description="How far the reference heading may turn from the robot's [rad].")
+    reverse_via_stand_s: float = Field(
+        0.5, ge=0, description="A switch that reverses the base velocity (forward to backward and back) plays the "
+                               "Stand clip this long first [s] (tiangou.deploy.reference; beyond the paper); 0: every "
+                               "switch is direct.")
     state_dir: str | None = Field(None, description="Where the agent keeps the last good policy (null: <state>/agent).")
     key_env: str = Field("TIANGOU_DEPLOY_KEY", description="Environment variable holding the shared HMAC key (hex).")
     key_file: str | None = Field(None, description="A file holding the key (hex), used when the variable is unset.")

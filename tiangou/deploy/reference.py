@@ -13,10 +13,15 @@ was trained on, at the control rate:
   and heading, so a clip plays for any length.
 - **Switching.** A new clip starts at the frame of its loop whose joint angles are nearest to the
   robot's measured ones (a phase-consistent point), not at frame 0.
-- **Root rows.** The reference root runs in the world from where it was anchored (the robot at the
-  start), moved each step by the clip's displacement, on a leash (:class:`ReferencePlayer`): the
-  policy sees the tracking error it learnt to correct, bounded to what it trained on. With no
-  position estimate (``leash 0``) it is re-anchored at the robot every step.
+- **Reversals through Stand** (``via_stand_steps``, beyond the paper). A switch that reverses the base
+  velocity (forward to backward and back: the clips' mean (vx, vy), each of at least :data:`MOVING`, more
+  than :data:`REVERSAL_DEG` apart) first plays the still clip (Stand) for that many control steps, then switches on
+  (``deploy.agent.reverse_via_stand_s``). A new command during the pass ends it (the selection switches as
+  usual). With no still clip (one within :data:`STILL` of a zero command) or ``via_stand_steps`` 0 every
+  switch is direct. Measured on the committed command policy over 12 switch times (``bench/bench_switches.py``,
+  README "Command switches"): forward to backward held at 9 direct and 12 through 0.5 s of Stand; backward
+  to forward at 3 and 2 (the policy sinks in Stand after walking backward); turn left to turn right, direct,
+  at 12.
 """
 
 from __future__ import annotations
@@ -27,6 +32,14 @@ import numpy as np
 
 from tiangou.sim.motion_table import loop_frame  # noqa: F401  (re-exported)
 from tiangou.transforms import yaw_of
+
+#: a switch is a reversal when the clips' mean base velocities (vx, vy) are more than this far apart [deg]
+REVERSAL_DEG = 120.0
+#: the base speed [m/s] both clips of a reversal have (a turn's drift is not a direction: the committed policy's
+#: turn clips drift at 0.24 m/s)
+MOVING = 0.3
+#: a clip is still (the Stand a reversal passes through) when its command is within this of zero (selection's distance)
+STILL = 0.15
 
 
 @dataclass
@@ -78,33 +91,58 @@ class ReferencePlayer:
     """
 
     def __init__(self, clips: list[ReferenceClip], horizon: list[int], yaw_weight: float = 0.5,
-                 leash: float = 0.3, yaw_leash: float = 0.5):
+                 leash: float = 0.3, yaw_leash: float = 0.5, via_stand_steps: int = 0):
         if not clips:
             raise ValueError("a reference player needs at least one clip")
+        if via_stand_steps < 0:
+            raise ValueError(f"via_stand_steps must be >= 0, got {via_stand_steps}")
         self.clips = clips
         self.horizon = [int(h) for h in horizon]
         self.yaw_weight = float(yaw_weight)
         self.leash, self.yaw_leash = float(leash), float(yaw_leash)
+        self.via_stand_steps = int(via_stand_steps)
         self.clip = self.select(np.zeros(3))
         self.frame = 0
         self.world: tuple[np.ndarray, float] | None = None  # reference root (x, y) and yaw of the current frame
+        still = [self._distance(c, np.zeros(3)) for c in clips]
+        self.still: int | None = int(np.argmin(still)) if min(still) <= STILL else None
+        self.passing = 0  # control steps left of a reversal's pass through the still clip
+        self._pending = self.clip  # the clip that pass leads to
 
     @property
     def current(self) -> ReferenceClip:
         return self.clips[self.clip]
 
+    def _distance(self, clip: ReferenceClip, cmd: np.ndarray) -> float:
+        return float(np.linalg.norm(clip.command[:2] - cmd[:2]) + self.yaw_weight * abs(clip.command[2] - cmd[2]))
+
     def select(self, command: np.ndarray) -> int:
         """Index of the clip whose mean command is nearest to ``command`` (3,)."""
         cmd = np.asarray(command, dtype=float)
-        dist = [np.linalg.norm(c.command[:2] - cmd[:2]) + self.yaw_weight * abs(c.command[2] - cmd[2]) for c in self.clips]
-        return int(np.argmin(dist))
+        return int(np.argmin([self._distance(c, cmd) for c in self.clips]))
+
+    def reverses(self, a: int, b: int) -> bool:
+        """Whether switching from clip ``a`` to clip ``b`` reverses the base velocity (module docstring); never
+        for the still clip."""
+        if self.still in (a, b):
+            return False
+        u, v = self.clips[a].command[:2], self.clips[b].command[:2]
+        nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
+        return min(nu, nv) >= MOVING and float(u @ v) / (nu * nv) < np.cos(np.radians(REVERSAL_DEG))
 
     def set_command(self, command: np.ndarray, q_measured: np.ndarray | None = None) -> bool:
         """Switch to the clip ``command`` selects, at the frame nearest to the robot's measured joint angles
-        (or, without them, to the current reference frame's); True if the clip changed."""
+        (or, without them, to the current reference frame's); a reversal passes through the still clip first
+        (module docstring). True if the clip changed."""
         new = self.select(command)
+        if self.passing:
+            if new == self._pending:
+                return False
+            self.passing = 0
         if new == self.clip:
             return False
+        if self.via_stand_steps and self.still is not None and self.reverses(self.clip, new):
+            self._pending, self.passing, new = new, self.via_stand_steps, self.still
         q_now = self.current.q[self.frame] if q_measured is None else np.asarray(q_measured, float)
         target = self.clips[new]
         self.frame = int(np.argmin(np.sum((target.q[: target.loop] - q_now) ** 2, axis=1)))
@@ -124,6 +162,7 @@ class ReferencePlayer:
             xy, yaw = self.world
             self.world = (xy + (_rot(yaw - y0) @ (p1 - p0))[:2], yaw + (y1 - y0))
         self.frame = (k + 1) % c.loop
+        self.passing = max(0, self.passing - 1)
 
     def q_target(self) -> np.ndarray:
         """Reference joint angles (12,) of the current frame (what an offset action is added to)."""
