@@ -28,6 +28,16 @@ robustness:              # survival of a forward walk, one disturbance at a time
   push_duration_s: 0.2
   friction: [0.5, 0.75, 1.0, 1.25]
   mass_scale: [0.9, 1.1]
+switches:                # command switches at count points of the gait cycle (beyond the paper; README "Command switches")
+  enabled: true
+  pairs: [[forward, backward], [backward, forward], [forward, left]]   # (first, second) joystick commands
+  count: 6               # switch times per pair: the first command for first_s, first_s + step_s, ...
+  first_s: 2.0
+  step_s: 0.08
+  after_s: 5.0           # then the second command this long
+  settle_s: 2.0          # held: no fall, base >= min_height_m from the switch on, and after settle_s
+  min_height_m: 0.35     #   min_fraction of the commanded speed (forward speed, or yaw rate for a turn) or more
+  min_fraction: 0.5
 video:                   # videos of the walks (WebM/VP9 + PNG poster): in MLflow (videos/) and in report.html
   enabled: true
   walks: [sequence, load_mid_walk, push, cross_check]   # push: the strongest of robustness.push_newtons

@@ -15,5 +15,6 @@ evaluate:
   settle_s: 0.5
   mobility: {seconds: 2.0, load_at_s: 1.0, turn_seconds: 2.0}
   robustness: {seconds: 2.0, push_at_s: 1.0, push_newtons: [200.0], friction: [0.5, 1.25], mass_scale: [0.9, 1.1]}
+  switches: {pairs: [[forward, backward]], count: 2, first_s: 1.5, after_s: 2.0, settle_s: 1.0}   # two switch walks
   video: {fps: 10.0, walks: [sequence]}   # one video (Tiangou beside Go1) at 10 fps: ~5 s on 2 cores
 transfer: {retarget_video: {fps: 10.0}}   # the retarget stage's source-beside-retargeted video at 10 fps

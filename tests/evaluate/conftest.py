@@ -10,7 +10,8 @@ import pytest
 
 from tests.deploy.conftest import BUNDLE, register_bundle  # noqa: F401  (shared with the deploy tests)
 
-#: a short evaluation: 2.5 s start, forward 2 s, backward 1.5 s, turn 2 s, stand 0.5 s; small mobility and robustness
+#: a short evaluation: 2.5 s start, forward 2 s, backward 2.5 s, turn 2 s, stand 0.5 s; small mobility, robustness and
+#: switches (one forward-to-backward switch)
 #: the backward segment is 2.5 s: a policy at speed forward takes about 1.5 s to reverse (the committed one does)
 TINY_EVALUATE = [
     "evaluate.sequence=[{name: forward, seconds: 2.0, vx: 0.9}, {name: backward, seconds: 2.5, vx: -0.8}, "
@@ -19,6 +20,8 @@ TINY_EVALUATE = [
     "evaluate.mobility.seconds=1.5", "evaluate.mobility.load_at_s=0.7", "evaluate.mobility.turn_seconds=1.0",
     "evaluate.robustness.seconds=1.0", "evaluate.robustness.push_at_s=0.3", "evaluate.robustness.push_newtons=[200]",
     "evaluate.robustness.friction=[0.5]", "evaluate.robustness.mass_scale=[1.1]",
+    "evaluate.switches.pairs=[[forward, backward]]", "evaluate.switches.count=1", "evaluate.switches.first_s=2.0",
+    "evaluate.switches.after_s=2.5", "evaluate.switches.settle_s=1.5",
     "evaluate.video.fps=5", "evaluate.video.width=160", "evaluate.video.height=96",
 ]
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -96,7 +98,8 @@ def test_outputs_tables_figures_and_report(evaluations, tiny_cfg, tmp_path):
     from tiangou.evaluate.suite import write_outputs
 
     files = write_outputs(evaluations["trained"], tiny_cfg.evaluate, tmp_path, comparison={"decision": "promoted"})
-    for name in ("tracking", "joint", "mobility", "robustness", "summary", "traces", "sim_to_sim"):
+    for name in ("tracking", "joint", "mobility", "robustness", "switches", "switch_walks", "summary", "traces",
+                 "sim_to_sim"):
         assert not pd.read_parquet(files[name]).empty
     pngs = [p for p in files.values() if p.suffix == ".png"]
     assert {p.stem for p in pngs} >= {"fig12_forward_tracking", "fig13_turn_tracking", "fig14_fr_hip", "fig15_body",
@@ -106,6 +109,7 @@ def test_outputs_tables_figures_and_report(evaluations, tiny_cfg, tmp_path):
     assert html.count("data:image/png;base64,") == len(pngs)
     assert "1.233" in html and "promoted" in html
     assert "Sim-to-sim" in html and "cross-check" in html
+    assert "Command switches" in html
     assert not list(tmp_path.glob("*.tmp*"))  # nothing half-written left behind
     # the default videos: the sequence (Tiangou beside Go1), the load put on, the push, the cross-check
     from tiangou.render.video import probe_video
@@ -172,3 +176,69 @@ def test_sim_to_sim_walks_the_sequence_in_the_other_simulator(evaluations, train
     flipped = sim_to_sim_table({"mujoco": ev.traces["sequence [mujoco]"], "pybullet": ev.traces["sequence"]}, tiny_cfg.evaluate)
     assert list(flipped["simulator"]) == ["mujoco", "pybullet"]
     assert flipped["survival"].tolist() == s2s["survival"].iloc[::-1].tolist()
+
+
+def test_a_switch_walk_plays_the_first_command_then_the_second(evaluations, tiny_cfg):
+    """The tiny switch walk: forward for 2 s, then backward (the agent's pass through Stand between); the committed
+    policy's switch holds, the untrained one's does not; the key and the summary carry it."""
+    sc = tiny_cfg.evaluate.switches
+    name = f"switch: forward -> backward at {sc.first_s:g} s"
+    for label, held in (("trained", True), ("untrained", False)):
+        ev = evaluations[label]
+        tr = ev.traces[name]
+        assert tr[tr["t"] >= 0]["t"].max() == pytest.approx(sc.first_s + sc.after_s, abs=0.05)
+        assert tr.loc[(tr["t"] >= 0) & (tr["t"] < sc.first_s), "cmd_vx"].eq(0.9).all()
+        assert tr.loc[tr["t"] >= sc.first_s + 0.01, "cmd_vx"].eq(-0.8).all()
+        walks = ev.tables["switch_walks"]
+        assert len(walks) == 1 and bool(walks["held"].iloc[0]) is held, (label, walks.to_dict("records"))
+        row = ev.tables["switches"].iloc[0]
+        assert (row["first"], row["second"], row["walks"], row["held"]) == ("forward", "backward", 1, int(held))
+        assert ev.key["switches_held"] == float(held)
+        s = ev.tables["summary"].set_index("measure")
+        assert s.loc["switches held: forward → backward (1 points of the gait cycle)", "verdict"] == (
+            "pass" if held else "fail")
+    trained = evaluations["trained"].tables["switch_walks"].iloc[0]
+    assert trained["achieved"] < -0.4 and trained["lowest_height_m"] >= sc.min_height_m
+    clips = evaluations["trained"].traces[name]["clip"]
+    played = [c for c, _ in itertools.groupby(clips) if c]
+    assert played == ["Stand", "Trot", "Stand", "Backward Trot"], played  # the start, forward, the pass, backward
+
+
+def test_switch_figures_hold_only_upright_and_going_the_commanded_way():
+    from tiangou.evaluate.metrics import switch_figures, switch_table
+
+    first, second = CommandSegment(name="forward", seconds=1.0, vx=0.9), CommandSegment(name="left", seconds=2.0,
+                                                                                         yaw_rate=1.0)
+    t = np.arange(0, 3.0, 0.02)
+
+    def walk(yaw_rate=0.8, height=0.5, low_at=None, fall=False):
+        tr = pd.DataFrame({"t": t, "vx": 0.0, "vy": 0.0, "yaw_rate": yaw_rate, "height": height, "fallen": False})
+        if low_at is not None:
+            tr.loc[(tr["t"] - low_at).abs() < 0.011, "height"] = 0.3
+        if fall:
+            tr.loc[tr.index[-1], "fallen"] = True
+        return switch_figures(tr, first, second, settle_s=1.0, min_height_m=0.35, min_fraction=0.5)
+
+    ok = walk()
+    assert ok["held"] and ok["quantity"] == "yaw_rate" and ok["commanded"] == 1.0 and ok["achieved"] == pytest.approx(0.8)
+    assert not walk(yaw_rate=0.4)["held"]            # under half the command
+    assert not walk(yaw_rate=-0.8)["held"]           # the wrong way
+    assert not walk(low_at=1.5)["held"]              # sank below 0.35 m after the switch
+    assert walk(low_at=0.5)["held"]                  # before the switch does not count
+    assert not walk(fall=True)["held"]
+    rows = pd.DataFrame([{"first": "forward", "second": "left", **walk()},
+                         {"first": "forward", "second": "left", **walk(low_at=1.5), "switch_s": 1.08}])
+    tab = switch_table(rows).iloc[0]
+    assert (tab["walks"], tab["held"], tab["held_fraction"], tab["not_held_at_s"]) == (2, 1, 0.5, "1.08")
+    assert tab["lowest_height_m"] == pytest.approx(0.3)
+
+
+def test_switch_settings_are_checked():
+    with pytest.raises(ConfigError, match="pairs.0.*two different commands"):
+        load_config(overrides=["evaluate.switches.pairs=[[left, left]]"])
+    with pytest.raises(ConfigError, match="evaluate.switches"):
+        load_config(overrides=["evaluate.switches.pairs=[[forward, stand]]"])
+    with pytest.raises(ConfigError, match="settle_s .* must be under after_s"):
+        load_config(overrides=["evaluate.switches.settle_s=5.0"])
+    assert load_config(overrides=["evaluate.switches.count=3", "evaluate.switches.step_s=0.04"]
+                       ).evaluate.switches.times() == [2.0, 2.04, 2.08]

@@ -17,13 +17,14 @@ TINY_TRANSFER = [
     "train.save_interval=1",
     "train.eval_episodes=2",
     "train.eval_max_steps=10",
-    # the policy evaluation at its smallest: a 1 s start, two 0.5 s segments, no Go1, mobility or robustness walks
+    # the policy evaluation at its smallest: a 1 s start, two 0.5 s segments, no Go1, mobility, robustness or switch walks
     "evaluate.sequence=[{name: forward, seconds: 0.5, vx: 0.9}, {name: stand, seconds: 0.5}]",
     "evaluate.start_s=1.0",
     "evaluate.settle_s=0.2",
     "evaluate.go1=false",
     "evaluate.mobility.enabled=false",
     "evaluate.robustness.enabled=false",
+    "evaluate.switches.enabled=false",
 ]
 
 

@@ -89,6 +89,49 @@ class RobustnessConfig(Section):
     mass_scale: list[float] = Field(default_factory=lambda: [0.9, 1.1], description="Trunk mass multipliers (±10 %).")
 
 
+#: the joystick commands a switch walk goes between (``evaluate.switches.pairs``)
+SwitchAction = Literal["forward", "backward", "left", "right"]
+
+
+def _default_switches() -> list[tuple[SwitchAction, SwitchAction]]:
+    return [("forward", "backward"), ("backward", "forward"), ("forward", "left")]
+
+
+class SwitchesConfig(Section):
+    """Command switches at points spread over the gait cycle (beyond the paper). The sequence switches at one
+    point of the cycle; a joystick at any. Each pair ``(first, second)`` is walked ``count`` times. Each walk
+    plays the first command for ``first_s``, ``first_s + step_s``, ... seconds, then the second for ``after_s``.
+    A switch **held** when the robot did not fall, its base stayed at ``min_height_m`` or above from the switch
+    on, and after the second command's first ``settle_s`` it moved in the commanded direction at ``min_fraction``
+    of the command or more (forward speed for forward/backward, yaw rate for a turn). Full stick:
+    ``deploy.agent.joystick``'s speeds."""
+
+    enabled: bool = True
+    pairs: list[tuple[SwitchAction, SwitchAction]] = Field(
+        default_factory=_default_switches,
+        description="(first, second) joystick commands; each pair is walked count times.")
+    count: int = Field(6, ge=1, description="Switch times per pair.")
+    first_s: float = Field(2.0, gt=0, description="The first command's shortest length [s]: the earliest switch.")
+    step_s: float = Field(0.08, gt=0, description="Between switch times [s] (the agent ticks every 0.02 s).")
+    after_s: float = Field(5.0, gt=0, description="How long the second command plays [s].")
+    settle_s: float = Field(2.0, ge=0, description="The second command's speed is averaged after this long [s].")
+    min_height_m: float = Field(0.35, gt=0, description="The base height a held switch stays at or above [m].")
+    min_fraction: float = Field(0.5, gt=0, le=1, description="The share of the commanded speed a held switch reaches.")
+
+    @model_validator(mode="after")
+    def _pairs(self) -> SwitchesConfig:
+        for n, (a, b) in enumerate(self.pairs):
+            if a == b:
+                raise ValueError(f"pairs[{n}]: a switch goes between two different commands, got ({a}, {b})")
+        if self.settle_s >= self.after_s:
+            raise ValueError(f"settle_s ({self.settle_s}) must be under after_s ({self.after_s})")
+        return self
+
+    def times(self) -> list[float]:
+        """The first command's lengths [s], one per switch walk of a pair."""
+        return [round(self.first_s + k * self.step_s, 6) for k in range(self.count)]
+
+
 class EvaluationVideos(VideoSettings):
     """Videos of the evaluation's walks (:mod:`tiangou.render`): ``sequence`` (Tiangou beside Go1 under the
     MPC), ``load_mid_walk`` (the load put on), ``push`` (the strongest push of ``robustness``),
@@ -138,6 +181,7 @@ class EvaluateConfig(Section):
                     "to read it as the hip's pitch joint instead.")
     mobility: MobilityConfig = Field(default_factory=MobilityConfig)
     robustness: RobustnessConfig = Field(default_factory=RobustnessConfig)
+    switches: SwitchesConfig = Field(default_factory=SwitchesConfig)
     paper: PaperFigures = Field(default_factory=PaperFigures)
     video: EvaluationVideos = Field(default_factory=EvaluationVideos)
     learning_runs: dict[str, str] = Field(

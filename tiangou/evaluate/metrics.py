@@ -11,9 +11,14 @@
 - **Mobility** (Fig. 16): the peak of the speed averaged over ``speed_window_s``, and the mean speed
   after ``settle_s``. **Loading** (Fig. 17): height over the second before the load, its minimum in
   the two seconds after, and its mean over the last second.
+- **Switches** (``evaluate.switches``, beyond the paper): a switch walk held when the robot did not fall,
+  its base stayed at ``min_height_m`` or above from the switch on, and over the second command after its
+  first ``settle_s`` it moved in the commanded direction at ``min_fraction`` of the command or more.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -104,6 +109,38 @@ def turn_figures(trace: pd.DataFrame, settle_s: float) -> dict[str, float]:
     return {"yaw_turned_rad": float(part["yaw"].iloc[-1] - part["yaw"].iloc[0]),
             "mean_yaw_rate_radps": float(late["yaw_rate"].mean()) if len(late) else float("nan"),
             "height_std_m": float(part["height"].std()) if len(part) > 1 else 0.0}
+
+
+def switch_figures(trace: pd.DataFrame, first: CommandSegment, second: CommandSegment, settle_s: float,
+                   min_height_m: float, min_fraction: float) -> dict[str, Any]:
+    """A switch walk (``evaluate.switches``): ``first`` from t = 0, then ``second`` from ``first.seconds``. The
+    lowest base height from the switch on, the mean of the second command's quantity after its first
+    ``settle_s``, and whether the switch held (module docstring)."""
+    t_switch = first.seconds
+    turn = second.kind in ("left", "right")
+    quantity, commanded = ("yaw_rate", second.yaw_rate) if turn else ("vx", second.vx)
+    fell = bool(trace["fallen"].astype(bool).any())
+    after = trace[trace["t"] >= t_switch]
+    late = after[(after["t"] >= t_switch + settle_s) & ~after["fallen"].astype(bool)]
+    low = float(after["height"].min()) if len(after) else float("nan")
+    achieved = float(late[quantity].mean()) if len(late) else float("nan")
+    held = bool(not fell and len(late) and low >= min_height_m
+                and achieved * np.sign(commanded) >= min_fraction * abs(commanded))
+    return {"switch_s": t_switch, "quantity": quantity, "commanded": commanded, "achieved": achieved,
+            "lowest_height_m": low, "fallen": fell, "held": held}
+
+
+def switch_table(walks: pd.DataFrame) -> pd.DataFrame:
+    """One row per pair of the switch walks (``first``, ``second`` and :func:`switch_figures`' columns): walks,
+    held, held_fraction, the lowest base height of any, the median achieved and the commanded."""
+    rows = []
+    for (a, b), g in walks.groupby(["first", "second"], sort=False):
+        rows.append({"first": a, "second": b, "walks": len(g), "held": int(g["held"].sum()),
+                     "held_fraction": float(g["held"].mean()), "lowest_height_m": float(g["lowest_height_m"].min()),
+                     "median_achieved": float(g["achieved"].median()), "commanded": float(g["commanded"].iloc[0]),
+                     "quantity": g["quantity"].iloc[0],
+                     "not_held_at_s": " ".join(f"{t:g}" for t in g.loc[~g["held"].astype(bool), "switch_s"])})
+    return pd.DataFrame(rows)
 
 
 def better(candidate: dict[str, float], incumbent: dict[str, float], margin: float = 1e-6) -> tuple[bool, str]:

@@ -5,7 +5,7 @@ a start from the stand pose, the leash, the joystick's switches. On the command 
 lot from one checkpoint to the next (at 20-iteration spacing a checkpoint that tracks all four segments sits
 beside one that stands still under "forward"), so the last checkpoint, or the best by training return, is a
 poor pick. This module bundles every ``every``-th checkpoint, walks the paper's joystick sequence only (Go1,
-mobility, robustness and videos off) in ``evaluate.backend`` and in the ``cross_check`` simulators, and picks one
+mobility, robustness, switches and videos off) in ``evaluate.backend`` and in the ``cross_check`` simulators, and picks one
 by ``rule``:
 
 - ``champion``: survival over the sequence, then tracking error, in ``evaluate.backend`` (the rule that moves
@@ -45,7 +45,7 @@ Row = dict[str, float | int | str]
 PICK_RULES: tuple[str, ...] = ("champion", "tracked", "all_sims", "load")
 #: :func:`sequence_only` as ``--set`` overrides of the evaluate section (``tools/pick_checkpoint.py``)
 #: the evaluate subsections :func:`sequence_only` turns off (with Go1 and the cross-check)
-_OFF = ("mobility", "robustness", "video")
+_OFF = ("mobility", "robustness", "switches", "video")
 SEQUENCE_ONLY = ["evaluate.go1=false", "evaluate.cross_check=[]", *[f"evaluate.{k}.enabled=false" for k in _OFF]]
 
 
@@ -95,8 +95,8 @@ def checkpoints(run_dir: str | Path, every: int = 1, start: int = 0, only: list[
 
 
 def sequence_only(ecfg: EvaluateConfig, cross_check: Sequence[str] | None = None) -> EvaluateConfig:
-    """``ecfg`` reduced to the joystick sequence walked through the agent: Go1, mobility, robustness and videos
-    off; the sequence walked again in ``cross_check`` (None: none)."""
+    """``ecfg`` reduced to the joystick sequence walked through the agent: Go1, mobility, robustness, switches
+    and videos off; the sequence walked again in ``cross_check`` (None: none)."""
     off = {k: getattr(ecfg, k).model_copy(update={"enabled": False}) for k in _OFF}
     return ecfg.model_copy(deep=True, update={"go1": False, "cross_check": list(cross_check or []), **off})
 

@@ -120,6 +120,11 @@ def write_report(ev: Evaluation, cfg: EvaluateConfig, figures: dict[str, Path], 
         parts.append("<h2>Robustness</h2>" + table_html(ev.tables["robustness"]))
         if "fig_robustness" in figures:
             parts.append(_img(figures["fig_robustness"], order[6][1]))
+    if "switches" in ev.tables:
+        parts.append("<h2>Command switches</h2><p>Each pair switched at points spread over the gait cycle "
+                     "(the sequence switches at one). Held: no fall, the base never below the minimum height from the "
+                     "switch on, and the commanded direction at the minimum share of the command after the settling "
+                     "time (<code>evaluate.switches</code>).</p>" + table_html(ev.tables["switches"]))
     if "sim_to_sim" in ev.tables:
         parts.append("<h2>Sim-to-sim: the joystick sequence in each simulator</h2>"
                      "<p class='meta'>The same bundle, agent and commands; the first row is the simulator of every "

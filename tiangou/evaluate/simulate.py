@@ -66,6 +66,14 @@ class Conditions:
     push_duration_s: float = 0.0
 
 
+def joystick_command(action: str, seconds: float, joystick: JoystickConfig) -> CommandSegment:
+    """A full-stick joystick ``action`` (forward, backward, left, right, stand) held for ``seconds``, named after
+    the action, as the agent scales the stick (``deploy.agent.joystick``)."""
+    vx = {"forward": joystick.max_forward, "backward": -joystick.max_backward}.get(action, 0.0)
+    yaw_rate = {"left": joystick.max_yaw_rate, "right": -joystick.max_yaw_rate}.get(action, 0.0)
+    return CommandSegment(name=action, seconds=seconds, vx=vx, yaw_rate=yaw_rate)
+
+
 def joystick_segments(segments: list[CommandSegment], joystick: JoystickConfig) -> list[Segment]:
     """Each command segment as the joystick script segment that produces it through the agent's stick scaling."""
     out = []
@@ -170,11 +178,13 @@ def run_tiangou(bundle: bytes, deploy_cfg: DeployConfig, segments: list[CommandS
 
         messages = [s.message(stop_switch).encode() for s in script]
         stand = Segment(1.0, "stand").message(stop_switch).encode()
+        last: CommandSegment | None = None
         for n in range(steps):
             t = n * dt - start_s
             seg = segment_at(segments, t) if t >= 0 else None
-            if n % rc_every == 0:
+            if n % rc_every == 0 or seg is not last:  # and at each segment's start: a switch lands where it is set
                 link.publish(RC_COMMAND, messages[segments.index(seg)] if seg is not None else stand)
+            last = seg
             if c.payload_at_s is not None and payload_now == 0.0 and t >= c.payload_at_s:
                 payload_now = c.payload_kg
                 w.set_dynamics(0, c.friction, base0 + payload_now)

@@ -9,12 +9,15 @@
 ``load_mid_walk``         the load put on ``load_at_s`` into the walk (Fig. 17, height)
 ``turn``                  full left-turn command for ``turn_seconds`` (Fig. 17, yaw)
 ``robustness``            a forward walk per push, friction and mass condition
+``switch: A -> B at T s``  ``switches``: command A for T s, then B, for each pair and each of the switch
+                          times spread over the gait cycle (the ``switches`` and ``switch_walks``
+                          tables; the key's ``switches_held``)
 ``sequence [<backend>]``  sim-to-sim: the joystick sequence again in each ``cross_check``
                           simulator other than ``backend`` (the ``sim_to_sim`` table)
 ========================  =====================================================================
 
 :class:`Evaluation` holds the traces, the tables (``tracking``, ``mobility``, ``robustness``,
-``summary``) and the key figures (``survival``, ``tracking_error``: what the champion comparison
+``switches``, ``summary``) and the key figures (``survival``, ``tracking_error``: what the champion comparison
 ranks by). :func:`write_outputs` writes each table as parquet, the figures as PNG and the
 self-contained HTML report.
 """
@@ -30,7 +33,7 @@ import pandas as pd
 
 from tiangou.evaluate import metrics as M
 from tiangou.evaluate.config import CommandSegment, EvaluateConfig
-from tiangou.evaluate.simulate import Conditions, run_go1, run_tiangou
+from tiangou.evaluate.simulate import Conditions, joystick_command, run_go1, run_tiangou
 
 if TYPE_CHECKING:
     from tiangou.config import Config
@@ -125,6 +128,11 @@ def _summary(cfg: EvaluateConfig, ev: Evaluation) -> pd.DataFrame:
     if rob is not None and len(rob):
         for _, r in rob.iterrows():
             add(f"survival: {r['condition']}", "fraction", r["survival"], "—", "1.0", r["survival"] >= 1.0)
+    sw = ev.tables.get("switches")
+    if sw is not None and len(sw):
+        for _, r in sw.iterrows():
+            add(f"switches held: {r['first']} → {r['second']} ({r['walks']} points of the gait cycle)", "fraction",
+                r["held_fraction"], "—", "1.0", r["held_fraction"] >= 1.0)
     s2s = ev.tables.get("sim_to_sim")
     if s2s is not None and len(s2s) > 1:
         own = s2s.iloc[0]
@@ -293,6 +301,19 @@ def evaluate_bundle(bundle: bytes, cfg: Config | EvaluationSections, progress: P
                          "distance_m": float(moved["x"].iloc[-1] - moved["x"].iloc[0]) if len(moved) > 1 else 0.0})
         tables["robustness"] = pd.DataFrame(rows)
 
+    sc = ecfg.switches
+    if sc.enabled and sc.pairs:
+        rows = []
+        for first, second in sc.pairs:
+            for t_switch in sc.times():
+                s1 = joystick_command(first, t_switch, dep.agent.joystick)
+                s2 = joystick_command(second, sc.after_s, dep.agent.joystick)
+                tr = walk(f"switch: {first} -> {second} at {t_switch:g} s", [s1, s2])
+                rows.append({"first": first, "second": second,
+                             **M.switch_figures(tr, s1, s2, sc.settle_s, sc.min_height_m, sc.min_fraction)})
+        tables["switch_walks"] = pd.DataFrame(rows)
+        tables["switches"] = M.switch_table(tables["switch_walks"])
+
     if others:
         tables["sim_to_sim"] = sim_to_sim_table(
             {b: traces["sequence" if b == ecfg.backend else f"sequence [{b}]"] for b in [ecfg.backend, *others]}, ecfg)
@@ -301,6 +322,8 @@ def evaluate_bundle(bundle: bytes, cfg: Config | EvaluationSections, progress: P
            "segments_tracked": float(tg["tracked"].mean())}
     if "robustness" in tables:
         key["robustness_survival"] = float(tables["robustness"]["survival"].mean())
+    if "switch_walks" in tables:
+        key["switches_held"] = float(tables["switch_walks"]["held"].mean())
     if "sim_to_sim" in tables:
         key["sim_to_sim_survival"] = float(tables["sim_to_sim"]["survival"].iloc[1:].min())
     ev = Evaluation(traces, tables, key, learning or {}, {"sequence_seconds": ecfg.sequence_seconds,
