@@ -1,17 +1,18 @@
 """Command switches of a policy through the robot agent, at switch times spread over a gait cycle (prints figures).
 
-The robot agent drives the simulated Tiangou in lockstep (:class:`tiangou.deploy.lockstep.Lockstep`, PyBullet, the
-safety layer on): a 2.5 s start-up, the first command for T s, then the second for ``--after`` s. T runs over
-``--phases`` values ``--step`` apart from ``--first``, so the switch lands at different points of the gait cycle
-(the evaluation's sequence switches at one point only); the second command's first joystick message is sent at
-the switch, so the agent switches at its next control tick (0.02 s). A switch **holds** when the base never sinks below
-``--min-height`` after it and, over the second command's last ``--after`` − 2 s, the robot moves in the commanded
-direction at half the commanded speed or more (forward speed for forward/backward, yaw rate for a turn).
+The evaluation's switch walk (``evaluate.switches`` walks the same at its own settings): the robot agent drives the
+simulated Tiangou in lockstep (PyBullet, the safety layer on), a 2.5 s start-up, the first command for T s, then the
+second for ``--after`` s. T runs over ``--phases`` values ``--step`` apart from ``--first``, so the switch lands at
+different points of the gait cycle (the evaluation's sequence switches at one point only); the second command's
+first joystick message is sent at the switch, so the agent switches at its next control tick (0.02 s). A switch
+**holds** when the robot did not fall, its base never sinks below ``--min-height`` after the switch and, after the
+second command's first 2 s, it moves in the commanded direction at half the commanded speed or more (forward speed
+for forward/backward, yaw rate for a turn): :func:`tiangou.evaluate.metrics.switch_figures`.
 
 ``--compare`` runs every switch twice: with ``deploy.agent.reverse_via_stand_s`` as configured and at 0 (every
-switch direct, as the paper's agent).
+switch direct).
 
-    .venv/bin/python bench/bench_switches.py                    # 4 pairs x 6 switch times, ~5 min
+    .venv/bin/python bench/bench_switches.py                    # 4 pairs x 6 switch times, ~2 min
     .venv/bin/python bench/bench_switches.py --compare --phases 12 --step 0.04
     .venv/bin/python bench/bench_switches.py --pairs forward:backward --bundle other.zip
 """
@@ -23,41 +24,19 @@ import argparse
 import numpy as np
 
 from tiangou.config import load_config
-from tiangou.deploy.joystick import parse_script
-from tiangou.deploy.lockstep import Lockstep
+from tiangou.evaluate.metrics import switch_figures
+from tiangou.evaluate.simulate import joystick_command, run_tiangou
 from tiangou.paths import data_dir
 
 
-def _commanded(action: str, joystick) -> tuple[int, float]:
-    """(0: forward speed, 1: yaw rate; the commanded value) of a joystick action at full stick."""
-    return {"forward": (0, joystick.max_forward), "backward": (0, -joystick.max_backward),
-            "left": (1, joystick.max_yaw_rate), "right": (1, -joystick.max_yaw_rate)}[action]
-
-
 def switch(cfg, data: bytes, first: str, second: str, t_switch: float, after: float, min_height: float) -> dict:
-    """One run: ``first`` for ``t_switch`` s, then ``second`` for ``after`` s; what happened after the switch."""
-    ls = Lockstep(cfg.deploy, bytes(32))
-    try:
-        assert ls.push(data).accepted
-        ls.run(2.5)
-        n0 = len(ls.sim.samples)
-        for seg in parse_script(f"{t_switch}:{first},{after}:{second}"):  # a joystick message at the switch itself
-            ls.run(seg.seconds, [seg])
-        s = ls.sim.samples[n0:]
-        t = np.array([x.t for x in s]) - s[0].t
-        z = np.array([x.pos[2] for x in s])
-        yaw = np.array([x.yaw for x in s])
-        v_body = np.array([np.cos(y) * x.lin_vel[0] + np.sin(y) * x.lin_vel[1] for x, y in zip(s, yaw, strict=True)])
-        wz = np.array([x.yaw_rate for x in s])
-        late = t >= t_switch + 2.0
-        axis, want = _commanded(second, cfg.deploy.agent.joystick)
-        got = float((v_body if axis == 0 else wz)[late].mean())
-        low = float(z[t >= t_switch].min())
-        fallen = ls.sim.fallen()
-        held = not fallen and low >= min_height and got * np.sign(want) >= 0.5 * abs(want)
-        return {"t": t_switch, "min_height": low, "achieved": got, "commanded": want, "fallen": fallen, "held": held}
-    finally:
-        ls.close()
+    """One run through the evaluation's walk (:func:`tiangou.evaluate.simulate.run_tiangou`, a 2.5 s start):
+    ``first`` for ``t_switch`` s, then ``second`` for ``after`` s; the evaluation's switch figures
+    (:func:`tiangou.evaluate.metrics.switch_figures`, half the commanded speed after 2 s)."""
+    joystick = cfg.deploy.agent.joystick
+    s1, s2 = joystick_command(first, t_switch, joystick), joystick_command(second, after, joystick)
+    trace = run_tiangou(data, cfg.deploy, [s1, s2], start_s=2.5)
+    return {"t": t_switch, **switch_figures(trace, s1, s2, 2.0, min_height, 0.5)}
 
 
 def main() -> None:
@@ -86,14 +65,14 @@ def main() -> None:
         settings.append([*args.overrides, "deploy.agent.reverse_via_stand_s=0"])
     times = [round(args.first + k * args.step, 4) for k in range(args.phases)]
     print(f"{args.bundle}: switch times {times} s; held = no sink below {args.min_height} m and half the commanded "
-          f"speed or more over the last {args.after - 2:g} s")
+          f"speed or more after the second command's first 2 s, no fall")
     print(f"{'switch':<20} {'via stand [s]':>13} {'held':>6}  {'lowest base [m]':>15}  {'achieved / commanded':>20}")
     for first, second in pairs:
         for overrides in settings:
             cfg = load_config(overrides=overrides)
             runs = [switch(cfg, data, first, second, t, args.after, args.min_height) for t in times]
             held = sum(r["held"] for r in runs)
-            low = min(r["min_height"] for r in runs)
+            low = min(r["lowest_height_m"] for r in runs)
             got = np.median([r["achieved"] for r in runs])
             print(f"{first + ' -> ' + second:<20} {cfg.deploy.agent.reverse_via_stand_s:>13g} {held:>3}/{len(runs):<2}"
                   f"  {low:>15.2f}  {got:>+9.2f} / {runs[0]['commanded']:+.2f} (median)", flush=True)
