@@ -203,7 +203,7 @@ def test_deploy_over_udp_multicast_between_processes(registered, netns, tmp_path
           f" joystick done at {joystick_done - t0:.1f} s")
     assert agent_report["modes"].get("policy", 0) > 100, agent_report["modes"]
     # the reversal passed through Stand (deploy.agent.reverse_via_stand_s): the direct switch crouched the robot at
-    # 3 of 12 switch times in lockstep, and this test in 4 of 12 runs under load (README "Command switches")
+    # 3 of 12 switch times in lockstep, and this test in 3 of 12 runs under load (README "Command switches")
     assert agent_report["clips"][:4] == ["Stand", "Trot", "Stand", "Backward Trot"], agent_report["clips"]
     while_driven = [d for d in link["damping"] if t0 + d["t_s"] < joystick_done]
     assert not while_driven, (while_driven, link, agent_out)
