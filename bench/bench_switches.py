@@ -24,19 +24,20 @@ import argparse
 import numpy as np
 
 from tiangou.config import load_config
+from tiangou.errors import ConfigError
 from tiangou.evaluate.metrics import switch_figures
 from tiangou.evaluate.simulate import joystick_command, run_tiangou
 from tiangou.paths import data_dir
 
 
-def switch(cfg, data: bytes, first: str, second: str, t_switch: float, after: float, min_height: float) -> dict:
+def switch(cfg, data: bytes, first: str, second: str, t_switch: float) -> dict:
     """One run through the evaluation's walk (:func:`tiangou.evaluate.simulate.run_tiangou`, a 2.5 s start):
-    ``first`` for ``t_switch`` s, then ``second`` for ``after`` s; the evaluation's switch figures
-    (:func:`tiangou.evaluate.metrics.switch_figures`, half the commanded speed after 2 s)."""
-    joystick = cfg.deploy.agent.joystick
-    s1, s2 = joystick_command(first, t_switch, joystick), joystick_command(second, after, joystick)
+    ``first`` for ``t_switch`` s, then ``second`` for ``evaluate.switches.after_s``; the evaluation's switch
+    figures (:func:`tiangou.evaluate.metrics.switch_figures`) under ``evaluate.switches``."""
+    sc, joystick = cfg.evaluate.switches, cfg.deploy.agent.joystick
+    s1, s2 = joystick_command(first, t_switch, joystick), joystick_command(second, sc.after_s, joystick)
     trace = run_tiangou(data, cfg.deploy, [s1, s2], start_s=2.5)
-    return {"t": t_switch, **switch_figures(trace, s1, s2, 2.0, min_height, 0.5)}
+    return {"t": t_switch, **switch_figures(trace, s1, s2, sc.settle_s, sc.min_height_m, sc.min_fraction)}
 
 
 def main() -> None:
@@ -52,25 +53,30 @@ def main() -> None:
     ap.add_argument("--compare", action="store_true", help="also every switch direct (reverse_via_stand_s 0)")
     ap.add_argument("--set", action="append", default=[], dest="overrides")
     args = ap.parse_args()
-    pairs = [tuple(p.split(":")) for p in args.pairs.split(",") if p]
-    for p in pairs:
-        if len(p) != 2:
-            ap.error(f"--pairs: expected FIRST:SECOND, got {':'.join(p)!r}")
-        for a in p:
-            if a not in ("forward", "backward", "left", "right"):
-                ap.error(f"--pairs: {a!r} is not one of forward, backward, left, right")
-    data = open(args.bundle, "rb").read()
-    settings = [args.overrides]
+    pairs = [p.split(":") for p in args.pairs.split(",") if p]
+    if any(len(p) != 2 for p in pairs):
+        ap.error(f"--pairs: expected FIRST:SECOND, comma-separated, got {args.pairs!r}")
+    # the flags are evaluate.switches' settings, so the switch times and what held are the evaluation's
+    switches = [f"evaluate.switches.pairs=[{', '.join(f'[{a}, {b}]' for a, b in pairs)}]",
+                f"evaluate.switches.count={args.phases}", f"evaluate.switches.first_s={args.first}",
+                f"evaluate.switches.step_s={args.step}", f"evaluate.switches.after_s={args.after}",
+                f"evaluate.switches.min_height_m={args.min_height}"]
+    settings = [[*switches, *args.overrides]]
     if args.compare:
-        settings.append([*args.overrides, "deploy.agent.reverse_via_stand_s=0"])
-    times = [round(args.first + k * args.step, 4) for k in range(args.phases)]
-    print(f"{args.bundle}: switch times {times} s; held = no sink below {args.min_height} m and half the commanded "
-          f"speed or more after the second command's first 2 s, no fall")
+        settings.append([*settings[0], "deploy.agent.reverse_via_stand_s=0"])
+    try:
+        cfgs = [load_config(overrides=o) for o in settings]
+    except ConfigError as exc:
+        ap.error(str(exc))
+    data = open(args.bundle, "rb").read()
+    sc = cfgs[0].evaluate.switches
+    times = sc.times()
+    print(f"{args.bundle}: switch times {times} s; held = no fall, no sink below {sc.min_height_m} m and "
+          f"{sc.min_fraction:g} of the commanded speed or more after the second command's first {sc.settle_s:g} s")
     print(f"{'switch':<20} {'via stand [s]':>13} {'held':>6}  {'lowest base [m]':>15}  {'achieved / commanded':>20}")
-    for first, second in pairs:
-        for overrides in settings:
-            cfg = load_config(overrides=overrides)
-            runs = [switch(cfg, data, first, second, t, args.after, args.min_height) for t in times]
+    for first, second in sc.pairs:
+        for cfg in cfgs:
+            runs = [switch(cfg, data, first, second, t) for t in times]
             held = sum(r["held"] for r in runs)
             low = min(r["lowest_height_m"] for r in runs)
             got = np.median([r["achieved"] for r in runs])

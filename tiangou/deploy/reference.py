@@ -17,7 +17,7 @@ was trained on, at the control rate:
   velocity (forward to backward and back: the clips' mean (vx, vy), each of at least :data:`MOVING`, more
   than :data:`REVERSAL_DEG` apart) first plays the still clip (Stand) for that many control steps, then switches on
   (``deploy.agent.reverse_via_stand_s``). A new command during the pass ends it (the selection switches as
-  usual). With no still clip (one within :data:`STILL` of a zero command) or ``via_stand_steps`` 0 every
+  usual). With no still clip (:func:`tiangou.sim.motion_table.stand_clip`, the env's Stand) or ``via_stand_steps`` 0 every
   switch is direct. Measured on the committed command policy over 12 switch times (``bench/bench_switches.py``,
   README "Command switches"): forward to backward held at 9 direct and 12 through 0.5 s of Stand; backward
   to forward at 3 and 2 (the policy sinks in Stand after walking backward); turn left to turn right, direct,
@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tiangou.sim.motion_table import loop_frame  # noqa: F401  (re-exported)
+from tiangou.sim.motion_table import loop_frame, stand_clip  # noqa: F401  (loop_frame re-exported)
 from tiangou.transforms import yaw_of
 
 #: a switch is a reversal when the clips' mean base velocities (vx, vy) are more than this far apart [deg]
@@ -38,8 +38,6 @@ REVERSAL_DEG = 120.0
 #: the base speed [m/s] both clips of a reversal have (a turn's drift is not a direction: the committed policy's
 #: turn clips drift at 0.24 m/s)
 MOVING = 0.3
-#: a clip is still (the Stand a reversal passes through) when its command is within this of zero (selection's distance)
-STILL = 0.15
 
 
 @dataclass
@@ -104,8 +102,7 @@ class ReferencePlayer:
         self.clip = self.select(np.zeros(3))
         self.frame = 0
         self.world: tuple[np.ndarray, float] | None = None  # reference root (x, y) and yaw of the current frame
-        still = [self._distance(c, np.zeros(3)) for c in clips]
-        self.still: int | None = int(np.argmin(still)) if min(still) <= STILL else None
+        self.still = stand_clip(np.array([c.command for c in clips]))  # the clip a reversal passes through
         self.passing = 0  # control steps left of a reversal's pass through the still clip
         self._pending = self.clip  # the clip that pass leads to
 
@@ -113,13 +110,11 @@ class ReferencePlayer:
     def current(self) -> ReferenceClip:
         return self.clips[self.clip]
 
-    def _distance(self, clip: ReferenceClip, cmd: np.ndarray) -> float:
-        return float(np.linalg.norm(clip.command[:2] - cmd[:2]) + self.yaw_weight * abs(clip.command[2] - cmd[2]))
-
     def select(self, command: np.ndarray) -> int:
         """Index of the clip whose mean command is nearest to ``command`` (3,)."""
         cmd = np.asarray(command, dtype=float)
-        return int(np.argmin([self._distance(c, cmd) for c in self.clips]))
+        dist = [np.linalg.norm(c.command[:2] - cmd[:2]) + self.yaw_weight * abs(c.command[2] - cmd[2]) for c in self.clips]
+        return int(np.argmin(dist))
 
     def reverses(self, a: int, b: int) -> bool:
         """Whether switching from clip ``a`` to clip ``b`` reverses the base velocity (module docstring); never

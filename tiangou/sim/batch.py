@@ -33,7 +33,7 @@ from tiangou.robots.stand import static_stand_torque
 from tiangou.sim.actions import action_targets, safe_target_window
 from tiangou.sim.backends import worlds_for
 from tiangou.sim.config import EnvConfig
-from tiangou.sim.motion_table import MotionTable
+from tiangou.sim.motion_table import MotionTable, stand_clip
 from tiangou.sim.observations import critic_size, fill_observations, policy_size, reference_rows
 from tiangou.sim.randomization import sample_physics
 from tiangou.sim.reward import TERM_NAMES, ImitationReward, command_kernel, size_scale
@@ -45,13 +45,6 @@ _NEVER = np.iinfo(np.int64).max // 2  # a step count no episode reaches
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
     return (angle + np.pi) % (2 * np.pi) - np.pi
-
-
-def stand_clip(clip_command: np.ndarray, tolerance: float = 0.1) -> int | None:
-    """The clip whose mean command (C, 3) is nearest zero, when it is within ``tolerance`` (a Stand clip)."""
-    norm = np.linalg.norm(clip_command[:, :2], axis=1) + 0.5 * np.abs(clip_command[:, 2])
-    c = int(np.argmin(norm))
-    return c if norm[c] <= tolerance else None
 
 
 def body_length(spec: RobotSpec) -> float:

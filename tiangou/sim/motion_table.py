@@ -36,6 +36,13 @@ if TYPE_CHECKING:
     from tiangou.sim.config import EnvConfig
 
 
+def stand_clip(clip_command: np.ndarray, tolerance: float = 0.1) -> int | None:
+    """The clip whose mean command (C, 3) is nearest zero, when it is within ``tolerance`` (a Stand clip)."""
+    norm = np.linalg.norm(clip_command[:, :2], axis=1) + 0.5 * np.abs(clip_command[:, 2])
+    c = int(np.argmin(norm))
+    return c if norm[c] <= tolerance else None
+
+
 def _nlerp(q0: np.ndarray, q1: np.ndarray, w: np.ndarray) -> np.ndarray:
     """Normalised linear quaternion interpolation (shortest arc), batched (N, 4)."""
     q1 = np.where((np.sum(q0 * q1, axis=1) < 0)[:, None], -q1, q1)
