@@ -20,8 +20,9 @@ side by side (goal: MuJoCo's training env-steps/s ≥ 2.5× PyBullet's at the qu
 
 ``--compare`` measures the training speed-up instead (issue goal: ≥ 2× at h*'s sizes): at the baseline's sizes
 and at BO's h* (``bench_train_profile.SIZES``), on each backend, a trainer per variant (``--variant``; default:
-``before`` = the update as it was, per-tensor Adam on one thread; ``after`` = as configured now;
-``after+threads`` = also ``train.update_threads=workers``), with ``train.workers`` processes (2) and 64 envs
+``before`` = the update as it was, per-tensor Adam on one thread, rsl-rl's update; ``fused`` = Adam's fused kernel
+alone, ``train.split_update=false``; ``after`` = as configured now: also the critic's half of the rollout's inference
+and of the update on a second thread, ``train.split_update``), with ``train.workers`` processes (2) and 64 envs
 × 24 steps on the synthetic trot clip. Their iterations are interleaved (A, B, C, A, B, C, ...), so load on a
 shared machine slows them alike; the figure is env steps per wall second, medians over iterations.
 
@@ -40,9 +41,9 @@ import torch
 from tiangou.config import load_config
 from tiangou.learn import PolicyTrainer, make_env, reference_clips
 
-#: the speed-up comparison's variants: the update before the speed work, as configured, and with the workers' cores
-COMPARE_VARIANTS = ["before:train.fused_adam=false;train.update_threads=1", "after",
-                    "after+threads:train.update_threads=workers"]
+#: the speed-up comparison's variants: the update before the speed work, the fused Adam alone, as configured
+COMPARE_VARIANTS = ["before:train.fused_adam=false;train.update_threads=1;train.split_update=false",
+                    "fused:train.split_update=false", "after"]
 
 
 def timed(fn) -> tuple[float, float]:
@@ -104,12 +105,12 @@ def compare(sizes: list[str], backends: list[str], variants: list[str], iteratio
             print(f"# bench_train --compare [{backend}, {size}]: {workers} workers, {num_envs} envs x "
                   f"{cfg.num_steps_per_env} steps, {plan.num_mini_batches} mini-batches of {plan.mini_batch_size}; "
                   f"medians of {iterations} iterations")
-            print(f"{'variant':<16}{'s/iteration':>12}{'steps/wall-s':>14}{'vs first':>10}  update threads")
+            print(f"{'variant':<16}{'s/iteration':>12}{'steps/wall-s':>14}{'vs first':>10}  update threads, split")
             first = plan.rollout / statistics.median(runs[0][3])
             for name, _, trainer, walls in runs:
                 rate = out[(backend, size, name)] = plan.rollout / statistics.median(walls)
                 print(f"{name:<16}{statistics.median(walls):>12.3f}{rate:>14.1f}{rate / first:>9.2f}x  "
-                      f"{trainer.update_threads}")
+                      f"{trainer.update_threads}, {'yes' if trainer.split is not None else 'no'}")
     return out
 
 
@@ -123,7 +124,7 @@ def main() -> None:
     ap.add_argument("--compare", action="store_true", help="the speed-up at the baseline's and h*'s sizes")
     ap.add_argument("--sizes", default="baseline,hstar", help="--compare: comma-separated, of bench_train_profile.SIZES")
     ap.add_argument("--variant", action="append", default=[],
-                    help="--compare: name:section.key=value;... (repeatable; default: before, after, after+threads)")
+                    help="--compare: name:section.key=value;... (repeatable; default: before, fused, after)")
     ap.add_argument("--workers", type=int, default=2, help="--compare: train.workers")
     ap.add_argument("--num-envs", type=int, default=64, help="--compare: train.num_envs")
     args = ap.parse_args()

@@ -150,6 +150,10 @@ class Profiled:
         CLOCK.wrap(alg.optimizer, "step", "adam")
         for model in (alg.actor, alg.critic):
             CLOCK.wrap(model, "update_normalization", "normaliser")
+        self.split = self.trainer.split is not None
+        if self.split:  # train.split_update: its own act and update, the critic's half on a second thread
+            CLOCK.wrap(self.trainer.split, "act", "act")
+            CLOCK.wrap(self.trainer.split, "update", "update_call")
 
     def iterate(self, record: bool = True) -> None:
         CLOCK.acc = self.acc = defaultdict(float)
@@ -194,6 +198,10 @@ def report(runs: list[Profiled]) -> None:
         print(f"{label:<{width}}{''.join(cells)}")
     print(f"{'workers CPU s / iteration':<{width}}" + "".join(f"{r.median('worker_cpu'):>12.4f}{'':>10}" for r in runs))
     print(f"{'env steps / wall s':<{width}}" + "".join(f"{r.median('steps_per_s'):>12.1f}{'':>10}" for r in runs))
+    split = [r.name for r in runs if r.split]
+    if split:
+        print(f"# {', '.join(split)}: the split update (train.split_update); its forward, backward, clip and Adam rows "
+              f"add up the two threads' times, which overlap, so only the rollout, update and iteration rows compare")
     base = runs[0]
     for r in runs[1:]:
         print(f"{r.name} / {base.name}: env steps/s x{r.median('steps_per_s') / base.median('steps_per_s'):.2f}, "

@@ -14,3 +14,4 @@ register_alias: candidate
 torch_threads: 1             # the simulator shares the process: torch's extra threads only compete with it
 update_threads: null         # torch threads of the PPO update alone; null: torch_threads; workers: as many as train.workers (pays only on otherwise idle cores)
 fused_adam: true             # Adam's fused kernel (~4x faster step on the CPU); false: the per-tensor loop's numerics bit for bit
+split_update: auto           # the critic's half of the PPO update on a second thread (bitwise rsl-rl's weights); auto: where it applies and 2+ CPUs; false: rsl-rl's update

@@ -75,6 +75,8 @@ def trial_settings(cfg: Any, space: SearchSpace) -> dict[str, Any]:
     # a trial's update runs on torch_threads (bo.workers trials fill the cores; update_threads trains bitwise
     # alike), so the final training's train.update_threads neither reaches the trials nor changes the study's hash
     train["update_threads"] = None
+    # likewise the split update (a second thread; bitwise the same training): off in the trials, out of the hash
+    train.pop("split_update", None)
     settings = {"ppo": cfg.ppo.model_dump(mode="json"), "train": train, "env": trial_env(cfg),
                 "clips": [str(c) for c in train.get("clips", [])]}
     if bo.cost != "none":  # absent at the default: the settings (and the study's hash) are what they were

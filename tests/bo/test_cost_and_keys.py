@@ -35,6 +35,7 @@ def test_defaults_keep_the_study_file_name(preset, overrides):
         old_settings = {"space": SearchSpace.from_yaml(cfg.bo.space).to_dict(), "synthetic": bo["synthetic"]}
     else:
         train = {**cfg.train.model_dump(mode="json"), **cfg.bo.train}
+        train.pop("split_update")  # came later, and stays out of the trials (test_split_update_...)
         ppo = cfg.ppo.model_dump(mode="json")
         assert "batch_reading" not in ppo  # at its default the ppo dump is what it was
         old_settings = {"ppo": ppo, "train": train, "env": cfg.env.model_dump(mode="json"),
@@ -65,6 +66,21 @@ def test_update_threads_keeps_the_study_and_stays_off_the_trials():
     cfg, path = _path("command", ["train.update_threads=workers"])
     assert cfg.train.update_threads == "workers" and path == _path("command", [])[1]
     assert trial_settings(cfg, SearchSpace.from_yaml(cfg.bo.space))["train"]["update_threads"] is None
+
+
+def test_split_update_keeps_the_study_and_stays_off_the_trials():
+    """train.split_update (a second thread, bitwise the same training) neither names a study nor reaches a trial:
+    two trials at once fill the cores, and a trial's TrainConfig without the key runs rsl-rl's update."""
+    from flows.bo import trial_settings
+    from tiangou.bo import SearchSpace
+    from tiangou.learn import TrainConfig
+
+    cfg, path = _path("command", [])
+    assert cfg.train.split_update == "auto"  # conf/train.yaml: the final training splits where it can
+    for setting in ("true", "false"):
+        assert _path("command", [f"train.split_update={setting}"])[1] == path
+    train = trial_settings(cfg, SearchSpace.from_yaml(cfg.bo.space))["train"]
+    assert "split_update" not in train and TrainConfig.model_validate(train).split_update is False
 
 
 def test_hstar_is_a_reading_of_the_study_not_part_of_it():

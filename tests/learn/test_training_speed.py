@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import zipfile
 
 import pytest
 import torch
@@ -112,3 +113,99 @@ def test_fused_adam_is_deterministic_and_the_loop_to_rounding(trot_clips):
     assert all(torch.equal(a[k], b[k]) for k in a)  # same seed, same result
     assert all(torch.allclose(a[k], loop[k], rtol=1e-5, atol=1e-6) for k in a)
     assert any(not torch.equal(a[k], loop[k]) for k in a if k.startswith("mlp."))  # the fused kernel ran
+
+
+def _trained(clips, split, iterations=3, resume=None, save=None, **ppo):
+    """Weights, optimizer moments, losses and learning rates after ``iterations`` of a tiny training."""
+    cfg = TINY_PPO.model_copy(update=ppo)
+    env = make_env(EnvConfig(), clips, 2, seed=0, history=cfg.history)
+    trainer = PolicyTrainer(env, cfg, TrainConfig(num_envs=2, num_steps_per_env=8, split_update=split))
+    try:
+        if resume is not None:
+            trainer.load(resume)
+        ran = trainer.learn(iterations)
+        if save is not None:
+            trainer.save(save)
+        alg = trainer.runner.alg
+        assert (trainer.split is not None) == split
+        return {"weights": {**{f"actor.{k}": v.clone() for k, v in alg.actor.state_dict().items()},
+                            **{f"critic.{k}": v.clone() for k, v in alg.critic.state_dict().items()}},
+                "moments": [(s["exp_avg"].clone(), s["exp_avg_sq"].clone(), float(s["step"]))
+                            for s in alg.optimizer.state_dict()["state"].values()],
+                "losses": [h.losses for h in ran], "lr": [h.learning_rate for h in ran]}
+    finally:
+        trainer.close()
+        env.close()
+
+
+def _members(path: str) -> list[tuple[str, bytes]]:
+    """A checkpoint's zip records by name below the archive's folder (named after the temporary file)."""
+    with zipfile.ZipFile(path) as z:
+        return sorted((n.split("/", 1)[1], z.read(n)) for n in z.namelist())
+
+
+def _same(a, b) -> None:
+    assert a["weights"].keys() == b["weights"].keys()
+    assert all(torch.equal(a["weights"][k], b["weights"][k]) for k in a["weights"])
+    assert len(a["moments"]) == len(b["moments"]) > 0
+    assert all(torch.equal(x[0], y[0]) and torch.equal(x[1], y[1]) and x[2] == y[2]
+               for x, y in zip(a["moments"], b["moments"], strict=True))
+    assert a["losses"] == b["losses"] and a["lr"] == b["lr"]
+
+
+@pytest.mark.parametrize("ppo", [{"schedule": "adaptive", "desired_kl": 0.001, "entropy_coef": 0.01},
+                                 {"arch": "transformer"}], ids=["mlp-adaptive", "transformer"])
+def test_split_update_trains_bitwise_as_rsl_rls_update(trot_clips, ppo):
+    """The critic's half on a second thread: the same weights, Adam moments, losses and learning rates."""
+    import threading
+
+    rsl, split = _trained(trot_clips, False, **ppo), _trained(trot_clips, True, **ppo)
+    _same(rsl, split)
+    assert rsl["moments"][0][0].abs().sum() > 0  # it trained
+    if "schedule" in ppo:  # the adaptive schedule moved the rate, and the critic's step took the moved one
+        assert len(set(rsl["lr"])) > 1
+    assert not any(t.name.startswith("tiangou-critic") for t in threading.enumerate())  # close() ended it
+
+
+def test_split_update_resumes_from_either_update_bitwise(trot_clips, tmp_path):
+    """A checkpoint of one update resumes under the other: the split halves step on the loaded Adam state."""
+    first = str(tmp_path / "model_1.pt")
+    _trained(trot_clips, False, iterations=1, save=first)
+    _same(_trained(trot_clips, False, iterations=2, resume=first), _trained(trot_clips, True, iterations=2, resume=first))
+    split_first = str(tmp_path / "split_1.pt")
+    _trained(trot_clips, True, iterations=1, save=split_first)
+    assert _members(split_first) == _members(first)  # the same records, Adam's state in the same order
+    _same(_trained(trot_clips, False, iterations=2, resume=split_first),
+          _trained(trot_clips, False, iterations=2, resume=first))
+
+
+def test_split_update_setting_resolves_and_refuses_what_it_does_not_cover(trot_clips, monkeypatch):
+    from tiangou.learn import trainer as trainer_mod
+    from tiangou.learn.split_update import unsupported
+
+    assert TrainConfig().split_update is False  # the library's default: rsl-rl's update
+    assert load_config().train.split_update == "auto"  # conf/train.yaml: the platform's
+    with pytest.raises(ConfigError, match="train.split_update"):
+        load_config(overrides=["train.split_update=maybe"])
+    env, trainer = tiny_trainer(trot_clips)
+    try:
+        alg = trainer.runner.alg
+        assert unsupported(alg) is None
+        assert trainer_mod.split_update(alg, False) is None
+        monkeypatch.setattr(trainer_mod, "usable_cpus", lambda: 1)
+        assert trainer_mod.split_update(alg, "auto") is None  # one CPU: nothing to split onto
+        monkeypatch.setattr(trainer_mod, "usable_cpus", lambda: 2)
+        split = trainer_mod.split_update(alg, "auto")
+        assert split is not None
+        split.close()
+        monkeypatch.setattr(alg, "use_mixed_precision", True)
+        assert unsupported(alg) == "mixed precision"
+        assert trainer_mod.split_update(alg, "auto") is None
+        with pytest.raises(ConfigError, match=r"train.split_update: true, but .* mixed precision"):
+            trainer_mod.split_update(alg, True)
+        monkeypatch.setattr(alg, "use_mixed_precision", False)
+        monkeypatch.setattr(alg, "optimizer", torch.optim.SGD(alg.actor.parameters(), lr=0.1))
+        assert unsupported(alg) == "the optimizer SGD (Adam only)"
+    finally:
+        trainer.close()
+        env.close()

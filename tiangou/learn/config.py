@@ -135,6 +135,12 @@ class TrainConfig(Section):
     fused_adam: bool = Field(True, description=(
         "Adam's fused kernel (one pass over the parameters per step, ~4x faster on the CPU than torch's "
         "per-tensor loop): the same update up to float rounding; false gives the loop's numerics bit for bit."))
+    split_update: bool | Literal["auto"] = Field(False, description=(
+        "PPO's update with the critic's half (forward, value loss, backward, clip, Adam step) on a second thread "
+        "beside the actor's (tiangou.learn.split_update; beyond rsl-rl): bitwise rsl-rl's weights, two cores "
+        "during the update. true: split, an error where it does not apply (recurrent networks, RND, symmetry, "
+        "mixed precision, shared parameters, an optimizer other than Adam); 'auto': split where it applies and "
+        "this process may use 2 CPUs or more; false: rsl-rl's update."))
     save_interval: int = Field(50, ge=1, description="Checkpoint every this many iterations.")
     eval_episodes: int = Field(8, ge=1, description="M deterministic episodes of the evaluation (Algorithm 2).")
     eval_max_steps: int | None = Field(None, ge=1, description="Step cap per eval episode (None: env limit).")

@@ -37,11 +37,12 @@ from typing import Any
 
 import torch
 
-from tiangou.errors import DataError
+from tiangou.errors import ConfigError, DataError
 from tiangou.learn.checkpoint import RESUME_KEYS, read_checkpoint
-from tiangou.learn.config import PPOConfig, TrainConfig
+from tiangou.learn.config import PPOConfig, TrainConfig, usable_cpus
 from tiangou.learn.divergence import check_losses, check_observations, check_tensor
 from tiangou.learn.rsl_config import minibatch_plan, train_cfg
+from tiangou.learn.split_update import SplitUpdate, unsupported
 
 
 @dataclass
@@ -95,6 +96,21 @@ def use_fused_adam(optimizer: torch.optim.Optimizer, fused: bool) -> None:
             group["foreach"] = None
 
 
+def split_update(alg: Any, setting: bool | str) -> SplitUpdate | None:
+    """The split update of ``train.split_update`` for rsl-rl's ``alg``, or None for rsl-rl's own update."""
+    if setting is False:
+        return None
+    reason = unsupported(alg)
+    if reason is not None:
+        if setting == "auto":
+            return None
+        raise ConfigError(f"train.split_update: true, but the split update does not cover {reason}; "
+                          f"set train.split_update to false or auto")
+    if setting == "auto" and usable_cpus() < 2:
+        return None
+    return SplitUpdate(alg)
+
+
 @contextlib.contextmanager
 def _quiet(enabled: bool):
     """rsl-rl prints a report block per iteration; swallow it unless verbose."""
@@ -129,6 +145,7 @@ class PolicyTrainer:
             self.runner = OnPolicyRunner(env, self.cfg, log_dir=log_dir, device=train.device)
         use_fused_adam(self.runner.alg.optimizer, train.fused_adam)
         self.update_threads = train.effective_update_threads
+        self.split = split_update(self.runner.alg, train.split_update)
         self.log_dir = log_dir
         self.iteration = 0  # completed iterations
         self.env_steps = 0
@@ -209,7 +226,7 @@ class PolicyTrainer:
             reward_sum, finished = 0.0, 0
             with torch.inference_mode():
                 for _ in range(self.train.num_steps_per_env):
-                    actions = alg.act(obs)
+                    actions = alg.act(obs) if self.split is None else self.split.act(obs)
                     check_tensor("actions", actions, it)
                     obs, rewards, dones, extras = env.step(actions.to(env.device))
                     check_observations(obs, it)
@@ -225,7 +242,7 @@ class PolicyTrainer:
             with torch_threads(self.update_threads):
                 with torch.inference_mode():
                     alg.compute_returns(obs)
-                losses = alg.update()
+                losses = alg.update() if self.split is None else self.split.update()
             check_losses(losses, it)
             learn_s = time.perf_counter() - t1
             self.iteration = it + 1
@@ -272,7 +289,9 @@ class PolicyTrainer:
         return count
 
     def close(self) -> None:
-        """Write the final checkpoint (if logging) and stop the writer."""
+        """Write the final checkpoint (if logging), stop the writer and the split update's thread."""
+        if self.split is not None:
+            self.split.close()
         if self.log_dir is not None and self._writer_ready:
             self.save(os.path.join(self.log_dir, f"model_{self.iteration}.pt"))
             self.runner.logger.stop_logging_writer()
