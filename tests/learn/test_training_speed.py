@@ -159,12 +159,13 @@ def test_split_update_trains_bitwise_as_rsl_rls_update(trot_clips, ppo):
     """The critic's half on a second thread: the same weights, Adam moments, losses and learning rates."""
     import threading
 
+    before = set(threading.enumerate())
     rsl, split = _trained(trot_clips, False, **ppo), _trained(trot_clips, True, **ppo)
     _same(rsl, split)
     assert rsl["moments"][0][0].abs().sum() > 0  # it trained
     if "schedule" in ppo:  # the adaptive schedule moved the rate, and the critic's step took the moved one
         assert len(set(rsl["lr"])) > 1
-    assert not any(t.name.startswith("tiangou-critic") for t in threading.enumerate())  # close() ended it
+    assert not [t for t in threading.enumerate() if t not in before and t.name.startswith("tiangou-critic")]
 
 
 def test_split_update_resumes_from_either_update_bitwise(trot_clips, tmp_path):

@@ -20,7 +20,9 @@ an MLflow store, and rsl-rl's own ``load`` unpickles freely).
 
 Speed (``bench/bench_train_profile.py``): Adam runs its fused kernel (``train.fused_adam``; at h*'s
 sizes the per-tensor loop was 40 % of an iteration), and the update may take other torch threads
-than the rollout (``train.update_threads``; the rollout keeps ``train.torch_threads``).
+than the rollout (``train.update_threads``; the rollout keeps ``train.torch_threads``), and the critic's half of
+the rollout's inference and of the update may run on a second thread (``train.split_update``,
+:mod:`tiangou.learn.split_update`: bitwise rsl-rl's training).
 """
 
 from __future__ import annotations
