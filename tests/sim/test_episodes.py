@@ -125,6 +125,52 @@ def test_a_stand_start_begins_on_stand_and_switches_to_the_drawn_clip(stand, tro
     b.close()
 
 
+@pytest.mark.parametrize("via_stand_s", [0.0, 0.1])
+def test_a_reversal_switch_passes_through_stand_as_the_agent_does(stand, trot, tiangou_spec, via_stand_s):
+    """env.switch.via_stand_s: forward to backward plays Stand for that long first; other switches are direct."""
+    from tiangou.sim.motion_table import reverses
+    from tiangou.sim.reference import synthetic_trot_clip
+
+    back = synthetic_trot_clip(tiangou_spec, seconds=2.0, fps=50.0, speed=-0.5)
+    cfg = _cfg(switch={"enabled": True, "interval_s": [1.0, 1.0], "via_stand_s": via_stand_s},
+               clip_sampling="uniform")
+    n, forward, backward = 16, 1, 2
+    b = ImitationBatch([stand, trot, back], n, cfg, tiangou_spec, seed=0)
+    assert reverses(b.table.clip_command[forward], b.table.clip_command[backward])
+    assert not reverses(b.table.clip_command[forward], b.table.clip_command[0])  # Stand is no direction
+    for i in range(n):
+        b.set_reference_state(i, forward, 10)
+    b.next_switch[:] = b.steps + 1
+    b.step(np.zeros((n, 12)))
+    pending = b.pending_clip.copy()
+    if via_stand_s == 0:  # the default: every switch direct, no pending clip
+        assert np.all(pending == -1) and set(b.clip.tolist()) == {0, backward}
+        b.close()
+        return
+    passing = pending == backward
+    assert passing.any() and (~passing).any()  # some drew the backward clip, the others Stand
+    assert np.all(b.clip == 0)  # both went to Stand: the reversal through it, the others directly
+    assert np.all(pending[~passing] == -1)
+    assert np.all(b.next_switch[passing] == b.steps[passing] + 5)  # 0.1 s at 50 Hz, then the backward clip
+    assert np.all(b.next_switch[~passing] == b.steps[~passing] + 50)  # a plain switch's interval
+    for _ in range(5):
+        b.step(np.zeros((n, 12)))
+    assert np.all(b.clip[passing] == backward) and np.all(b.pending_clip == -1)
+    assert np.allclose(b.obs[passing][:, COMMAND], b.table.command[b.row[passing]])  # backward's command observed
+    assert np.all(b.clip[~passing] == 0)
+    with pytest.raises(ValueError, match="via_stand_s.*Stand clip"):
+        ImitationBatch([trot, back], 1, cfg, tiangou_spec, seed=0)
+    b.close()
+
+
+def test_via_stand_is_left_out_of_the_env_dump_at_zero():
+    """So every cache key and BO study file name made before env.switch.via_stand_s stands."""
+    assert "via_stand_s" not in EnvConfig().model_dump(mode="json")["switch"]
+    assert EnvConfig.model_validate({"switch": {"via_stand_s": 0.5}}).model_dump(mode="json")["switch"]["via_stand_s"] == 0.5
+    with pytest.raises(ValueError, match="via_stand_s"):
+        EnvConfig.model_validate({"switch": {"via_stand_s": -1}})
+
+
 def test_the_leash_keeps_the_reference_near_the_robot(trot, tiangou_spec):
     on = ImitationBatch([trot], 1, _cfg(leash={"enabled": True, "distance": 0.3, "yaw": 0.5}), tiangou_spec, seed=0)
     off = ImitationBatch([trot], 1, _cfg(), tiangou_spec, seed=0)

@@ -30,14 +30,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tiangou.sim.motion_table import loop_frame, stand_clip  # noqa: F401  (loop_frame re-exported)
+from tiangou.sim.motion_table import (  # noqa: F401  (loop_frame and the reversal's thresholds re-exported)
+    MOVING,
+    REVERSAL_DEG,
+    loop_frame,
+    reverses,
+    stand_clip,
+)
 from tiangou.transforms import yaw_of
-
-#: a switch is a reversal when the clips' mean base velocities (vx, vy) are more than this far apart [deg]
-REVERSAL_DEG = 120.0
-#: the base speed [m/s] both clips of a reversal have (a turn's drift is not a direction: the committed policy's
-#: turn clips drift at 0.24 m/s)
-MOVING = 0.3
 
 
 @dataclass
@@ -119,11 +119,7 @@ class ReferencePlayer:
     def reverses(self, a: int, b: int) -> bool:
         """Whether switching from clip ``a`` to clip ``b`` reverses the base velocity (module docstring); never
         for the still clip."""
-        if self.still in (a, b):
-            return False
-        u, v = self.clips[a].command[:2], self.clips[b].command[:2]
-        nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
-        return min(nu, nv) >= MOVING and float(u @ v) / (nu * nv) < np.cos(np.radians(REVERSAL_DEG))
+        return self.still not in (a, b) and reverses(self.clips[a].command, self.clips[b].command)
 
     def set_command(self, command: np.ndarray, q_measured: np.ndarray | None = None) -> bool:
         """Switch to the clip ``command`` selects, at the frame nearest to the robot's measured joint angles

@@ -33,7 +33,7 @@ from tiangou.robots.stand import static_stand_torque
 from tiangou.sim.actions import action_targets, safe_target_window
 from tiangou.sim.backends import worlds_for
 from tiangou.sim.config import EnvConfig
-from tiangou.sim.motion_table import MotionTable, stand_clip
+from tiangou.sim.motion_table import MotionTable, reverses, stand_clip
 from tiangou.sim.observations import critic_size, fill_observations, policy_size, reference_rows
 from tiangou.sim.randomization import sample_physics
 from tiangou.sim.reward import TERM_NAMES, ImitationReward, command_kernel, size_scale
@@ -101,6 +101,10 @@ class ImitationBatch:
         if cfg.start.stand > 0 and (self.stand_clip is None or t.num_clips < 2):
             raise ValueError(f"env.start.stand={cfg.start.stand} needs a Stand clip (mean command ~0) besides the others; "
                              f"the clips' mean commands are {np.round(t.clip_command, 2).tolist()}")
+        if cfg.switch.enabled and cfg.switch.via_stand_s > 0 and self.stand_clip is None:
+            raise ValueError(f"env.switch.via_stand_s={cfg.switch.via_stand_s} needs a Stand clip (mean command ~0) to "
+                             f"pass a reversal through; the clips' mean commands are "
+                             f"{np.round(t.clip_command, 2).tolist()}")
         self.ref_yaw = np.zeros(n)  # the planar transform of each world's reference (module docstring)
         self.ref_xy = np.zeros((n, 2))
         self.next_switch = np.full(n, _NEVER, dtype=np.int64)
@@ -227,6 +231,10 @@ class ImitationBatch:
                 p[old] = 0.0
                 new = int(rng.choice(t.num_clips, p=p / p.sum())) if p.sum() > 0 else old
             self.pending_clip[i] = -1
+            through_stand = (cfg.switch.via_stand_s > 0 and self.stand_clip is not None
+                             and reverses(t.clip_command[old], t.clip_command[new]))
+            if through_stand:  # a reversal: Stand first, then the drawn clip (the robot agent's pass)
+                self.pending_clip[i], new = new, int(self.stand_clip)  # type: ignore[arg-type]
             r_old = int(min(self.row[i], self.last_row[i]))
             pos = self._to_world(t.root_pos[r_old:r_old + 1, :2], np.array([i]))[0]
             yaw = float(yaw_of(t.root_quat[r_old]) + self.ref_yaw[i])
@@ -237,8 +245,11 @@ class ImitationBatch:
             self.ref_yaw[i] = yaw - float(yaw_of(t.root_quat[r_new]))
             self.ref_xy[i] = 0.0
             self.ref_xy[i] = pos - self._to_world(t.root_pos[r_new:r_new + 1, :2], np.array([i]))[0]
-            self.next_switch[i] = (self.steps[i] + self._steps_in(rng, cfg.switch.interval_s)
-                                   if cfg.switch.enabled else _NEVER)
+            if through_stand:
+                self.next_switch[i] = self.steps[i] + max(1, int(round(cfg.switch.via_stand_s / cfg.control_dt)))
+            else:
+                self.next_switch[i] = (self.steps[i] + self._steps_in(rng, cfg.switch.interval_s)
+                                       if cfg.switch.enabled else _NEVER)
 
     def _apply_leash(self, rows: np.ndarray) -> None:
         """Pull each reference root onto the leash around the robot (the agent's rule), by its transform."""

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, SerializerFunctionWrapHandler, model_serializer, model_validator
 
 from tiangou.config import Section
 from tiangou.robots.safety import SafetyLimits, resolve_limits
@@ -99,6 +99,12 @@ class SwitchConfig(Section):
 
     enabled: bool = Field(False, description="Switch clips within an episode.")
     interval_s: tuple[float, float] = Field((2.0, 5.0), description="Time between switches [s], drawn uniformly.")
+    via_stand_s: float = Field(0.0, ge=0, description=(
+        "A switch that reverses the base velocity (forward to backward and back: "
+        "tiangou.sim.motion_table.reverses) first plays the Stand clip for this long [s], then switches on, as "
+        "the robot agent does (deploy.agent.reverse_via_stand_s, 0.5 there); 0: every switch direct. Needs a "
+        "Stand clip among the clips. Beyond the paper. Left out of the dump at 0, so cache keys and BO study "
+        "files made before it stand."))
 
     @model_validator(mode="after")
     def _ordered(self) -> SwitchConfig:
@@ -106,6 +112,14 @@ class SwitchConfig(Section):
         if not 0 < lo <= hi:
             raise ValueError(f"interval_s: expected 0 < low <= high, got ({lo}, {hi})")
         return self
+
+    @model_serializer(mode="wrap")
+    def _omit_direct(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """The dump without ``via_stand_s`` at 0: the env section's hash is what it was before the key."""
+        data = handler(self)
+        if isinstance(data, dict) and data.get("via_stand_s") == 0:
+            del data["via_stand_s"]
+        return data
 
 
 class StartConfig(Section):

@@ -43,6 +43,23 @@ def stand_clip(clip_command: np.ndarray, tolerance: float = 0.1) -> int | None:
     return c if norm[c] <= tolerance else None
 
 
+#: a switch reverses the base velocity when the two clips' mean (vx, vy) are more than this many degrees apart
+REVERSAL_DEG = 120.0
+#: the base speed [m/s] both clips of a reversal have (a turn's drift is not a direction: the committed policy's
+#: turn clips drift at 0.24 m/s)
+MOVING = 0.3
+
+
+def reverses(command_a: np.ndarray, command_b: np.ndarray) -> bool:
+    """Whether switching from a clip of mean command ``command_a`` (3,) to one of ``command_b`` reverses the base
+    velocity: both planar speeds at least :data:`MOVING`, their directions more than :data:`REVERSAL_DEG` apart
+    (forward to backward and back; never a turn's drift). The robot agent's and the env's reversal pass
+    through Stand (``deploy.agent.reverse_via_stand_s``, ``env.switch.via_stand_s``) both use it."""
+    u, v = np.asarray(command_a, dtype=float)[:2], np.asarray(command_b, dtype=float)[:2]
+    nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
+    return min(nu, nv) >= MOVING and float(u @ v) / (nu * nv) < np.cos(np.radians(REVERSAL_DEG))
+
+
 def _nlerp(q0: np.ndarray, q1: np.ndarray, w: np.ndarray) -> np.ndarray:
     """Normalised linear quaternion interpolation (shortest arc), batched (N, 4)."""
     q1 = np.where((np.sum(q0 * q1, axis=1) < 0)[:, None], -q1, q1)
