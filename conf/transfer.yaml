@@ -18,7 +18,8 @@ pick:                  # the pick stage (beyond the paper): the final training's
   enabled: false       # false: the last checkpoint is registered, as the paper's pipeline does
   every: 100           # every 100th iteration's checkpoint (a multiple of train.save_interval), and the last
   start: 0             # first iteration walked
-  rule: all_sims       # champion (survival, tracking error) | tracked (segments first) | all_sims (worst simulator) | load
+  rule: all_sims       # champion (survival, tracking error) | tracked (segments first) | all_sims (worst simulator) | load | switches
+  switches: 0          # switch times per pair of evaluate.switches also walked at each checkpoint (rule switches needs > 0)
   cross_check: [mujoco]  # simulators the sequence is walked in besides evaluate.backend
 deploy: false          # push the registered policy to the robot agent at deploy.lcm_url (one must be running)
 retarget_video:        # per training gait, Go1 (source) beside Tiangou (retargeted), feet contacts drawn: the cell's videos/

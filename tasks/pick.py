@@ -35,7 +35,7 @@ def pick_task(checkpoints: list[Path], iterations: list[int], ppo: PPOConfig, en
     from tiangou.evaluate.suite import EvaluationSections
 
     p, e, pc = section_of(PPOConfig, ppo), section_of(EnvConfig, env), section_of(PickConfig, pick)
-    sections = EvaluationSections(evaluate=sequence_only(section_of(EvaluateConfig, evaluate), pc.cross_check),
+    sections = EvaluationSections(evaluate=sequence_only(section_of(EvaluateConfig, evaluate), pc.cross_check, pc.switches),
                                   deploy=section_of(DeployConfig, deploy), gaits=section_of(GaitsConfig, gaits))
     with tracked_run(_experiment, "pick", parent_run_id=_parent_run_id,
                      tags={"stage": "pick", "pick.rule": pc.rule, "pick.walked": len(checkpoints)}) as run:
@@ -43,7 +43,7 @@ def pick_task(checkpoints: list[Path], iterations: list[int], ppo: PPOConfig, en
             if "error" in row:
                 return
             run.log_metrics({f"pick.{k}": float(v) for k, v in row.items()
-                             if k == "tracked" or k.endswith(("survival", "tracking_error"))}, step=int(row["iteration"]))
+                             if k in ("tracked", "switches_held") or k.endswith(("survival", "tracking_error"))}, step=int(row["iteration"]))
 
         with tempfile.TemporaryDirectory(prefix="pick_") as work:
             out = pick_checkpoint(list(zip(iterations, [Path(c) for c in checkpoints], strict=True)),

@@ -47,10 +47,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--every", type=int, default=1, help="every N-th iteration (default: all)")
     ap.add_argument("--from", type=int, default=0, dest="start", help="first iteration to walk")
     ap.add_argument("--checkpoint", type=int, action="append", default=[], help="only these iterations")
-    ap.add_argument("--rule", choices=["champion", "tracked", "all_sims", "load"], default="champion",
+    ap.add_argument("--switches", type=int, default=0,
+                    help="also walk evaluate.switches' pairs at this many switch times each (the switches rule)")
+    ap.add_argument("--rule", choices=["champion", "tracked", "all_sims", "load", "switches"], default="champion",
                     help="champion: survival, then tracking error; tracked: segments tracked first; all_sims: the "
                          "worst simulator's survival, then its tracking error (needs a cross-check); load: the "
-                         "loaded walk's survival and peak speed first (needs evaluate.mobility.enabled=true)")
+                         "loaded walk's survival and peak speed first (needs evaluate.mobility.enabled=true); switches: the "
+                         "worst simulator's survival, then the switches held (needs --switches), then tracking")
     args = ap.parse_args(argv)
 
     from tiangou.config import load_config
@@ -64,7 +67,11 @@ def main(argv: list[str] | None = None) -> int:
         overrides = ppo_file_overrides(Path(args.ppo_file)) + overrides
     try:
         cfg = load_config(args.preset, overrides)
-        ecfg = load_config(overrides=SEQUENCE_ONLY + list(args.eval_overrides))
+        switches = (["evaluate.switches.enabled=true", f"evaluate.switches.count={args.switches}"]
+                    if args.switches > 0 else [])
+        if args.rule == "switches" and not switches:
+            raise ConfigError("--rule switches needs --switches N (the switch times walked per pair)")
+        ecfg = load_config(overrides=SEQUENCE_ONLY + switches + list(args.eval_overrides))
         found = checkpoints(args.run_dir, args.every, args.start, args.checkpoint)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)

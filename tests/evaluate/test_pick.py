@@ -83,6 +83,19 @@ def test_load_rule_puts_the_loaded_walk_first():
     assert max(rows, key=rank_key("champion"))["iteration"] in (3, 4)
 
 
+def test_switches_rule_puts_the_held_switches_after_survival_in_every_simulator():
+    tracks = {"iteration": 1, "survival": 1.0, "tracking_error": 0.1, "tracked": 4, "switches_held": 0.33,
+              "mujoco.survival": 1.0, "mujoco.tracking_error": 0.12}
+    switches = {"iteration": 2, "survival": 1.0, "tracking_error": 0.2, "tracked": 4, "switches_held": 0.83,
+                "mujoco.survival": 1.0, "mujoco.tracking_error": 0.22}
+    switches_falls = {"iteration": 3, "survival": 1.0, "tracking_error": 0.2, "tracked": 4, "switches_held": 1.0,
+                      "mujoco.survival": 0.6, "mujoco.tracking_error": 0.2}
+    same_held_worse = {**switches, "iteration": 4, "mujoco.tracking_error": 0.3}
+    rows = [tracks, switches, switches_falls, same_held_worse]
+    assert max(rows, key=rank_key("switches"))["iteration"] == 2
+    assert max(rows, key=rank_key("all_sims"))["iteration"] == 1
+
+
 class _Ev:
     def __init__(self, survival: float, error: float, mujoco: tuple[float, float] | None = None):
         self.key = {"survival": survival, "tracking_error": error}
@@ -104,6 +117,9 @@ def test_a_row_carries_the_mobility_walks_and_the_cross_check():
     assert row["load.survival"] == 0.5 and row["load.peak_mps"] == 0.61 and row["turn.survival"] == 1.0
     assert "turn.peak_mps" not in row and row["forward"] == 0.8 and row["tracked"] == 1 and row["segments"] == 1
     assert row["mujoco.survival"] == 0.7 and row["mujoco.tracking_error"] == 0.4 and "pybullet.survival" not in row
+    assert "switches_held" not in row  # the switch walks were off
+    ev.key["switches_held"] = 0.5
+    assert row_of(7, ev)["switches_held"] == 0.5
 
 
 def test_a_broken_checkpoint_is_a_row_and_never_the_pick(tmp_path):
@@ -134,6 +150,10 @@ def test_sequence_only_turns_off_every_other_walk():
     assert seq.cross_check == ["mujoco"] and seq.sequence == ecfg.sequence
     assert ecfg.go1 and ecfg.mobility.enabled  # the original is left as it was
     assert sequence_only(ecfg).cross_check == []
+    assert not seq.switches.enabled
+    walked = sequence_only(ecfg, ["mujoco"], switches=2)  # the pick's switches rule walks them, fewer
+    assert walked.switches.enabled and walked.switches.count == 2 and walked.switches.pairs == ecfg.switches.pairs
+    assert not (walked.go1 or walked.mobility.enabled or walked.robustness.enabled or walked.video.enabled)
 
 
 def test_pick_config_is_validated_and_named():
@@ -145,5 +165,9 @@ def test_pick_config_is_validated_and_named():
         PickConfig(rule="all_sims", cross_check=[])
     with pytest.raises(ConfigError, match="pick"):
         load_config(overrides=["transfer.pick.rule=fastest"])
+    with pytest.raises(ValidationError, match="rule switches needs switches > 0"):
+        PickConfig(rule="switches")
+    cfg = load_config(overrides=["transfer.pick.rule=switches", "transfer.pick.switches=2"])
+    assert cfg.transfer.pick.rule == "switches" and cfg.transfer.pick.switches == 2
     with pytest.raises(ConfigError, match="pick"):
         load_config(overrides=["transfer.pick.every=0"])

@@ -194,6 +194,9 @@ def test_a_switch_walk_plays_the_first_command_then_the_second(evaluations, tiny
         row = ev.tables["switches"].iloc[0]
         assert (row["first"], row["second"], row["walks"], row["held"]) == ("forward", "backward", 1, int(held))
         assert ev.key["switches_held"] == float(held)
+        from tiangou.evaluate.pick import row_of
+
+        assert row_of(0, ev)["switches_held"] == float(held)  # what the pick's switches rule ranks by
         s = ev.tables["summary"].set_index("measure")
         assert s.loc["switches held: forward → backward (1 points of the gait cycle)", "verdict"] == (
             "pass" if held else "fail")

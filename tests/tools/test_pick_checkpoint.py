@@ -24,6 +24,9 @@ def test_a_run_without_checkpoints_or_with_a_missing_one_is_named(tmp_path):
     (empty / "model_0.pt").write_bytes(b"")
     out = _pick(str(empty), "--clip", "x.parquet", "--out", str(tmp_path / "out"), "--checkpoint", "40")
     assert out.returncode == 2 and "no checkpoint for iteration(s) [40]; found [0]" in out.stderr
+    out = _pick(str(empty), "--clip", "x.parquet", "--out", str(tmp_path / "out"), "--rule", "switches")
+    assert out.returncode == 2 and "error: --rule switches needs --switches N" in out.stderr
+    assert "Traceback" not in out.stderr
     assert not (tmp_path / "out").exists()
 
 

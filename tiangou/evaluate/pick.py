@@ -13,7 +13,11 @@ by ``rule``:
 - ``tracked``: the number of segments tracked within ``evaluate.tolerance`` first, then as ``champion``;
 - ``all_sims``: the worst simulator's survival, then the worst simulator's tracking error (a checkpoint that
   walks in one simulator only loses);
-- ``load``: the loaded walk's survival and peak speed first (needs ``evaluate.mobility.enabled``).
+- ``load``: the loaded walk's survival and peak speed first (needs ``evaluate.mobility.enabled``);
+- ``switches``: the worst simulator's survival, then the share of ``evaluate.switches`` walks that held (the
+  switches are walked at ``switches`` points of the gait cycle per pair, in ``evaluate.backend``), then the worst
+  simulator's tracking error: a checkpoint that tracks the sequence but crouches when the command changes at
+  another point of its gait loses.
 
 A checkpoint that fails to bundle or walk is a row with its error, never the pick.
 """
@@ -39,10 +43,10 @@ if TYPE_CHECKING:
     from tiangou.learn.config import PPOConfig
     from tiangou.sim.config import EnvConfig
 
-PickRule = Literal["champion", "tracked", "all_sims", "load"]
+PickRule = Literal["champion", "tracked", "all_sims", "load", "switches"]
 #: one walked checkpoint: its iteration, figures (floats), counts, or the error it failed with
 Row = dict[str, float | int | str]
-PICK_RULES: tuple[str, ...] = ("champion", "tracked", "all_sims", "load")
+PICK_RULES: tuple[str, ...] = ("champion", "tracked", "all_sims", "load", "switches")
 #: :func:`sequence_only` as ``--set`` overrides of the evaluate section (``tools/pick_checkpoint.py``)
 #: the evaluate subsections :func:`sequence_only` turns off (with Go1 and the cross-check)
 _OFF = ("mobility", "robustness", "switches", "video")
@@ -61,7 +65,11 @@ class PickConfig(Section):
     start: int = Field(0, ge=0, description="First iteration walked (the early ones do not walk).")
     rule: PickRule = Field("all_sims", description=(
         "champion: survival, then tracking error, in evaluate.backend; tracked: segments tracked first; "
-        "all_sims: the worst simulator's survival, then its tracking error; load: the 40 kg walk first."))
+        "all_sims: the worst simulator's survival, then its tracking error; load: the 40 kg walk first; switches: "
+        "the worst simulator's survival, then the switches held (needs switches > 0), then the worst tracking error."))
+    switches: int = Field(0, ge=0, description=(
+        "Switch times per pair of evaluate.switches walked at each checkpoint besides the sequence (0: none). "
+        "Each is a walk of about 7 s: 3 pairs x 2 add about 20 s per checkpoint."))
     cross_check: list[EvalBackend] = Field(
         default_factory=lambda: list[EvalBackend](["mujoco"]),
         description="Simulators the sequence is walked in besides evaluate.backend ([] for that one only).")
@@ -70,6 +78,8 @@ class PickConfig(Section):
     def _rule_needs(self) -> PickConfig:
         if self.rule == "all_sims" and not self.cross_check:
             raise ValueError("rule all_sims needs at least one cross_check simulator (or rule: champion)")
+        if self.rule == "switches" and self.switches == 0:
+            raise ValueError("rule switches needs switches > 0 (the switch times walked per pair)")
         return self
 
 
@@ -94,10 +104,13 @@ def checkpoints(run_dir: str | Path, every: int = 1, start: int = 0, only: list[
     return picked
 
 
-def sequence_only(ecfg: EvaluateConfig, cross_check: Sequence[str] | None = None) -> EvaluateConfig:
+def sequence_only(ecfg: EvaluateConfig, cross_check: Sequence[str] | None = None, switches: int = 0) -> EvaluateConfig:
     """``ecfg`` reduced to the joystick sequence walked through the agent: Go1, mobility, robustness, switches
-    and videos off; the sequence walked again in ``cross_check`` (None: none)."""
+    and videos off; the sequence walked again in ``cross_check`` (None: none). ``switches`` > 0: the switches'
+    pairs walked too, at that many switch times each."""
     off = {k: getattr(ecfg, k).model_copy(update={"enabled": False}) for k in _OFF}
+    if switches:
+        off["switches"] = ecfg.switches.model_copy(update={"enabled": True, "count": switches})
     return ecfg.model_copy(deep=True, update={"go1": False, "cross_check": list(cross_check or []), **off})
 
 
@@ -117,6 +130,9 @@ def row_of(it: int, ev: Evaluation) -> Row:
         for _, r in s2s[s2s["role"] != "evaluation"].iterrows():
             row[f"{r['simulator']}.survival"] = float(r["survival"])
             row[f"{r['simulator']}.tracking_error"] = float(r["tracking_error"])
+    held = ev.key.get("switches_held")
+    if held is not None:  # the switch walks (sequence_only's switches)
+        row["switches_held"] = float(held)
     mob = ev.tables.get("mobility")
     if mob is not None:  # evaluate.mobility.enabled: the Fig. 16-17 walks (40 kg) too
         for _, r in mob.iterrows():
@@ -156,6 +172,9 @@ def rank_key(rule: str) -> Callable[[Row], tuple[float, ...]]:
         if rule == "all_sims":
             worst_surv, worst_err = _worst(r)
             return (worst_surv, -worst_err, surv, -err)
+        if rule == "switches":
+            worst_surv, worst_err = _worst(r)
+            return (worst_surv, _num(r, "switches_held"), -worst_err, -err)
         return (surv, -err, 0.0, 0.0)
     return key
 
@@ -231,4 +250,6 @@ def describe(best: Row) -> str:
         if k.endswith(".tracking_error"):
             sim = k.split(".")[0]
             text += f"; {sim} survival {best.get(sim + '.survival', float('nan')):.3f}, tracking error {v:.3f}"
+    if "switches_held" in best:
+        text += f"; switches held {best['switches_held']:.2f}"
     return text
