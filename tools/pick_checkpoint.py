@@ -36,6 +36,8 @@ import pandas as pd
 
 
 def main(argv: list[str] | None = None) -> int:
+    from tiangou.evaluate.pick import PICK_RULES
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run_dir", type=Path, help="the training run's folder (its model_<iteration>.pt files)")
     ap.add_argument("--clip", action="append", default=[], required=True)
@@ -49,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint", type=int, action="append", default=[], help="only these iterations")
     ap.add_argument("--switches", type=int, default=0,
                     help="also walk evaluate.switches' pairs at this many switch times each (the switches rule)")
-    ap.add_argument("--rule", choices=["champion", "tracked", "all_sims", "load", "switches"], default="champion",
+    ap.add_argument("--rule", choices=PICK_RULES, default="champion",
                     help="champion: survival, then tracking error; tracked: segments tracked first; all_sims: the "
                          "worst simulator's survival, then its tracking error (needs a cross-check); load: the "
                          "loaded walk's survival and peak speed first (needs evaluate.mobility.enabled=true); switches: the "

@@ -14,8 +14,8 @@ was trained on, at the control rate:
 - **Switching.** A new clip starts at the frame of its loop whose joint angles are nearest to the
   robot's measured ones (a phase-consistent point), not at frame 0.
 - **Reversals through Stand** (``via_stand_steps``, beyond the paper). A switch that reverses the base
-  velocity (forward to backward and back: the clips' mean (vx, vy), each of at least :data:`MOVING`, more
-  than :data:`REVERSAL_DEG` apart) first plays the still clip (Stand) for that many control steps, then switches on
+  velocity (:func:`tiangou.sim.motion_table.reverses`: forward to backward and back, the clips' mean (vx, vy)
+  each of at least 0.3 m/s, more than 120° apart) first plays the still clip (Stand) for that many control steps, then switches on
   (``deploy.agent.reverse_via_stand_s``). A new command during the pass ends it (the selection switches as
   usual). With no still clip (:func:`tiangou.sim.motion_table.stand_clip`, the env's Stand) or ``via_stand_steps`` 0 every
   switch is direct. Measured on the committed command policy over 12 switch times (``bench/bench_switches.py``,
@@ -30,13 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tiangou.sim.motion_table import (  # noqa: F401  (loop_frame and the reversal's thresholds re-exported)
-    MOVING,
-    REVERSAL_DEG,
-    loop_frame,
-    reverses,
-    stand_clip,
-)
+from tiangou.sim.motion_table import loop_frame, reverses, stand_clip  # noqa: F401  (loop_frame re-exported)
 from tiangou.transforms import yaw_of
 
 

@@ -305,9 +305,9 @@ def evaluate_bundle(bundle: bytes, cfg: Config | EvaluationSections, progress: P
     if sc.enabled and sc.pairs:
         rows = []
         for first, second in sc.pairs:
+            s2 = joystick_command(second, sc.after_s, dep.agent.joystick)
             for t_switch in sc.times():
                 s1 = joystick_command(first, t_switch, dep.agent.joystick)
-                s2 = joystick_command(second, sc.after_s, dep.agent.joystick)
                 tr = walk(f"switch: {first} -> {second} at {t_switch:g} s", [s1, s2])
                 rows.append({"first": first, "second": second,
                              **M.switch_figures(tr, s1, s2, sc.settle_s, sc.min_height_m, sc.min_fraction)})

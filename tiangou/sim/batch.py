@@ -176,7 +176,11 @@ class ImitationBatch:
 
     def _steps_in(self, rng: np.random.Generator, interval_s: tuple[float, float]) -> int:
         """A uniform draw in ``interval_s`` [s], in control steps (at least one)."""
-        return max(1, int(round(rng.uniform(*interval_s) / self.cfg.control_dt)))
+        return self._steps(rng.uniform(*interval_s))
+
+    def _steps(self, seconds: float) -> int:
+        """``seconds`` in control steps (at least one)."""
+        return max(1, int(round(seconds / self.cfg.control_dt)))
 
     def _start_frames(self, c: int) -> int:
         t = self.table
@@ -246,7 +250,7 @@ class ImitationBatch:
             self.ref_xy[i] = 0.0
             self.ref_xy[i] = pos - self._to_world(t.root_pos[r_new:r_new + 1, :2], np.array([i]))[0]
             if through_stand:
-                self.next_switch[i] = self.steps[i] + max(1, int(round(cfg.switch.via_stand_s / cfg.control_dt)))
+                self.next_switch[i] = self.steps[i] + self._steps(cfg.switch.via_stand_s)
             else:
                 self.next_switch[i] = (self.steps[i] + self._steps_in(rng, cfg.switch.interval_s)
                                        if cfg.switch.enabled else _NEVER)
