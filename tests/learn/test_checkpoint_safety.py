@@ -6,6 +6,7 @@ for running arbitrary code); every test asserts the marker is never created.
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +62,15 @@ def test_platform_checkpoint_is_plain_data_and_left_no_temp_file(trained):
     assert set(RESUME_KEYS) <= set(data) and data["iter"] == 2 and data["infos"]["env_steps"] == 32
     assert any(k.startswith("obs_normalizer.") for k in data["actor_state_dict"])  # normalisers travel along
     assert not [p for p in path.parent.iterdir() if p.name.endswith(".partial")]
+    with zipfile.ZipFile(path) as z:  # the folder is torch's fixed one, not the unique temp name's
+        assert {n.split("/", 1)[0] for n in z.namelist()} == {"archive"}
+
+
+def test_the_same_state_saves_the_same_bytes(trained, tmp_path):
+    """Two saves of one state are one file: a cache keyed by a checkpoint's SHA-256 (the pick) can hit."""
+    trainer, path = trained
+    again = Path(trainer.save(str(tmp_path / "elsewhere" / "model_again.pt")))
+    assert again.read_bytes() == Path(path).read_bytes()
 
 
 def test_resume_restores_what_rsl_rl_load_restores(trained, trot_clips, tmp_path):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import zipfile
+from pathlib import Path
 
 import pytest
 import torch
@@ -139,9 +140,9 @@ def _trained(clips, split, iterations=3, resume=None, save=None, **ppo):
 
 
 def _members(path: str) -> list[tuple[str, bytes]]:
-    """A checkpoint's zip records by name below the archive's folder (named after the temporary file)."""
+    """A checkpoint's zip records by name, the folder included (torch's fixed ``archive``)."""
     with zipfile.ZipFile(path) as z:
-        return sorted((n.split("/", 1)[1], z.read(n)) for n in z.namelist())
+        return sorted((n, z.read(n)) for n in z.namelist())
 
 
 def _same(a, b) -> None:
@@ -176,6 +177,7 @@ def test_split_update_resumes_from_either_update_bitwise(trot_clips, tmp_path):
     split_first = str(tmp_path / "split_1.pt")
     _trained(trot_clips, True, iterations=1, save=split_first)
     assert _members(split_first) == _members(first)  # the same records, Adam's state in the same order
+    assert Path(split_first).read_bytes() == Path(first).read_bytes()  # and the same file, byte for byte
     _same(_trained(trot_clips, False, iterations=2, resume=split_first),
           _trained(trot_clips, False, iterations=2, resume=first))
 

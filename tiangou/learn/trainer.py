@@ -183,8 +183,10 @@ class PolicyTrainer:
         # the actor's sizes, so evaluation and export rebuild any architecture without the env
         saved["infos"] = {"env_steps": int(self.env_steps), "iterations": int(self.iteration),
                           "obs_dim": int(self.env.num_obs), "num_actions": int(self.env.num_actions)}
-        with atomic_write(path) as tmp:
-            torch.save(saved, tmp)
+        # through an open file, so the zip's folder is torch's fixed "archive" and not the temp file's
+        # unique name: the same state gives the same bytes (and the same SHA-256 in the pick's cache key)
+        with atomic_write(path) as tmp, open(tmp, "wb") as f:
+            torch.save(saved, f)
         with _quiet(self.quiet):
             runner.logger.save_model(path, runner.current_learning_iteration)  # the upload, as runner.save does
         return path
