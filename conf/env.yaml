@@ -72,6 +72,8 @@ randomization:
   payload_kg: [0.0, 0.0]   # added to payload_kg per episode
   payload_cap: none        # feasible: top capped at what 4 legs carry with payload_margin (docs/feasibility.md)
   payload_margin: 0.2
+  payload_from_env_steps: 0   # a curriculum (beyond the paper): no payload in training until this many env steps,
+  payload_ramp_env_steps: 0   # then the range's top grows from its low end over this many (0: all at once)
   push: {enabled: false, interval_s: [3.0, 6.0], max_velocity: 0.3}   # base velocity kicks [m/s per planar axis]
 safety_clamp:          # the robot agent's target limits during training too (tiangou.sim.actions.safe_target_window)
   enabled: false

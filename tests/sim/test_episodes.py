@@ -207,6 +207,34 @@ def test_pushes_kick_the_base_and_payloads_stay_within_the_feasible_cap(trot, ti
     calm.close()
 
 
+def test_the_payload_curriculum_opens_the_range_from_its_step_and_leaves_the_dump_alone(trot, tiangou_spec):
+    from tiangou.sim.config import RandomizationConfig
+
+    dr = RandomizationConfig(enabled=True, payload_kg=(0.0, 40.0), payload_from_env_steps=1000,
+                             payload_ramp_env_steps=500)
+    assert [dr.payload_fraction(s) for s in (0, 999, 1000, 1250, 1500, 9000)] == [0.0, 0.0, 0.0, 0.5, 1.0, 1.0]
+    assert RandomizationConfig(payload_from_env_steps=1000).payload_fraction(1000) == 1.0  # no ramp: at once
+    assert "payload_from_env_steps" not in RandomizationConfig().model_dump()  # the env's hash as before the keys
+    assert RandomizationConfig(payload_from_env_steps=5).model_dump()["payload_from_env_steps"] == 5
+    # the evaluation's episodes draw the whole range
+    nominal = _cfg(randomization=dr.model_dump()).nominal_episodes().randomization
+    assert nominal.payload_fraction(0) == 1.0 and nominal.payload_kg == (0.0, 40.0)
+
+    base = {"enabled": True, "payload_kg": [0.0, 40.0], "mass_scale": [1.0, 1.0]}
+    curriculum = ImitationBatch([trot], 8, _cfg(randomization={**base, "payload_from_env_steps": 10_000}),
+                                tiangou_spec, seed=0)
+    none = ImitationBatch([trot], 8, _cfg(randomization={**base, "payload_kg": [0.0, 0.0]}), tiangou_spec, seed=0)
+    assert curriculum.payload_fraction == 0.0
+    assert np.array_equal(curriculum.worlds.base_mass, none.worlds.base_mass)  # no payload: the same draws as none
+    assert np.allclose(curriculum.worlds.base_mass, curriculum.worlds.base_mass0)
+    curriculum.payload_fraction = 0.5
+    curriculum.reset()
+    extra = curriculum.worlds.base_mass - curriculum.worlds.base_mass0
+    assert np.all(extra <= 20.0 + 1e-9) and np.ptp(extra) > 1.0  # half the range: 0-20 kg
+    curriculum.close()
+    none.close()
+
+
 def test_the_options_validate():
     with pytest.raises(ValueError, match="interval_s"):
         _cfg(switch={"enabled": True, "interval_s": [3.0, 1.0]})

@@ -211,6 +211,18 @@ class PolicyTrainer:
         self.env_steps = int(infos.get("env_steps", self.iteration * self.plan.rollout))
         self.runner.logger.tot_timesteps = self.env_steps
 
+    def _payload_curriculum(self) -> None:
+        """Open the env's payload range as far as ``randomization.payload_from_env_steps``/``_ramp_`` say by now.
+
+        From the env-step count, so a resumed run takes up the curriculum where its checkpoint left it.
+        """
+        dr = getattr(getattr(self.env, "cfg", None), "randomization", None)
+        if dr is None or not (dr.payload_from_env_steps or dr.payload_ramp_env_steps):
+            return
+        fraction = dr.payload_fraction(self.env_steps)
+        if fraction != self.env.payload_fraction:
+            self.env.set_payload_fraction(fraction)
+
     def learn(self, iterations: int, on_iteration: Callable[[IterationStats], None] | None = None,
               deadline: float | None = None) -> list[IterationStats]:
         """Run ``iterations`` PPO iterations (rollout of ``num_steps_per_env`` steps, then an update).
@@ -226,6 +238,7 @@ class PolicyTrainer:
         history = []
         start = self.iteration
         for it in range(start, start + iterations):
+            self._payload_curriculum()
             t0 = time.perf_counter()
             reward_sum, finished = 0.0, 0
             with torch.inference_mode():

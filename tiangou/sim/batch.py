@@ -117,6 +117,8 @@ class ImitationBatch:
             from tiangou.robots.load import STANCES, max_payload
 
             self._payload_high = max(0.0, max_payload(self.spec, STANCES["4 legs"], dr.payload_margin) - cfg.payload_kg)
+        #: how much of the payload range new episodes draw from (the trainer's curriculum sets it; 1: all)
+        self.payload_fraction = dr.payload_fraction(0)
         self.commands = np.zeros((n, 3))  # the command each world's clip stands for (its mean command)
         #: (n,) clip per world at every reset instead of a draw (the evaluation's per-clip coverage); None: drawn
         self.fixed_clip: np.ndarray | None = None
@@ -155,7 +157,7 @@ class ImitationBatch:
                 self.next_switch[i] = self._steps_in(rng, cfg.switch.interval_s)
             k = int(rng.integers(0, self._start_frames(c))) if cfg.rsi else 0
             rest = cfg.start.rest > 0 and rng.random() < cfg.start.rest
-            phys = sample_physics(cfg, self.worlds.base_mass0, rng, self._payload_high)
+            phys = sample_physics(cfg, self.worlds.base_mass0, rng, self._payload_high, self.payload_fraction)
             self.worlds.set_dynamics(i, phys.friction, phys.base_mass)
             self.latency[i] = phys.latency_steps
             self.offset[i] = self._unit_offset * self.worlds.total_mass(i) if cfg.gravity_offset else 0.0

@@ -164,6 +164,15 @@ class RandomizationConfig(Section):
         "feasible: the payload range's top is capped at what the joints carry on 4 legs standing, with "
         "payload_margin (tiangou.robots.load.max_payload; docs/feasibility.md); none: as given."))
     payload_margin: float = Field(0.2, ge=0, lt=1, description="payload_cap feasible: the torque margin kept (as robots.load_margin).")
+    payload_from_env_steps: int = Field(0, ge=0, description=(
+        "A payload curriculum (beyond the paper): in training, episodes carry no payload until this many env "
+        "steps (summed over every env, as train.total_env_steps counts them, a resume included), then the "
+        "payload range opens over payload_ramp_env_steps. 0 with no ramp: the payload from the first step. "
+        "An episode keeps the payload it started with. A new env starts at the curriculum's first step; the "
+        "evaluation's (nominal) episodes draw the whole range."))
+    payload_ramp_env_steps: int = Field(0, ge=0, description=(
+        "Env steps over which the payload range's top grows linearly from its low end to its high end, "
+        "after payload_from_env_steps (0: all at once)."))
     push: PushConfig = Field(default_factory=PushConfig)
 
     @model_validator(mode="after")
@@ -173,6 +182,23 @@ class RandomizationConfig(Section):
             if lo > hi or lo < 0:
                 raise ValueError(f"{name}: expected 0 <= low <= high, got ({lo}, {hi})")
         return self
+
+    def payload_fraction(self, env_steps: int) -> float:
+        """How much of the payload range is open after ``env_steps`` of training (1: all of it)."""
+        start, ramp = self.payload_from_env_steps, self.payload_ramp_env_steps
+        if env_steps < start:
+            return 0.0
+        return 1.0 if ramp == 0 else min(1.0, (env_steps - start) / ramp)
+
+    @model_serializer(mode="wrap")
+    def _omit_no_curriculum(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """The dump without the curriculum's keys at 0: the env section's hash is what it was before them."""
+        data = handler(self)
+        if isinstance(data, dict):
+            for key in ("payload_from_env_steps", "payload_ramp_env_steps"):
+                if data.get(key) == 0:
+                    del data[key]
+        return data
 
 
 class SafetyClampConfig(Section):
@@ -301,14 +327,17 @@ class EnvConfig(Section):
 
     def nominal_episodes(self) -> EnvConfig:
         """This section with the training-only episode shaping off: no clip switches, no rest or Stand starts,
-        no pushes (what the evaluation and the zero-action hold run: one clip per episode, from RSI)."""
-        if not (self.switch.enabled or self.start.rest or self.start.stand or self.randomization.push.enabled):
-            return self
+        no pushes (what the evaluation and the zero-action hold run: one clip per episode, from RSI), and no
+        payload curriculum: the whole payload range, as training ends with it."""
         dr = self.randomization
+        if not (self.switch.enabled or self.start.rest or self.start.stand or dr.push.enabled
+                or dr.payload_from_env_steps or dr.payload_ramp_env_steps):
+            return self
         return self.model_copy(update={
             "switch": self.switch.model_copy(update={"enabled": False}),
             "start": self.start.model_copy(update={"rest": 0.0, "stand": 0.0}),
-            "randomization": dr.model_copy(update={"push": dr.push.model_copy(update={"enabled": False})})})
+            "randomization": dr.model_copy(update={"push": dr.push.model_copy(update={"enabled": False}),
+                                                   "payload_from_env_steps": 0, "payload_ramp_env_steps": 0})})
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (rsl-rl's log writers store ``env_cfg.to_dict()``)."""

@@ -69,6 +69,7 @@ class TiangouVecEnv(VecEnv):
             self._pool = WorkerPool(clips, [len(p) for p in parts], self.cfg.model_dump(mode="json"), spec.source,
                                     [[seeds[i] for i in p] for p in parts], start_method)
             obs = np.concatenate(self._pool.observations())
+        self.payload_fraction = self.cfg.randomization.payload_fraction(0)  # what its worlds start at
         self._history = ObsHistory(self.num_envs, self.num_obs, history) if history else None
         if self._history is not None:
             self._history.reset(obs[:, :self.num_obs])
@@ -113,6 +114,21 @@ class TiangouVecEnv(VecEnv):
         self._obs = self._to_obs(r["obs"])
         extras = {"time_outs": self._tensor(r["truncated"]), "log": self._episode_log(r, done)}
         return self._obs, self._tensor(r["reward"].astype(np.float32)), self._tensor(done.astype(np.int64)), extras
+
+    def set_payload_fraction(self, fraction: float) -> None:
+        """Open this much of ``randomization.payload_kg`` to the episodes that start from now on (0-1).
+
+        The payload curriculum's hook (``randomization.payload_from_env_steps``): the trainer sets it
+        from its env-step count before each iteration. Episodes under way keep their payload.
+        """
+        if not 0.0 <= fraction <= 1.0:
+            raise ValueError(f"payload fraction: expected 0-1, got {fraction}")
+        if self._batch is not None:
+            self._batch.payload_fraction = float(fraction)
+        else:
+            assert self._pool is not None
+            self._pool.set_payload_fraction(fraction)
+        self.payload_fraction = float(fraction)
 
     # -- helpers ---------------------------------------------------------------------------------
     def _lengths(self) -> np.ndarray:

@@ -39,6 +39,9 @@ def _serve(conn: Connection, clips: list[MotionClip], n: int, cfg_data: dict, ro
                 conn.send(("ok", batch.step_autoreset(*data)))
             elif cmd == "obs":
                 conn.send(("ok", batch.obs.copy()))
+            elif cmd == "payload":
+                batch.payload_fraction = float(data)
+                conn.send(("ok", batch.payload_fraction))
             elif cmd == "cpu":
                 conn.send(("ok", time.process_time()))
             elif cmd == "reset":
@@ -101,6 +104,12 @@ class WorkerPool:
         for conn in self.conns:
             conn.send(("reset", None))
         return [self._receive(conn) for conn in self.conns]
+
+    def set_payload_fraction(self, fraction: float) -> list[float]:
+        """Set every worker's :attr:`ImitationBatch.payload_fraction`; what each now holds."""
+        for conn in self.conns:
+            conn.send(("payload", float(fraction)))
+        return [float(self._receive(conn)) for conn in self.conns]
 
     def cpu_seconds(self) -> float:
         """CPU time [s] the worker processes have used so far, summed."""
