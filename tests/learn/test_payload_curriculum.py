@@ -62,3 +62,19 @@ def test_without_a_curriculum_the_trainer_leaves_the_env_alone(trot_clips, tmp_p
     finally:
         trainer.close()
         trainer.env.close()
+
+
+def test_the_curriculum_stage_is_in_the_episode_log(trot_clips):
+    """rsl-rl's logger writes the env's episode log per iteration: the stage shows as a training metric."""
+    import torch
+
+    for curriculum, expected in (({"payload_from_env_steps": 100}, {"Curriculum/payload_fraction": 0.0}), ({}, {})):
+        cfg = _env_cfg(**curriculum).model_copy(update={"episode_seconds": 0.1})  # 5 control steps: a time-out
+        env = make_env(cfg, trot_clips, 2, seed=0)
+        try:
+            logs = [env.step(torch.zeros(2, 12))[3]["log"] for _ in range(6)]
+            ended = [log for log in logs if log]
+            assert ended, "no episode ended in 6 steps of 0.1 s episodes"
+            assert all({k: v for k, v in log.items() if k.startswith("Curriculum/")} == expected for log in ended)
+        finally:
+            env.close()
