@@ -217,7 +217,7 @@ class PolicyTrainer:
         From the env-step count, so a resumed run takes up the curriculum where its checkpoint left it.
         """
         dr = getattr(getattr(self.env, "cfg", None), "randomization", None)
-        if dr is None or not (dr.payload_from_env_steps or dr.payload_ramp_env_steps):
+        if dr is None or not dr.payload_curriculum:
             return
         fraction = dr.payload_fraction(self.env_steps)
         if fraction != self.env.payload_fraction:

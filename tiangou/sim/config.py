@@ -183,6 +183,11 @@ class RandomizationConfig(Section):
                 raise ValueError(f"{name}: expected 0 <= low <= high, got ({lo}, {hi})")
         return self
 
+    @property
+    def payload_curriculum(self) -> bool:
+        """Whether training opens the payload by its env-step count (either curriculum key set)."""
+        return bool(self.payload_from_env_steps or self.payload_ramp_env_steps)
+
     def payload_fraction(self, env_steps: int) -> float:
         """How much of the payload range is open after ``env_steps`` of training (1: all of it)."""
         start, ramp = self.payload_from_env_steps, self.payload_ramp_env_steps
@@ -331,7 +336,7 @@ class EnvConfig(Section):
         payload curriculum: the whole payload range, as training ends with it."""
         dr = self.randomization
         if not (self.switch.enabled or self.start.rest or self.start.stand or dr.push.enabled
-                or dr.payload_from_env_steps or dr.payload_ramp_env_steps):
+                or dr.payload_curriculum):
             return self
         return self.model_copy(update={
             "switch": self.switch.model_copy(update={"enabled": False}),

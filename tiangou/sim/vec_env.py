@@ -165,8 +165,7 @@ class TiangouVecEnv(VecEnv):
         log.update({f"Episode_Termination/{n}": float(r["reasons"][done, i].mean()) for i, n in enumerate(REASONS)})
         log["Episode_Termination/time_out"] = float(r["truncated"][done].mean())
         log["Episode/length_s"] = float(r["episode_steps"][done].mean() * self.cfg.control_dt)
-        dr = self.cfg.randomization
-        if dr.payload_from_env_steps or dr.payload_ramp_env_steps:  # the curriculum's stage, as a training metric
+        if self.cfg.randomization.payload_curriculum:  # the curriculum's stage, as a training metric
             log["Curriculum/payload_fraction"] = self.payload_fraction
         return log
 
