@@ -47,7 +47,11 @@ def test_unknown_section_and_bad_syntax():
 
 
 def test_presets_load_and_unknown_preset_fails():
-    for preset in ("quick", "paper"):
+    from tiangou.paths import conf_dir
+
+    every = sorted(p.stem for p in (conf_dir() / "presets").glob("*.yaml"))
+    assert {"quick", "paper", "command", "command_walk", "feasible"} <= set(every)
+    for preset in [*every, "command+feasible"]:
         cfg = load_config(preset)
         for name in cfg.to_dict():
             cfg.section(name)
@@ -69,3 +73,73 @@ def test_run_seed_seeds_every_stage_unless_a_stage_sets_its_own():
     assert seeded.hash("train") != base.hash("train")  # so the seed is part of every stage's cache key
     own = load_config(overrides=["run.seed=3", "train.seed=5"])
     assert (own.train.seed, own.bo.seed) == (5, 3)
+
+
+def _conf_with_presets(tmp_path, presets: dict[str, str]):
+    """A copy of conf/ with extra preset files (so a test can write its own without touching the project's)."""
+    import shutil
+
+    from tiangou.paths import conf_dir
+
+    conf = tmp_path / "conf"
+    shutil.copytree(conf_dir(), conf)
+    for name, text in presets.items():
+        (conf / "presets" / f"{name}.yaml").write_text(text)
+    return conf
+
+
+def test_presets_compose_by_extends_and_by_plus(tmp_path):
+    from tiangou.config import Config
+
+    conf = _conf_with_presets(tmp_path, {
+        "base": "run: {seed: 1}\ntrain: {num_envs: 8, total_env_steps: 100}\n",
+        "over": "extends: base\ntrain: {num_envs: 16}\n",
+        "other": "train: {total_env_steps: 300}\nrun: {seed: 4}\n",
+        "both": "extends: [over, other]\ntrain: {workers: 2}\n",
+    })
+    over = Config(preset="over", conf=conf)
+    assert (over.run.seed, over.train.num_envs, over.train.total_env_steps) == (1, 16, 100)  # the base under it
+    plus = Config(preset="over+other", conf=conf)  # other over over
+    assert (plus.run.seed, plus.train.num_envs, plus.train.total_env_steps) == (4, 16, 300)
+    assert Config(preset="other+over", conf=conf).run.seed == 1  # the order is the merge order
+    both = Config(preset="both", conf=conf)
+    assert (both.run.seed, both.train.num_envs, both.train.total_env_steps, both.train.workers) == (4, 16, 300, 2)
+    assert both.to_dict() == Config(preset="over+other", conf=conf, overrides=["train.workers=2"]).to_dict()
+
+
+def test_preset_composition_errors_name_the_file(tmp_path):
+    from tiangou.config import Config
+
+    conf = _conf_with_presets(tmp_path, {
+        "loop_a": "extends: loop_b\n", "loop_b": "extends: loop_a\n",
+        "stray": "extends: nowhere\n", "badext": "extends: {a: 1}\n", "x": "run: {seed: 2}\n",
+    })
+    with pytest.raises(ConfigError, match=r"loop_a\.yaml: extends: a cycle \(loop_a -> loop_b -> loop_a\)"):
+        Config(preset="loop_a", conf=conf)
+    with pytest.raises(ConfigError, match=r"unknown preset 'nowhere' \(extended by stray\)"):
+        Config(preset="stray", conf=conf)
+    with pytest.raises(ConfigError, match=r"badext\.yaml: extends: expected a preset name or a list"):
+        Config(preset="badext", conf=conf)
+    with pytest.raises(ConfigError, match="an empty name"):
+        Config(preset="x+", conf=conf)
+    with pytest.raises(ConfigError, match="unknown preset 'y'"):
+        Config(preset="x+y", conf=conf)
+
+
+def test_the_command_walk_preset_is_the_measured_one_training_recipe():
+    """conf/presets/command_walk.yaml resolves to the command preset with the overrides of the flow run that
+    docs/training.md measured (the ppo section set to conf/ppo/command_walk.yaml), section by section."""
+    from tiangou.config import read_yaml
+    from tiangou.paths import conf_dir
+
+    walk = read_yaml(conf_dir() / "ppo" / "command_walk.yaml")
+    measured = [f"ppo.{k}={v!r}" if isinstance(v, str) else f"ppo.{k}={v}" for k, v in walk.items()]
+    measured += ["transfer.ppo_from=baseline", "train.num_envs=128", "train.workers=2",
+                 "env.randomization.payload_kg=[0.0,0.0]", "train.total_env_steps=1600000",
+                 "transfer.pick.every=20", "transfer.pick.start=200"]
+    preset, flow_run = load_config("command_walk"), load_config("command", measured)
+    for name in flow_run.to_dict():
+        assert preset.section(name).model_dump() == flow_run.section(name).model_dump(), name
+    assert preset.hash("train") == flow_run.hash("train") and preset.hash("env") == flow_run.hash("env")
+    assert preset.ppo.gamma == 0.99 and preset.transfer.ppo_source == "baseline"
+    assert load_config("command").ppo.learning_rate != preset.ppo.learning_rate  # the preset does change the ppo

@@ -3,7 +3,8 @@
 Every section is a pydantic model (``extra="forbid"``), registered in :data:`SECTIONS` by import
 path so that loading one section never imports the others. A section's defaults come from its
 YAML file (:data:`SECTION_FILES`, relative to ``conf/``); a preset (``conf/presets/<name>.yaml``)
-maps section names to partial overrides; ``--set section.key=value`` overrides come last, and
+maps section names to partial overrides (``extends: <preset>`` puts another preset under it, and
+``--preset a+b`` merges ``b`` over ``a``); ``--set section.key=value`` overrides come last, and
 their values are parsed as YAML (``0.5`` is a float, ``[1, 2]`` a list, ``true`` a bool).
 
 The stable hash of a resolved section (:func:`section_hash`) is the SHA-256 of its canonical JSON;
@@ -212,17 +213,38 @@ class Config:
             self.section(name)
 
     def _read_preset(self) -> dict[str, dict[str, Any]]:
+        """The preset's sections: ``a+b`` merges preset ``b`` over ``a``; a file's ``extends`` comes under it."""
         if not self.preset:
             return {}
-        path = self.conf / "presets" / f"{self.preset}.yaml"
+        data: dict[str, dict[str, Any]] = {}
+        for name in self.preset.split("+"):
+            if not name.strip():
+                raise ConfigError(f"preset {self.preset!r}: an empty name; expected NAME or NAME+NAME+...")
+            data = deep_merge(data, self._preset_layers(name.strip(), ()))
+        return data
+
+    def _preset_layers(self, name: str, chain: tuple[str, ...]) -> dict[str, dict[str, Any]]:
+        """Preset ``name`` with the presets it ``extends`` (a name or a list, merged in order) under it."""
+        path = self.conf / "presets" / f"{name}.yaml"
         if not path.exists():
             known = sorted(p.stem for p in (self.conf / "presets").glob("*.yaml"))
-            raise ConfigError(f"unknown preset {self.preset!r}: {path} does not exist (known: {', '.join(known)})")
+            via = f" (extended by {chain[-1]})" if chain else ""
+            raise ConfigError(f"unknown preset {name!r}{via}: {path} does not exist (known: {', '.join(known)})")
+        if name in chain:
+            raise ConfigError(f"{path}: extends: a cycle ({' -> '.join([*chain, name])})")
         data = read_yaml(path)
-        for name, value in data.items():
+        bases = data.pop("extends", [])
+        if isinstance(bases, str):
+            bases = [bases]
+        if not isinstance(bases, list) or not all(isinstance(b, str) and b.strip() for b in bases):
+            raise ConfigError(f"{path}: extends: expected a preset name or a list of them, got {bases!r}")
+        for section, value in data.items():
             if not isinstance(value, dict):
-                raise ConfigError(f"{path}: {name}: expected a mapping of overrides, got {type(value).__name__}")
-        return data
+                raise ConfigError(f"{path}: {section}: expected a mapping of overrides, got {type(value).__name__}")
+        merged: dict[str, dict[str, Any]] = {}
+        for base in bases:
+            merged = deep_merge(merged, self._preset_layers(base.strip(), (*chain, name)))
+        return deep_merge(merged, data)
 
     def section_file(self, name: str) -> Path:
         return self.conf / SECTION_FILES.get(name, f"{name}.yaml")

@@ -1,8 +1,9 @@
 # Feasible preset: the command preset's clips made within Tiangou's actuators (docs/feasibility.md).
 # On top of `command` (Go1 under MPC at the paper's joystick commands, CAR-JL at 100 Hz): turns about the body
 # centre, the body raised until 2-leg stance is within the knees, stances stretched, and the gravity offset
-# from the true centre of mass. Compose it: `--preset command --preset feasible` is not supported, so this file
-# repeats the command preset's sections it needs.
+# from the true centre of mass. This file repeats the command preset's clip sections, so `--preset feasible` alone
+# makes the same clips; `--preset command+feasible` puts these sections over the whole command preset (its
+# training options, randomisation, pick and evaluation), with this file's train section over the command one's.
 transfer: {train_gaits: [Stand, Trot, Backward Trot, Turn Left, Turn Right], ablation: false}
 gaits:
   seconds: 5.0

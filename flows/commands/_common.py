@@ -9,7 +9,7 @@ from rich.console import Console
 
 console = Console()
 
-Preset = Annotated[str | None, typer.Option("--preset", "-p", help="Preset from conf/presets/ (quick, paper).")]
+Preset = Annotated[str | None, typer.Option("--preset", "-p", help="Preset from conf/presets/ (quick, paper, command, ...); a+b merges preset b over a.")]
 Overrides = Annotated[
     list[str] | None,
     typer.Option("--set", "-s", help="Override a config value: section.key=value (repeatable; value parsed as YAML)."),
