@@ -84,6 +84,12 @@ class WorkerPool:
             raise RuntimeError(f"environment worker failed: {payload}")
         return payload
 
+    def _broadcast(self, cmd: str, data: Any = None) -> list[Any]:
+        """Send every worker ``(cmd, data)``, then gather their answers in worker order."""
+        for conn in self.conns:
+            conn.send((cmd, data))
+        return [self._receive(conn) for conn in self.conns]
+
     def bounds(self) -> list[tuple[int, int]]:
         edges = np.concatenate([[0], np.cumsum(self.sizes)])
         return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True)]
@@ -96,26 +102,18 @@ class WorkerPool:
 
     def observations(self) -> list[np.ndarray]:
         """Every worker's current observations (n_w, critic_dim)."""
-        for conn in self.conns:
-            conn.send(("obs", None))
-        return [self._receive(conn) for conn in self.conns]
+        return self._broadcast("obs")
 
     def reset(self) -> list[np.ndarray]:
-        for conn in self.conns:
-            conn.send(("reset", None))
-        return [self._receive(conn) for conn in self.conns]
+        return self._broadcast("reset")
 
     def set_payload_fraction(self, fraction: float) -> list[float]:
         """Set every worker's :attr:`ImitationBatch.payload_fraction`; what each now holds."""
-        for conn in self.conns:
-            conn.send(("payload", float(fraction)))
-        return [float(self._receive(conn)) for conn in self.conns]
+        return [float(f) for f in self._broadcast("payload", float(fraction))]
 
     def cpu_seconds(self) -> float:
         """CPU time [s] the worker processes have used so far, summed."""
-        for conn in self.conns:
-            conn.send(("cpu", None))
-        return float(sum(self._receive(conn) for conn in self.conns))
+        return float(sum(self._broadcast("cpu")))
 
     def close(self) -> None:
         for conn in self.conns:
