@@ -143,3 +143,20 @@ def test_the_command_walk_preset_is_the_measured_one_training_recipe():
     assert preset.hash("train") == flow_run.hash("train") and preset.hash("env") == flow_run.hash("env")
     assert preset.ppo.gamma == 0.99 and preset.transfer.ppo_source == "baseline"
     assert load_config("command").ppo.learning_rate != preset.ppo.learning_rate  # the preset does change the ppo
+
+
+def test_the_command_walk_feasible_preset_is_the_measured_run_and_feasible_stands():
+    """command_walk_feasible = command_walk with the feasible clips' options, as the flow run of docs/training.md
+    set them; the feasible preset, now extending feasible_clips, keeps its own sections."""
+    feasibility = ["retarget.root_anchor=centre", "retarget.feasibility.timing.enabled=true",
+                   "retarget.feasibility.timing.duty=0.7", "retarget.feasibility.pivot.enabled=true",
+                   "retarget.feasibility.posture.enabled=true", "retarget.feasibility.posture.raise_m=auto",
+                   "retarget.feasibility.posture.max_ratio=0.7", "retarget.feasibility.posture.max_raise_m=0.10",
+                   "retarget.feasibility.posture.inset_m=0.08", "env.gravity_offset_share=com"]
+    preset, run = load_config("command_walk_feasible"), load_config("command_walk", feasibility)
+    for name in run.to_dict():
+        assert preset.section(name).model_dump() == run.section(name).model_dump(), name
+    assert load_config("command_walk+feasible_clips").to_dict() == preset.to_dict()
+    feasible = load_config("feasible")
+    assert feasible.retarget.root_anchor == "centre" and feasible.env.gravity_offset_share == "com"
+    assert feasible.train.num_envs == 32 and feasible.env.reward.command.weight == load_config().env.reward.command.weight
