@@ -217,10 +217,10 @@ class Config:
         if not self.preset:
             return {}
         data: dict[str, dict[str, Any]] = {}
-        for name in self.preset.split("+"):
-            if not name.strip():
+        for name in (part.strip() for part in self.preset.split("+")):
+            if not name:
                 raise ConfigError(f"preset {self.preset!r}: an empty name; expected NAME or NAME+NAME+...")
-            data = deep_merge(data, self._preset_layers(name.strip(), ()))
+            data = deep_merge(data, self._preset_layers(name, ()))
         return data
 
     def _preset_layers(self, name: str, chain: tuple[str, ...]) -> dict[str, dict[str, Any]]:
@@ -234,8 +234,7 @@ class Config:
             raise ConfigError(f"{path}: extends: a cycle ({' -> '.join([*chain, name])})")
         data = read_yaml(path)
         bases = data.pop("extends", [])
-        if isinstance(bases, str):
-            bases = [bases]
+        bases = [bases] if isinstance(bases, str) else bases
         if not isinstance(bases, list) or not all(isinstance(b, str) and b.strip() for b in bases):
             raise ConfigError(f"{path}: extends: expected a preset name or a list of them, got {bases!r}")
         for section, value in data.items():
