@@ -103,6 +103,10 @@ def register(app: typer.Typer) -> None:
         kinematic, dynamic = [c for c in failed if c in CHECKS], [c for c in failed if c not in CHECKS]
         console.print(f"{len(res.clip)} frames of {tgt.name} written to {out}"
                       + (f" — [red]failed checks: {', '.join(kinematic)}[/]" if kinematic else " — all physical checks pass"))
+        limit = cfg.checks.max_stance_slip_speed
+        console.print(f"stance feet slide {res.checks['stance_slip_speed_mps']:.3f} m/s on average ("
+                      + (f"limit {limit:g}, retarget.checks.max_stance_slip_speed)" if limit is not None else
+                         "no limit set: retarget.checks.max_stance_slip_speed)"))
         if dynamic:
             console.print(f"[yellow]dynamic checks failed: {', '.join(dynamic)}[/] (what the actuators can carry: "
                           "docs/feasibility.md; retarget.feasibility and the preset 'feasible' adapt the motion)")

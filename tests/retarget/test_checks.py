@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tiangou.retarget.checks import CHECKS, failed_checks, physical_checks
 
@@ -44,3 +45,19 @@ def test_failed_checks_lists_checks_only(tiangou_spec):
     names = failed_checks(checks)
     assert names == ["feet_above_ground", "root_height_plausible"]
     assert "passed" not in names and set(names) <= set(CHECKS)
+
+
+def test_sliding_stance_feet_fail_only_where_the_check_is_configured(tiangou_spec):
+    from tiangou.retarget.config import ChecksConfig
+
+    feet, q, root, contacts = _standing(tiangou_spec)
+    feet[:, 1, 0] += 0.01 * np.arange(len(feet))  # one stance foot slides 1 cm a frame: 0.5 m/s at 50 Hz
+    off = physical_checks(tiangou_spec, feet, q, root, 0.5, contacts=contacts, dt=0.02)
+    assert off["stance_slip_speed_mps"] == pytest.approx(0.5 / 4)  # the mean over the four feet's stance
+    assert off["passed"] and "stance_feet_planted" not in off  # off by default: CAR as printed slides
+    on = physical_checks(tiangou_spec, feet, q, root, 0.5, ChecksConfig(max_stance_slip_speed=0.05), contacts, 0.02)
+    assert failed_checks(on) == ["stance_feet_planted"] and not on["passed"]
+    # the same motion in swing is not a slide
+    contacts[:, 1] = False
+    swing = physical_checks(tiangou_spec, feet, q, root, 0.5, ChecksConfig(max_stance_slip_speed=0.05), contacts, 0.02)
+    assert swing["stance_slip_speed_mps"] == 0.0 and swing["stance_feet_planted"] and swing["passed"]

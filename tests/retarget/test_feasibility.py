@@ -113,3 +113,18 @@ def test_inset_puts_the_feet_under_the_abduction_axes(go1, tiangou_spec):
     assert torque_check(tiangou_spec, inset.clip)["torque_ratio_p95_abduction"] < 0.05
     assert torque_check(tiangou_spec, plain.clip)["torque_ratio_p95_abduction"] > 0.25
     assert inset.feasibility["inset_m"] == 0.08
+
+
+def test_a_body_raised_past_the_knees_reach_drags_the_stance_feet(go1, tiangou_spec):
+    """At 0.9 m/s the stride's ends need the knee straighter than its limit once the body is 0.10 m up: the IK
+    cannot reach the stance targets and the feet slide; the slip check (where set) fails the clip by name."""
+    src = reference_gait(go1, "Trot", seconds=1.0, rate=50.0, vx=0.9)
+    speeds = {}
+    for lift in (0.05, 0.10):
+        cfg = RetargetConfig(feasibility={"posture": {"enabled": True, "raise_m": lift}}, dynamics={"enabled": False},
+                             checks={"max_stance_slip_speed": 0.02})
+        res = retarget(src, go1, tiangou_spec, cfg, "car-jl")
+        speeds[lift] = res.checks["stance_slip_speed_mps"]
+        assert res.checks["passed"] is (lift == 0.05), res.checks
+    assert speeds[0.05] < 1e-3 and speeds[0.10] > 0.05
+    assert np.isclose(retarget(src, go1, tiangou_spec, cfg, "car-jl").clip.q[:, 2::3].max(), tiangou_spec.q_upper[2])

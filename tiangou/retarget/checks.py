@@ -1,5 +1,5 @@
-"""Physical checks of a retargeted clip: feet above the ground, stance feet on it, joints within limits, root
-height plausible.
+"""Physical checks of a retargeted clip: feet above the ground, stance feet on it (and, where configured, not
+sliding), joints within limits, root height plausible.
 
 :data:`CHECKS` names the checks (booleans); the rest of :func:`physical_checks`'s dict is measurements,
 and ``passed`` is their conjunction. :func:`failed_checks` lists the failed ones by name.
@@ -14,8 +14,10 @@ import numpy as np
 from tiangou.retarget.config import ChecksConfig
 from tiangou.robots.spec import RobotSpec
 
-#: the checks, in order (each a bool in :func:`physical_checks`'s result)
-CHECKS = ("feet_above_ground", "stance_feet_on_ground", "joint_limits", "root_height_plausible")
+#: the checks, in order (each a bool in :func:`physical_checks`'s result; ``stance_feet_planted`` only where
+#: ``checks.max_stance_slip_speed`` is set)
+CHECKS = ("feet_above_ground", "stance_feet_on_ground", "stance_feet_planted", "joint_limits",
+          "root_height_plausible")
 #: the dynamic checks (:mod:`tiangou.retarget.dynamics`: quasi-static torques; :mod:`tiangou.sim.hold_check`: the
 #: zero-action hold), present when they ran; ``passed`` stays the kinematic verdict, ``dynamic_passed`` theirs
 DYNAMIC_CHECKS = ("torque_within_limits", "zero_action_tracks")
@@ -44,15 +46,30 @@ def stance_gap(spec: RobotSpec, foot_pos: np.ndarray, contacts: np.ndarray | Non
     return max(per_foot)
 
 
+def stance_slip_speed(foot_pos: np.ndarray, contacts: np.ndarray | None, dt: float) -> float:
+    """The mean horizontal speed [m/s] of the feet in stance: over every foot and pair of consecutive frames in
+    which the foot is in stance (``contacts`` (T, 4)) in both, its horizontal displacement / ``dt``; 0 where no
+    foot is ever in stance for two frames (or there are no flags)."""
+    if contacts is None or dt <= 0 or len(foot_pos) < 2:
+        return 0.0
+    c = np.asarray(contacts) > 0.5
+    both = c[1:] & c[:-1]
+    if not both.any():
+        return 0.0
+    step = np.linalg.norm(np.diff(np.asarray(foot_pos, dtype=float)[..., :2], axis=0), axis=-1)
+    return float(step[both].mean() / dt)
+
+
 def physical_checks(spec: RobotSpec, foot_pos: np.ndarray, q: np.ndarray, root_pos: np.ndarray,
                     standing_height: float, cfg: ChecksConfig | None = None,
-                    contacts: np.ndarray | None = None) -> dict[str, Any]:
+                    contacts: np.ndarray | None = None, dt: float = 0.0) -> dict[str, Any]:
     """Checks of one clip for robot ``spec``; every entry has its measured value and a verdict.
 
     foot_pos (T, 4, 3) [m] foot-link origins; q (T, 12) [rad]; root_pos (T, 3) [m];
     standing_height [m]: the robot's base height at its default pose; contacts (T, 4): the source's
-    stance flags. Penetration and the stance gap are measured on the foot sphere (origin height −
-    radius). ``passed`` is True only when all :data:`CHECKS` pass.
+    stance flags; dt [s]: the frame interval (for the stance feet's sliding speed). Penetration and the
+    stance gap are measured on the foot sphere (origin height − radius). ``passed`` is True only when all
+    :data:`CHECKS` that ran pass.
     """
     cfg = cfg or ChecksConfig()
     lowest = float((foot_pos[..., 2] - spec.foot_radius).min())
@@ -66,11 +83,14 @@ def physical_checks(spec: RobotSpec, foot_pos: np.ndarray, q: np.ndarray, root_p
         "feet_above_ground": lowest >= -cfg.max_penetration,
         "stance_foot_gap_m": gap,
         "stance_feet_on_ground": gap <= cfg.max_stance_gap,
+        "stance_slip_speed_mps": stance_slip_speed(foot_pos, contacts, dt),
         "joint_limit_excess_rad": max(below, above),
         "joint_limits": max(below, above) <= cfg.joint_tolerance,
         "root_height_min_m": float(root_pos[:, 2].min()),
         "root_height_max_m": float(root_pos[:, 2].max()),
         "root_height_plausible": bool(ratio.min() >= lo and ratio.max() <= hi),
     }
-    out["passed"] = all(bool(out[name]) for name in CHECKS)
+    if cfg.max_stance_slip_speed is not None:
+        out["stance_feet_planted"] = out["stance_slip_speed_mps"] <= cfg.max_stance_slip_speed
+    out["passed"] = all(bool(out[name]) for name in CHECKS if name in out)
     return out

@@ -183,7 +183,8 @@ def retarget(clip: MotionClip, source: RobotSpec, target: RobotSpec, cfg: Retarg
                                       cfg.contact_eps, contacts)
     metrics = retarget_metrics(feet, targets, raw_targets, q_out, contacts, clip.dt or 1.0, seconds,
                                paper_contacts)
-    checks = physical_checks(target, feet, q_out, base_pos, tar_kin.standing_height() + lift, cfg.checks, contacts)
+    checks = physical_checks(target, feet, q_out, base_pos, tar_kin.standing_height() + lift, cfg.checks, contacts,
+                             clip.dt)
     if cfg.dynamics.enabled:
         from tiangou.retarget.dynamics import torque_check
 
