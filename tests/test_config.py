@@ -127,22 +127,49 @@ def test_preset_composition_errors_name_the_file(tmp_path):
 
 
 def test_the_command_walk_preset_is_the_measured_one_training_recipe():
-    """conf/presets/command_walk.yaml resolves to the command preset with the overrides of the flow run that
-    docs/training.md measured (the ppo section set to conf/ppo/command_walk.yaml), section by section."""
+    """conf/presets/command_walk.yaml is the command preset trained on the ppo section of
+    conf/ppo/command_walk.yaml as it is (no study), section by section; the command preset carries the budget of
+    the flow run docs/training.md measured (128 envs over 2 workers, 1.6M env steps, no payload, the pick every
+    20th checkpoint from 200)."""
     from tiangou.config import read_yaml
     from tiangou.paths import conf_dir
 
     walk = read_yaml(conf_dir() / "ppo" / "command_walk.yaml")
     measured = [f"ppo.{k}={v!r}" if isinstance(v, str) else f"ppo.{k}={v}" for k, v in walk.items()]
-    measured += ["transfer.ppo_from=baseline", "train.num_envs=128", "train.workers=2",
-                 "env.randomization.payload_kg=[0.0,0.0]", "train.total_env_steps=1600000",
-                 "transfer.pick.every=20", "transfer.pick.start=200"]
+    measured += ["transfer.ppo_from=baseline"]
     preset, flow_run = load_config("command_walk"), load_config("command", measured)
     for name in flow_run.to_dict():
         assert preset.section(name).model_dump() == flow_run.section(name).model_dump(), name
     assert preset.hash("train") == flow_run.hash("train") and preset.hash("env") == flow_run.hash("env")
     assert preset.ppo.gamma == 0.99 and preset.transfer.ppo_source == "baseline"
+    assert (preset.train.num_envs, preset.train.workers, preset.train.total_env_steps) == (128, 2, 1_600_000)
+    assert list(preset.env.randomization.payload_kg) == [0.0, 0.0]
+    assert (preset.transfer.pick.every, preset.transfer.pick.start) == (20, 200)
     assert load_config("command").ppo.learning_rate != preset.ppo.learning_rate  # the preset does change the ppo
+
+
+def test_the_command_preset_runs_the_committed_studys_definition():
+    """The command preset's bo stage runs the study that docs/bo-study-command-trot.json records: its space, mode,
+    seed, GP and trial count, its trials on the forward Trot on MuJoCo with the payload they ran under, h* read
+    among the trials; the final training keeps its own env (no payload) and budget."""
+    import json
+    from pathlib import Path
+
+    import flows.sections  # noqa: F401  (registers the transfer section)
+    from flows.bo import trial_settings
+    from tiangou.bo import SearchSpace
+
+    cfg = load_config("command")
+    committed = json.loads((Path(__file__).parents[1] / "docs" / "bo-study-command-trot.json").read_text())
+    assert committed["space"] == SearchSpace.from_yaml(cfg.bo.space).to_dict()
+    assert (committed["mode"], committed["seed"], len(committed["trials"])) == (cfg.bo.mode, cfg.bo.seed, cfg.bo.trials)
+    assert committed["gp"] == cfg.bo.gp.model_dump(mode="json")
+    assert cfg.transfer.ppo_source == "bo" and cfg.transfer.bo_gaits == ["Trot"] and cfg.bo.hstar == "trials"
+    trials = trial_settings(cfg, SearchSpace.from_yaml(cfg.bo.space))
+    assert trials["env"]["backend"] == "mujoco" and trials["env"]["start"]["stand"] == 0.0
+    assert trials["env"]["randomization"]["payload_kg"] == [0.0, 40.0]
+    assert (trials["train"]["total_env_steps"], trials["train"]["num_envs"]) == (200_000, 32)
+    assert list(cfg.env.randomization.payload_kg) == [0.0, 0.0] and cfg.train.total_env_steps == 1_600_000
 
 
 def test_the_command_walk_feasible_preset_is_the_measured_run_and_feasible_stands():

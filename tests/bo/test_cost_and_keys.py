@@ -87,7 +87,8 @@ def test_hstar_is_a_reading_of_the_study_not_part_of_it():
     """bo.hstar picks h* from a finished study: the same file under either reading."""
     cfg, path = _path("command", ["bo.hstar=trials"])
     assert cfg.bo.hstar == "trials" and path == _path("command", [])[1] == _path("command", ["bo.hstar=grid"])[1]
-    assert _path("command", [])[0].bo.hstar == "grid"  # the preset's reading: Algorithm 2 as printed
+    assert _path("command", [])[0].bo.hstar == "trials"  # the preset's reading (beyond the paper)
+    assert _path(None, [])[0].bo.hstar == "grid"  # the default: Algorithm 2 as printed
     with pytest.raises(ConfigError, match=r"bo.*hstar"):
         _path(None, ["bo.hstar=best"])
 
