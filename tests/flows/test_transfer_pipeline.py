@@ -13,12 +13,10 @@ from tiangou.errors import ConfigError
 STUDY = "pipeline-test"
 #: the command preset at its smallest: one short gait, tiny networks and trainings, 2 BO trials of 128 env steps
 #: on one worker, no retarget video; the final training as small as the transfer flow's tests make it. The study
-#: as the command-trot reading runs it (docs/bo.md): its trials on the Trot clip alone, h* among the trials
+#: as the preset runs it (docs/bo.md): its trials on the Trot clip alone (no starts from Stand there), h* among
+#: the trials
 TINY_COMMAND = [
     "transfer.train_gaits=[Stand, Trot]",   # the preset's Stand starts need a Stand clip
-    "transfer.bo_gaits=[Trot]",
-    "bo.hstar=trials",
-    "bo.env.start.stand=0.0",                # no Stand clip in the study, so no starts from Stand there
     "env.backend=pybullet",                  # the final training here, the trials on bo.env's MuJoCo
     "transfer.retarget_video.enabled=false",
     "gaits.seconds=1.5",
@@ -85,7 +83,8 @@ def test_command_pipeline_trains_the_studys_best_and_records_its_source():
 
     cfg = load_config("command", TINY_COMMAND)
     assert cfg.transfer.ppo_source == "bo" and cfg.env.backend == "pybullet"
-    assert cfg.bo.env == {"backend": "mujoco", "start": {"stand": 0.0}} and cfg.transfer.bo_gaits == ["Trot"]
+    assert cfg.bo.env == {"backend": "mujoco", "start": {"stand": 0.0}, "randomization": {"payload_kg": [0.0, 40.0]}}
+    assert cfg.transfer.bo_gaits == ["Trot"]
     first = transfer_flow("command", [*TINY_COMMAND, "bo.resume=false"], until="train")
     rows = _stages(first)
     assert not rows["bo"]["skipped"], rows["bo"]
