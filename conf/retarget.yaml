@@ -26,6 +26,8 @@ ik:
 checks:
   max_penetration: 0.01   # [m]
   max_stance_gap: 0.03    # [m] median stance-foot gap to the ground (feet that never come down fail)
+  max_stance_slip_speed: null   # [m/s] mean sliding speed of stance feet; null: not checked (CAR as printed
+                          # slides 0.5 m/s: its joint low-pass lags the feet), measured either way (beyond the paper)
   joint_tolerance: 1.0e-6 # [rad]
   root_height_range: [0.6, 1.3]   # x standing height
 ablation:
