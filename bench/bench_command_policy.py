@@ -10,7 +10,6 @@ Lockstep over ``memq://`` (:class:`tiangou.deploy.lockstep.Lockstep`), the agent
 from __future__ import annotations
 
 import argparse
-from dataclasses import replace
 
 import numpy as np
 
@@ -18,7 +17,6 @@ from tiangou.config import load_config
 from tiangou.deploy.joystick import parse_script
 from tiangou.deploy.lockstep import Lockstep
 from tiangou.paths import data_dir
-from tiangou.transforms import yaw_of
 
 
 def main() -> None:
@@ -30,23 +28,11 @@ def main() -> None:
     key = bytes(32)
     ls = Lockstep(load_config(overrides=args.overrides).deploy, key)
     assert ls.push(open(args.bundle, "rb").read()).accepted
-    w = ls.sim.worlds
     ls.run(2.5)
     print(f"{'segment':<14} {'clip':<14} {'dx [m]':>7} {'dy [m]':>7} {'dyaw [rad]':>10}  fallen   "
           f"(dx, dy: in the heading at the segment's start; dyaw unwrapped)")
     for seg in parse_script(args.script):
-        w.read_state()
-        p0, y0 = w.pos[0].copy(), float(yaw_of(w.quat[0]))
-        dyaw, last, left = 0.0, y0, seg.seconds
-        while left > 1e-9:  # in 0.1 s steps, so a turn past ±π is counted whole
-            step = min(0.1, left)
-            ls.run(step, [replace(seg, seconds=step)])
-            left -= step
-            w.read_state()
-            now = float(yaw_of(w.quat[0]))
-            dyaw += (now - last + np.pi) % (2 * np.pi) - np.pi
-            last = now
-        d = w.pos[0] - p0
+        d, y0, dyaw = ls.walk(seg)
         c, s_ = np.cos(y0), np.sin(y0)
         dx, dy = c * d[0] + s_ * d[1], -s_ * d[0] + c * d[1]
         print(f"{seg.seconds:g} s {seg.action:<9} {ls.agent.player.current.name:<14} {dx:7.3f} {dy:7.3f} "

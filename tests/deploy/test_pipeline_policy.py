@@ -20,7 +20,6 @@ def test_the_pipelines_policy_walks_the_papers_sequence_through_the_agent():
     from tiangou.deploy.bundle import bundle_info
     from tiangou.deploy.joystick import parse_script
     from tiangou.deploy.lockstep import Lockstep
-    from tiangou.transforms import yaw_of
 
     data = PIPELINE.read_bytes()
     layout = bundle_info(data)["layout"]
@@ -29,18 +28,10 @@ def test_the_pipelines_policy_walks_the_papers_sequence_through_the_agent():
     try:
         assert ls.push(data).accepted
         ls.run(2.5)
-        w = ls.sim.worlds
         moved = {}
         for seg in parse_script("5:forward,5:backward,5:left"):
-            w.read_state()
-            p0, last, turned = w.pos[0, :2].copy(), float(yaw_of(w.quat[0])), 0.0
-            for _ in range(50):  # 0.1 s steps: the turn is counted past ±π
-                ls.run(0.1, parse_script(f"0.1:{seg.action}"))
-                w.read_state()
-                now = float(yaw_of(w.quat[0]))
-                turned += (now - last + np.pi) % (2 * np.pi) - np.pi
-                last = now
-            moved[seg.action] = (w.pos[0, :2] - p0, turned)
+            d, _, turned = ls.walk(seg)
+            moved[seg.action] = (d, turned)
             assert not ls.sim.fallen(), (seg.action, ls.sim.report()["final_height"])
     finally:
         ls.close()

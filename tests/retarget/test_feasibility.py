@@ -127,4 +127,4 @@ def test_a_body_raised_past_the_knees_reach_drags_the_stance_feet(go1, tiangou_s
         speeds[lift] = res.checks["stance_slip_speed_mps"]
         assert res.checks["passed"] is (lift == 0.05), res.checks
     assert speeds[0.05] < 1e-3 and speeds[0.10] > 0.05
-    assert np.isclose(retarget(src, go1, tiangou_spec, cfg, "car-jl").clip.q[:, 2::3].max(), tiangou_spec.q_upper[2])
+    assert np.isclose(res.clip.q[:, 2::3].max(), tiangou_spec.q_upper[2])  # the 0.10 m clip: the knee at its stop

@@ -9,10 +9,12 @@ load, so tests and evaluations are repeatable. A push runs over the same instanc
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import lcm
+import numpy as np
 
 from tiangou.deploy.agent import RobotAgent
 from tiangou.deploy.config import DeployConfig
@@ -20,6 +22,7 @@ from tiangou.deploy.joystick import Segment, segment_at
 from tiangou.deploy.sim_robot import SimRobot, SimRobotConfig
 from tiangou.deploy.wire import RC_COMMAND, JointMap, drain
 from tiangou.robots.spec import RobotSpec
+from tiangou.transforms import yaw_of
 
 if TYPE_CHECKING:
     from tiangou.deploy.push import PushResult
@@ -66,6 +69,24 @@ class Lockstep:
             self.sim.step(1)
             self.pump()
         self.sim.publishing = True
+
+    def walk(self, seg: Segment, step_s: float = 0.1) -> tuple[np.ndarray, float, float]:
+        """Play joystick segment ``seg`` whole, in ``step_s`` pieces so that a turn past ±π counts whole: the
+        base's horizontal displacement [m] in the world frame, its heading at the start and the yaw turned
+        [rad], unwrapped."""
+        w = self.sim.worlds
+        w.read_state()
+        p0, y0 = w.pos[0, :2].copy(), float(yaw_of(w.quat[0]))
+        turned, last, left = 0.0, y0, seg.seconds
+        while left > 1e-9:
+            step = min(step_s, left)
+            self.run(step, [replace(seg, seconds=step)])
+            left -= step
+            w.read_state()
+            now = float(yaw_of(w.quat[0]))
+            turned += (now - last + np.pi) % (2 * np.pi) - np.pi
+            last = now
+        return w.pos[0, :2] - p0, y0, turned
 
     def close(self) -> None:
         self.agent.close()

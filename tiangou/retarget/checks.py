@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from tiangou.retarget.config import ChecksConfig
+from tiangou.retarget.metrics import foot_slip
 from tiangou.robots.spec import RobotSpec
 
 #: the checks, in order (each a bool in :func:`physical_checks`'s result; ``stance_feet_planted`` only where
@@ -47,17 +48,13 @@ def stance_gap(spec: RobotSpec, foot_pos: np.ndarray, contacts: np.ndarray | Non
 
 
 def stance_slip_speed(foot_pos: np.ndarray, contacts: np.ndarray | None, dt: float) -> float:
-    """The mean horizontal speed [m/s] of the feet in stance: over every foot and pair of consecutive frames in
-    which the foot is in stance (``contacts`` (T, 4)) in both, its horizontal displacement / ``dt``; 0 where no
-    foot is ever in stance for two frames (or there are no flags)."""
+    """The mean horizontal speed [m/s] of the feet in stance: Eq. 6's slip per stance pair
+    (:func:`~tiangou.retarget.metrics.foot_slip`, a foot counted between two frames in stance by ``contacts``
+    (T, 4)) over ``dt``; 0 where no foot is ever in stance for two frames (or there are no flags)."""
     if contacts is None or dt <= 0 or len(foot_pos) < 2:
         return 0.0
-    c = np.asarray(contacts) > 0.5
-    both = c[1:] & c[:-1]
-    if not both.any():
-        return 0.0
-    step = np.linalg.norm(np.diff(np.asarray(foot_pos, dtype=float)[..., :2], axis=0), axis=-1)
-    return float(step[both].mean() / dt)
+    slip, pairs = foot_slip(foot_pos, np.asarray(contacts) > 0.5)
+    return slip / pairs / dt if pairs else 0.0
 
 
 def physical_checks(spec: RobotSpec, foot_pos: np.ndarray, q: np.ndarray, root_pos: np.ndarray,

@@ -110,8 +110,8 @@ class ChecksConfig(Section):
         "Largest allowed mean horizontal speed of the feet in stance [m/s] (stance: the clip's contact flags, a "
         "foot counted between two stance frames); null: no such check (the measurement, stance_slip_speed_mps, "
         "is reported either way). Beyond the paper: CAR as printed fails it (its joint low-pass lags the stance "
-        "feet, about 0.5 m/s on the forward trot), so it is off by default; the preset feasible_clips sets it, "
-        "where a body raised past the knee's reach drags the stance feet (docs/feasibility.md)."))
+        "feet, about 0.5 m/s on the forward trot), so it is off by default; set it where a body raised past the "
+        "knee's reach may drag the stance feet (docs/feasibility.md)."))
     joint_tolerance: float = Field(1e-6, ge=0, description="Slack on joint limits [rad].")
     root_height_range: tuple[float, float] = Field((0.6, 1.3), description="Root height / standing height bounds.")
 
